@@ -1,6 +1,8 @@
 """Time a 250 s heave free decay at 0.0125 s steps with the `oc4` model (Cummins radiation,
-Morison drag, MoorDyn mooring) beside the `paper` model, measured in the same run:
-the physics core, the pythonfmu FMU and (with --native) the native FMU, both through fmpy.
+Morison drag, MoorDyn mooring), and with its quasi-static catenary lines in place of MoorDyn
+(`--mooring catenary`, FMU mooring_model = 3), beside the `paper` model, measured in the
+same run: the physics core, the pythonfmu FMU and (with --native) the native FMU, both
+through fmpy.
 
     python benchmarks/bench_oc4.py [--repeat 3] [--native] [--config baseline]
 
@@ -25,7 +27,11 @@ N = int(round(DURATION / DT))
 FMU_SETTINGS = {
     "paper": {},
     "oc4": {"radiation_model": 1, "viscous_drag": True, "mooring_model": 2},
+    "oc4-catenary": {"radiation_model": 1, "viscous_drag": True, "mooring_model": 3},
 }
+#: The core's options of each row.
+CORE_OPTIONS = {"paper": model_options("paper"), "oc4": model_options("oc4"),
+                "oc4-catenary": model_options("oc4", mooring="catenary")}
 
 
 def main(argv=None):
@@ -44,13 +50,13 @@ def main(argv=None):
 
             kinds["native"] = build_native_fmu(args.config, Path(tmp) / "native")
         print(f"{name}, 250 s heave decay, dt = {DT} s ({N} steps); seconds per decay")
-        print(f"{'model':6s} {'core':>8s} " + " ".join(f"{k + ' fmu':>11s}" for k in kinds))
+        print(f"{'model':12s} {'core':>8s} " + " ".join(f"{k + ' fmu':>11s}" for k in kinds))
         times = {}
         for model_name, fmu_settings in FMU_SETTINGS.items():
-            model = SemisubModel(args.config, **model_options(model_name))
+            model = SemisubModel(args.config, **CORE_OPTIONS[model_name])
             row = {"core": best(lambda: free_decay(model, "heave", DURATION, DT), args.repeat)}
             start = {"z1_0": 1.0, **fmu_settings}
-            if model_name == "oc4" and args.config != "baseline":
+            if model_name != "paper" and args.config != "baseline":
                 start["ballast_compensation"] = True
             for kind, path in kinds.items():
                 with FMURunner(path) as r:
@@ -58,10 +64,11 @@ def main(argv=None):
                     row[kind] = best(lambda: r.run(start, N, DT, outputs=("heave",)),
                                      args.repeat)
             times[model_name] = row
-            print(f"{model_name:6s} {row['core']:8.3f} "
+            print(f"{model_name:12s} {row['core']:8.3f} "
                   + " ".join(f"{row[k]:11.3f}" for k in kinds))
-        print("ratio oc4 / paper: " + ", ".join(
-            f"{k} {times['oc4'][k] / times['paper'][k]:.1f}x" for k in times["oc4"]))
+        for name in ("oc4", "oc4-catenary"):
+            print(f"ratio {name} / paper: " + ", ".join(
+                f"{k} {times[name][k] / times['paper'][k]:.1f}x" for k in times[name]))
 
 
 if __name__ == "__main__":

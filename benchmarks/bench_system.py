@@ -1,8 +1,10 @@
 """One hour of operation of the floating turbine: wind + JONSWAP sea, ``oc4`` platform model,
 0.025 s communication steps, through libcosimpy, with the native and (``--python``) the
-Python platform FMU; beside it the platform FMU alone in the same sea through fmpy.
+Python platform FMU; beside it the platform FMU alone in the same sea through fmpy. Each
+with the oc4 model's MoorDyn lines and with its quasi-static catenary lines
+(``--mooring catenary``).
 
-    python benchmarks/bench_system.py [--stop-time 3600] [--python]
+    python benchmarks/bench_system.py [--stop-time 3600] [--python] [--mooring moordyn catenary]
 
 Target (issue 9): <= 60 s for the native system on one core. Printed: wall times, real-time
 factors and their ratios, all measured in this run.
@@ -34,7 +36,7 @@ def system_run(spec, folder: Path, stop: float) -> dict:
     return json.loads(proc.stdout)
 
 
-def platform_alone(fmu: Path, stop: float) -> float:
+def platform_alone(fmu: Path, stop: float, mooring_model: int) -> float:
     """Wall time (s) of the platform FMU alone in the same sea (oc4 options), fmpy loop."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
@@ -48,7 +50,7 @@ def platform_alone(fmu: Path, stop: float) -> float:
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.setInteger([vr["radiation_model"], vr["mooring_model"], vr["wave_model"],
-                  vr["wave_seed"]], [1, 2, 2, SEA["wave_seed"]])
+                  vr["wave_seed"]], [1, mooring_model, 2, SEA["wave_seed"]])
     s.setBoolean([vr["viscous_drag"]], [True])
     s.setReal([vr["wave_height"], vr["wave_period"], vr["F_hub"]], [SEA["hs"], SEA["tp"], 6e5])
     s.exitInitializationMode()
@@ -68,27 +70,34 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--stop-time", type=float, default=3600.0)
     p.add_argument("--python", action="store_true", help="also the Python platform FMU")
+    p.add_argument("--mooring", nargs="+", choices=("moordyn", "catenary"),
+                   default=["moordyn", "catenary"], help="the oc4 model's mooring lines")
     args = p.parse_args(argv)
+    from harness.ssp import MOORINGS
+
     kinds = [True] + ([False] if args.python else [])
     with tempfile.TemporaryDirectory(prefix="floatdamp_bench_") as tmp:
         tmp = Path(tmp)
         for native in kinds:
-            label = "native" if native else "python"
-            spec = SystemSpec("tmd", native=native, model="oc4", mass_ratio=0.05, **SEA)
-            res = system_run(spec, tmp / label, args.stop_time)
-            fmu = next((tmp / label / spec.name).glob("Semisub*.fmu"))
-            alone = platform_alone(fmu, args.stop_time)
-            wall = res["wall_time_s"]
-            print(f"{label:6s} platform: {args.stop_time:g} s of wind + JONSWAP (Hs {SEA['hs']} m, "
-                  f"Tp {SEA['tp']} s, U {SEA['wind']} m/s, TI {SEA['ti']}), oc4 model, "
-                  f"{STEP} s steps")
-            print(f"  system in libcosim  {wall:8.2f} s  ({args.stop_time / wall:6.1f} x real time)"
-                  f"   target <= 60 s per hour: {'met' if wall * 3600 / args.stop_time <= 60 else 'missed'}")
-            print(f"  platform alone      {alone:8.2f} s  ({args.stop_time / alone:6.1f} x real time)"
-                  f"   system / platform = {wall / alone:.2f}")
-            st = res["statistics"]
-            print(f"  pitch std {st['pitch']['std']:.3f} deg, heave std {st['heave']['std']:.3f} m, "
-                  f"wave elevation std {st['wave_elevation']['std']:.3f} m (Hs/4 = {SEA['hs'] / 4:.3f})")
+            for mooring in args.mooring:
+                label = "native" if native else "python"
+                spec = SystemSpec("tmd", native=native, model="oc4", mooring=mooring,
+                                  mass_ratio=0.05, **SEA)
+                folder = tmp / f"{label}-{mooring}"
+                res = system_run(spec, folder, args.stop_time)
+                fmu = next((folder / spec.name).glob("Semisub*.fmu"))
+                alone = platform_alone(fmu, args.stop_time, MOORINGS.index(mooring))
+                wall = res["wall_time_s"]
+                print(f"{label:6s} platform, {mooring} lines: {args.stop_time:g} s of wind + JONSWAP "
+                      f"(Hs {SEA['hs']} m, Tp {SEA['tp']} s, U {SEA['wind']} m/s, TI {SEA['ti']}), "
+                      f"oc4 model, {STEP} s steps")
+                print(f"  system in libcosim  {wall:8.2f} s  ({args.stop_time / wall:6.1f} x real time)"
+                      f"   target <= 60 s per hour: {'met' if wall * 3600 / args.stop_time <= 60 else 'missed'}")
+                print(f"  platform alone      {alone:8.2f} s  ({args.stop_time / alone:6.1f} x real time)"
+                      f"   system / platform = {wall / alone:.2f}")
+                st = res["statistics"]
+                print(f"  pitch std {st['pitch']['std']:.3f} deg, heave std {st['heave']['std']:.3f} m, "
+                      f"wave elevation std {st['wave_elevation']['std']:.3f} m (Hs/4 = {SEA['hs'] / 4:.3f})")
     return 0
 
 

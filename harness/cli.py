@@ -303,7 +303,9 @@ def _model_options(args) -> dict:
 
 
 def _nonlinear(options: dict) -> bool:
-    return bool(options.get("drag")) or options.get("mooring") == "moordyn"
+    from floatdamp.dynamics.model import NONLINEAR_MOORINGS
+
+    return bool(options.get("drag")) or options.get("mooring") in NONLINEAR_MOORINGS
 
 
 def _backend_name(args) -> str:
@@ -718,7 +720,7 @@ def _parents() -> dict:
         P[name] = argparse.ArgumentParser(add_help=False, formatter_class=_Help)
         return P[name]
 
-    from floatdamp.dynamics.model import DEFAULT_PARAMETERS
+    from floatdamp.dynamics.model import DEFAULT_PARAMETERS, MOORING_MODELS
 
     for name, choices in (("config", ("baseline", "tmd", "tid")), ("damped", ("tmd", "tid"))):
         p = parent(name)
@@ -768,9 +770,10 @@ def _parents() -> dict:
     p.add_argument("--drag", action=argparse.BooleanOptionalAction, default=None,
                    help="Morison quadratic drag on the members; overrides --model (default: "
                         "from --model)")
-    p.add_argument("--mooring", choices=("none", "linear", "moordyn"),
-                   help="mooring: none, the OC4 linearised stiffness, or three MoorDyn lines; "
-                        "overrides --model (default: from --model)")
+    p.add_argument("--mooring", choices=MOORING_MODELS,
+                   help="mooring: none, the OC4 linearised stiffness, three MoorDyn lines, or "
+                        "three quasi-static catenaries (MAP++'s model); overrides --model "
+                        "(default: from --model)")
     p = parent("json")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p = parent("quiet")

@@ -168,6 +168,7 @@ def add_parsers(subparsers) -> None:
     """Add ``system`` and ``cosim`` to an argparse sub-command action."""
     from floatdamp.aero.wind import WIND_VARIABLES
     from floatdamp.dynamics.model import DEFAULT_PARAMETERS
+    from harness.ssp import MOORINGS
     from harness.cosim_system import DEFAULT_TRANSIENT, ENGINES
 
     wv = {v.name: v for v in WIND_VARIABLES}
@@ -181,8 +182,9 @@ def add_parsers(subparsers) -> None:
     s.add_argument("--model", choices=("paper", "oc4"), default="paper",
                    help="paper: constant radiation, no drag; oc4: Cummins radiation, Morison "
                         "drag, MoorDyn mooring, ballast compensation (default: paper)")
-    s.add_argument("--mooring", choices=("none", "linear", "moordyn"),
-                   help="platform mooring (default: linear with paper, moordyn with oc4)")
+    s.add_argument("--mooring", choices=MOORINGS,
+                   help="platform mooring: none, linear, moordyn or catenary (quasi-static "
+                        "lines; default: linear with paper, moordyn with oc4)")
     s.add_argument("--mass-ratio", type=float, dest="mass_ratio", metavar="MU",
                    help="total damper mass / platform mass, in [0, 0.5] (default: "
                         f"{DEFAULT_PARAMETERS['mass_ratio']:g})")

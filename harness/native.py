@@ -296,6 +296,23 @@ def moordyn_header() -> tuple[str, ...]:
             + _c_list([v for _, v in layout], lambda v: f"UINT64_C({v})") + "};")
 
 
+def catenary_header() -> tuple[str, ...]:
+    """The quasi-static catenary constants (mooring_model = 3): the line data, Newton's
+    limits and each line's tensions at rest (its start) from
+    :class:`floatdamp.hydrodynamics.mooring.CatenaryMooring`."""
+    from floatdamp.hydrodynamics.mooring import (
+        CATENARY_MAX_ITER, CATENARY_TOL, OC4_MOORING, CatenaryMooring)
+
+    cat = CatenaryMooring(OC4, OC4_MOORING)
+    return ("/* quasi-static catenary: floatdamp.hydrodynamics.mooring (CatenaryMooring) */",
+            f"#define CAT_L {_c_double(OC4_MOORING.unstretched_length)}",
+            f"#define CAT_W {_c_double(cat.w)}",
+            f"#define CAT_EA {_c_double(OC4_MOORING.EA)}",
+            f"#define CAT_TOL {_c_double(CATENARY_TOL)}",
+            f"#define CAT_MAX_ITER {int(CATENARY_MAX_ITER)}",
+            _c_rows("CAT_REST", "double", cat.rest_tensions, "[MD_NLINES][2]"))
+
+
 def _moordyn_library() -> Path:
     from floatdamp.hydrodynamics.mooring import moordyn_shared_library
 
@@ -359,7 +376,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     lines.append("static const double MOORING_K[9] = {"
                  + ", ".join(map(_c_double, OC4_MOORING_STIFFNESS_SWL.ravel())) + "};")
     lines += ["", *radiation_header(table), "", *drag_header(), "", *waves_header(table), "",
-              *moordyn_header()]
+              *moordyn_header(), *catenary_header()]
     lines += ["", render_c(derive(config))]
     return "\n".join(lines) + "\n"
 

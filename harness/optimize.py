@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from floatdamp.dynamics.model import SemisubModel, TUNABLES
+from floatdamp.dynamics.model import NONLINEAR_MOORINGS, SemisubModel, TUNABLES
 from floatdamp.errors import FloatdampInputError
 from floatdamp.platform import OC4
 from harness.patternsearch import pattern_search
@@ -223,7 +223,7 @@ def _strategy(config, test, mass_ratio, omega, objective, hydro, tmd_start):
 
 
 def _needs_nonlinear(options: dict) -> bool:
-    return bool(options.get("drag")) or options.get("mooring") == "moordyn"
+    return bool(options.get("drag")) or options.get("mooring") in NONLINEAR_MOORINGS
 
 
 _SURROGATE_CACHE: dict = {}

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from floatdamp.dynamics.model import NONLINEAR_MOORINGS
 from floatdamp.platform import OC4
 from harness.study import PARAMETER_KEYS, TESTS, parameters_of
 from harness.design_metrics import free_stroke
@@ -240,7 +241,7 @@ def model_sentence(options: dict | None) -> str:
 
     o = dict(options or {})
     label = model_label(o)
-    if not o.get("drag") and o.get("mooring", "none") != "moordyn" and \
+    if not o.get("drag") and o.get("mooring", "none") not in NONLINEAR_MOORINGS and \
             o.get("radiation", "constant") == "constant":
         return (f"Platform model: `{label}` (the reference study's setting: constant added "
                 "mass and radiation damping at the coefficient frequency omega, no viscous "

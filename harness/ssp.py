@@ -51,6 +51,7 @@ import tempfile
 import zipfile
 from xml.etree import ElementTree as ET
 
+from floatdamp.dynamics.model import MOORING_MODELS
 from floatdamp.errors import FloatdampInputError, check_choice, check_range
 
 # --------------------------------------------------------------------------- names
@@ -79,7 +80,7 @@ CONNECTIONS = (
 #: A multiple of the rotor's ROSCO sample time (0.0125 s).
 DEFAULT_STEP = 0.025
 MODELS = ("paper", "oc4")
-MOORINGS = ("none", "linear", "moordyn")
+MOORINGS = MOORING_MODELS  # the index is the platform FMU's mooring_model
 #: Platform FMU wave parameters (issue 9 item 1); written only when the FMU has them.
 WAVE_VARIABLES = ("wave_model", "wave_height", "wave_period", "wave_seed")
 JONSWAP = 2
@@ -116,7 +117,7 @@ class SystemSpec:
         native: use the native C platform FMU instead of the Python one.
         model: ``"paper"`` (constant radiation, no drag) or ``"oc4"`` (Cummins radiation,
             Morison drag, MoorDyn mooring, ballast compensation).
-        mooring: ``"none"``, ``"linear"`` or ``"moordyn"``; None: ``"linear"`` with the paper
+        mooring: ``"none"``, ``"linear"``, ``"moordyn"`` or ``"catenary"``; None: ``"linear"`` with the paper
             model (a turbine under thrust needs a mooring: without one the mean thrust drives
             the platform downwind without bound), ``"moordyn"`` with oc4.
         mass_ratio, k, c, b, kd: damper values (None: the core's defaults).

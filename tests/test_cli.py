@@ -247,6 +247,28 @@ def test_modes_are_named_and_small_damping_ratios_legible(capsys):
         assert sum(s.values()) == pytest.approx(1.0)
 
 
+def test_mooring_catenary_is_a_mooring_of_every_command(capsys):
+    """`--mooring catenary` (the quasi-static lines): linearised, it is the catenary stiffness
+    at rest, the one MoorDyn's lines linearise to, so the surge period is MoorDyn's and a
+    finite one (without mooring surge has no restoring at all); the decay takes the
+    nonlinear path and reports the option."""
+    periods = {}
+    for mooring in ("catenary", "moordyn"):
+        code, out, err = cli(["modes", "--config", "baseline", "--mooring", mooring, "--json"],
+                             capsys)
+        assert code == 0, err
+        res = json.loads(out)
+        periods[mooring] = dict(zip(res["mode_names"], res["periods_s"]))
+    assert periods["catenary"] == periods["moordyn"]
+    assert 100.0 < periods["catenary"]["surge"] < 130.0  # about 113 s
+    code, out, err = cli(["decay", "--config", "baseline", "--test", "heave", "--radiation",
+                          "cummins", "--mooring", "catenary", "--json", "--quiet"], capsys)
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["options"]["mooring"] == "catenary" and res["backend"] == "core"
+    assert 17.0 < res["period_s"] < 18.0
+
+
 # ---------------------------------------------------------------- FMUs: built once, never replaced
 def _other_hydro(path):
     from floatdamp.hydrodynamics.hydro import load_dataset

@@ -307,7 +307,7 @@ def test_integer_parameters_set_and_refused(runners):
     s.enterInitializationMode()
     s.setInteger([r.vr["mooring_model"]], [1])
     assert s.getInteger([r.vr["mooring_model"]]) == [1]
-    assert "from 0 to 2" in _refused(r, s.setInteger, [r.vr["mooring_model"]], [7])
+    assert "from 0 to 3" in _refused(r, s.setInteger, [r.vr["mooring_model"]], [7])
     assert "mooring_model" in _refused(r, s.exitInitializationMode)  # the refusal blocks it
     s.setInteger([r.vr["mooring_model"]], [0])
     s.exitInitializationMode()

@@ -347,12 +347,14 @@ class Session:
         self.check(f"set{kind}", self.b.set[kind](self.c, vr, n, arr), changed=True)
 
     def op_models(self):
-        """Valid switches of the oc4 model, any subset (MoorDyn in about a third)."""
+        """Valid switches of the oc4 model, any subset (MoorDyn or the catenary in about a
+        third)."""
         from ctypes import c_int, c_uint
 
         rng, b = self.rng, self.b
         chosen = {"Integer": [], "Boolean": []}
-        for name, value, p in (("radiation_model", 1, 0.5), ("mooring_model", 2, 0.35),
+        mooring = 2 if rng.random() < 0.5 else 3
+        for name, value, p in (("radiation_model", 1, 0.5), ("mooring_model", mooring, 0.35),
                                ("viscous_drag", 1, 0.5), ("ballast_compensation", 1, 0.4),
                                ("nonlinear", 1, 0.2)):
             var = b.vr.get(name)

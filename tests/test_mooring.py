@@ -12,7 +12,8 @@ import pytest
 from floatdamp.errors import FloatdampInputError
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, transform_matrix
 from floatdamp.hydrodynamics.mooring import (
-    OC4_MOORING, R14_TABLE_LENGTH, MooringLines, MoorDynMooring, QuasiStaticCatenary,
+    OC4_MOORING, R14_TABLE_LENGTH, CatenaryMooring, MooringLines, MoorDynMooring,
+    QuasiStaticCatenary, catenary_initial_guess, catenary_residual, catenary_solve,
     default_moordyn_dt, fairlead_kinematics, generalised_load, moordyn_shared_library,
     write_moordyn_input)
 from floatdamp.platform import OC4
@@ -370,3 +371,68 @@ def test_moordyn_is_not_called_outside_its_domain():
             break
     assert msg is not None and "mooring" in msg, msg
     s.close_mooring()
+
+
+# ---------------------------------------------------------------- the catenary as a mooring
+def _line():
+    return (OC4_MOORING.unstretched_length, OC4_MOORING.wet_weight(OC4.rho, OC4.g),
+            OC4_MOORING.EA)
+
+
+@pytest.mark.parametrize("xf, zf", [(796.732, 186.0), (700.0, 186.0), (780.0, 120.0),
+                                    (820.0, 186.0), (830.0, 150.0)])
+def test_newton_solves_the_catenary_like_scipy(xf, zf):
+    """`catenary_solve` (damped Newton, the one the native FMU repeats in C) against scipy's
+    hybrid Powell solver on the same equations, with the line on the seabed and lifted off
+    it (V > w L, the taut geometries): the same tensions to 1e-9 and a residual below 1e-9 m."""
+    from scipy.optimize import root
+
+    L, w, EA = _line()
+    H, V = catenary_solve(xf, zf, L, w, EA, *catenary_initial_guess(xf, zf, L, w))
+    rx, rz, *_ = catenary_residual(H, V, xf, zf, L, w, EA)
+    assert abs(rx) + abs(rz) <= 1e-9
+    sol = root(lambda p: catenary_residual(p[0], p[1], xf, zf, L, w, EA)[:2],
+               catenary_initial_guess(xf, zf, L, w), method="hybr", options={"xtol": 1e-13})
+    assert sol.success
+    assert (H, V) == pytest.approx(tuple(sol.x), rel=1e-9)
+    lifted = V > w * L
+    assert lifted == (math.hypot(xf, zf) > 0.995 * L)  # taut lines lift off the seabed
+
+
+def test_newton_from_far_starts_and_refusals():
+    """The damped steps reach the solution from starts 100x off; a line stretched to six
+    times its length is the taut elastic bar (tension EA x strain, weight negligible); a
+    start without a positive H gives None."""
+    L, w, EA = _line()
+    ref = catenary_solve(796.732, 186.0, L, w, EA, 1e6, 6e5)
+    for start in ((1e4, 6e3), (1e8, 6e7), (10.0, 1e7)):
+        assert catenary_solve(796.732, 186.0, L, w, EA, *start) == pytest.approx(ref, rel=1e-9)
+    d = math.hypot(5000.0, 186.0)
+    H, V = catenary_solve(5000.0, 186.0, L, w, EA, 1e6, 6e5)
+    assert math.hypot(H, V) == pytest.approx(EA * (d / L - 1.0), rel=2e-3)
+    assert V / H == pytest.approx(186.0 / 5000.0, rel=0.05)
+    for bad in ((0.0, 6e5), (-1.0, 6e5), (math.nan, 6e5), (1e6, math.inf)):
+        assert catenary_solve(796.732, 186.0, L, w, EA, *bad) is None
+
+
+def test_catenary_mooring_is_the_quasi_static_load(cat):
+    """`CatenaryMooring` (the time-domain model of mooring_model 3) gives the load of
+    `QuasiStaticCatenary` at every pose, its stiffness at rest is the catenary stiffness,
+    and it holds no state."""
+    m = CatenaryMooring()
+    np.testing.assert_allclose(m.static_load(), cat.static_load(), rtol=1e-12, atol=1e-6)
+    for q in [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 0.05), (15.0, -2.0, 0.1),
+              (-10.0, 3.0, -0.08)]:
+        np.testing.assert_allclose(m.step(q, (0.3, -0.2, 0.01), 1.0, DT), cat.load(q),
+                                   rtol=1e-9, atol=1e-3)
+    K = np.empty((3, 3))
+    for j, h in enumerate((0.05, 0.05, 1e-3)):
+        dq = np.zeros(3)
+        dq[j] = h
+        K[:, j] = -(m.step(dq, (0, 0, 0), 0.0, DT) - m.step(-dq, (0, 0, 0), 0.0, DT)) / (2 * h)
+    np.testing.assert_allclose(K, cat.stiffness(), rtol=1e-6, atol=1e-3 * np.abs(K).max())
+    assert m.get_state() == b"" and m.initialize((0, 0, 0), (0, 0, 0)) == pytest.approx(0.0)
+    with pytest.raises(RuntimeError, match="mooring domain"):
+        m.step((2000.0, 0.0, 0.0), (0, 0, 0), 0.0, DT)
+    with pytest.raises(FloatdampInputError, match="qd"):
+        m.step((0.0, 0.0, 0.0), (math.nan, 0, 0), 0.0, DT)

@@ -357,8 +357,8 @@ def test_integer_and_boolean_model_switches_checked(tmd):
     s.reset()
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    msg = refused(tmd, s.setInteger, [tmd.vr["mooring_model"]], [3])
-    assert "mooring_model" in msg and "from 0 to 2" in msg
+    msg = refused(tmd, s.setInteger, [tmd.vr["mooring_model"]], [4])
+    assert "mooring_model" in msg and "from 0 to 3" in msg
     assert "radiation_model" in refused(tmd, s.setInteger, [tmd.vr["radiation_model"]], [-1])
     assert "radiation_model" in refused(tmd, s.setInteger, [tmd.vr["radiation_model"]], [2])
     assert "no Integer variable" in refused(tmd, s.setInteger, [tmd.vr["k"]], [1])

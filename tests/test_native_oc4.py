@@ -1,4 +1,5 @@
-"""Native C FMUs with the oc4 model: Cummins radiation, Morison drag and MoorDyn lines.
+"""Native C FMUs with the oc4 model: Cummins radiation, Morison drag and MoorDyn lines
+(and the quasi-static catenary lines of mooring_model = 3).
 
 The native and the pythonfmu FMUs share no code at run time except the MoorDyn library
 (the same wheel file: the native FMU bundles a copy), so agreement of their decays tests
@@ -37,7 +38,7 @@ TESTS = {"heave": {"z1_0": 1.0}, "pitch": {"theta1_0": math.radians(5.0)}}
 OC4 = {"radiation_model": 1, "viscous_drag": True, "mooring_model": 2}
 INGREDIENTS = {"drag": {"viscous_drag": True}, "cummins": {"radiation_model": 1},
                "cummins_nonlinear": {"radiation_model": 1, "nonlinear": True},
-               "moordyn": {"mooring_model": 2}}
+               "moordyn": {"mooring_model": 2}, "catenary": {"mooring_model": 3}}
 PLATFORM_OUTPUTS = ("surge", "heave", "pitch", "surge_velocity", "heave_velocity",
                     "pitch_velocity", "hub_surge", "hub_velocity")
 DAMPER_OUTPUTS = ("stroke_2", "stroke_3", "stroke_4", "damper_force_2", "damper_force_3",
@@ -102,7 +103,7 @@ def test_oc4_decays_agree(pairs, config, test):
 
 
 @pytest.mark.parametrize("test", TESTS)
-@pytest.mark.parametrize("ingredient", ["drag", "moordyn", "cummins_nonlinear"])
+@pytest.mark.parametrize("ingredient", ["drag", "moordyn", "catenary", "cummins_nonlinear"])
 def test_each_ingredient_alone_agrees(pairs, ingredient, test):
     nat, py = pairs["tmd"]
     assert_agree(nat, py, {**TESTS[test], **INGREDIENTS[ingredient]}, N_SHORT,
@@ -129,6 +130,35 @@ def test_each_ingredient_changes_the_decay(pairs):
     for name, extra in INGREDIENTS.items():
         y = simulate_with(nat, {"z1_0": 1.0, **extra}, N_SHORT, DT, ("heave",))[:, 0]
         assert rel_rms(y, ref) > 1e3 * TOL, name
+
+
+@pytest.mark.parametrize("config", FMU_NAMES)
+@pytest.mark.parametrize("test", TESTS)
+def test_oc4_with_the_catenary_agrees(pairs, config, test):
+    """mooring_model = 3: the C Newton solve of the three catenaries against the Python
+    one, in the oc4 decays with the quasi-static lines in place of MoorDyn."""
+    nat, py = pairs[config]
+    assert_agree(nat, py, {**oc4_settings(config, test), "mooring_model": 3}, N_SHORT,
+                 outputs_of(config), test)
+
+
+@pytest.mark.parametrize("test", TESTS)
+def test_catenary_and_moordyn_agree_in_a_decay(pairs, test):
+    """The native FMU's two nonlinear moorings in the full 250 s oc4 decay of the baseline:
+    the same period within 1 %, and an RMS within 5 %. MoorDyn's lines add the damping of
+    their drag and inertia, which the quasi-static catenary has not: its decay is the
+    larger (measured: heave RMS +1.7 %, pitch +3.7 %)."""
+    from floatdamp.dynamics.analysis import zero_upcrossing_period
+
+    nat, _ = pairs["baseline"]
+    t = DT * np.arange(1, N_FULL + 1)
+    cat = simulate_with(nat, {**oc4_settings("baseline", test), "mooring_model": 3}, N_FULL,
+                        DT, (test,))[:, 0]
+    md = simulate_with(nat, oc4_settings("baseline", test), N_FULL, DT, (test,))[:, 0]
+    assert zero_upcrossing_period(t, cat) == pytest.approx(zero_upcrossing_period(t, md),
+                                                           rel=0.01)
+    r_cat, r_md = (math.sqrt(np.mean(x ** 2)) for x in (cat, md))
+    assert r_md < r_cat < 1.05 * r_md
 
 
 # ---------------------------------------------------------------------- physics checks

@@ -29,8 +29,11 @@
  *       mooring_model = 1: the OC4 linearised stiffness; mooring_model = 2: three MoorDyn
  *         lines coupled at the fairleads (hydrodynamics/mooring.py), stepped once per
  *         communication step with the pose and rates at its start, their load at the
- *         step's end (less the static load at rest) held over the step;
- *     drag and MoorDyn take the nonlinear path;
+ *         step's end (less the static load at rest) held over the step; mooring_model = 3:
+ *         the three lines as quasi-static elastic catenaries (mooring.CatenaryMooring,
+ *         MAP++'s model, solved in C by Newton's method), their load at the pose at the
+ *         step start (less the static load at rest) held over the step;
+ *     drag, MoorDyn and the catenary take the nonlinear path;
  *   - the linear model (with the radiation memory when Cummins) advanced exactly (matrix
  *     exponential, Pade 13 with scaling and squaring, zero-order-hold inputs), the
  *     nonlinear model integrated with adaptive Dormand-Prince 5(4) (rtol 1e-10, atol 1e-12
@@ -137,6 +140,8 @@ typedef struct {
     int memory;                    /* Cummins radiation: the memory states are live */
     int drag;                      /* Morison drag held per step */
     int moordyn;                   /* mooring_model = 2 */
+    int catenary;                  /* mooring_model = 3 */
+    double cat_static[3];          /* the catenary's load about the CG at rest */
     double zG;                     /* CG height (m) */
     double p[EOM_N_PARAM];
     double Ah[9], Bh[9], Kh[9];
@@ -1287,6 +1292,174 @@ static double value_or(const State *s, int vr, double fallback)
  * ballast of its own mass at its rest position (z_r = Lz - L_mass0 above the CG, columns at
  * x = Lx, -2 Lx, Lx): the body keeps m1' = m1 - 3 m_d, its CG sits zP = -3 m_d z_r / m1'
  * from the system CG and J1' = J1 - m_d sum(x_i^2 + z_r^2) - 3 J_damper - m1' zP^2. */
+/* ------------------------------------------------------------------ quasi-static catenary */
+/* mooring_model = 3: floatdamp.hydrodynamics.mooring.CatenaryMooring, operation by
+ * operation. Each line an elastic catenary with frictionless seabed contact, solved by
+ * Newton's method from its tensions at rest; the load at the pose at the start of a step,
+ * less its value at rest, held over the step. */
+
+/* mooring.catenary_residual: r = (x - xF, z - zF, dx/dH, dx/dV, dz/dV) at (H, V). */
+static void catenary_residual(double H, double V, double xf, double zf, double *r)
+{
+    const double L = CAT_L, w = CAT_W, EA = CAT_EA;
+    const double a = V / H, sa = sqrt(1.0 + a * a);
+    double x, z;
+    if (V > w * L) {
+        const double b = (V - w * L) / H, sb = sqrt(1.0 + b * b);
+        x = H / w * (asinh(a) - asinh(b)) + H * L / EA;
+        z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA;
+        r[2] = (asinh(a) - asinh(b) - a / sa + b / sb) / w + L / EA;
+        r[3] = (1.0 / sa - 1.0 / sb) / w;
+        r[4] = (a / sa - b / sb) / w + L / EA;
+    } else {
+        x = L - V / w + H / w * asinh(a) + H * L / EA;
+        z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w);
+        r[2] = (asinh(a) - a / sa) / w + L / EA;
+        r[3] = (1.0 / sa - 1.0) / w;
+        r[4] = (a / sa) / w + V / (EA * w);
+    }
+    r[0] = x - xf;
+    r[1] = z - zf;
+}
+
+/* mooring.catenary_initial_guess (Peyrot and Goulois). */
+static void catenary_guess(double xf, double zf, double *H, double *V)
+{
+    double lam, h;
+    if (xf == 0.0) {
+        lam = 1e6;
+    } else if (sqrt(xf * xf + zf * zf) >= CAT_L) {
+        lam = 0.2;
+    } else {
+        lam = sqrt(3.0 * ((CAT_L * CAT_L - zf * zf) / (xf * xf) - 1.0));
+    }
+    h = fabs(CAT_W * xf / (2.0 * lam));
+    *H = h > 1.0 ? h : 1.0;
+    *V = 0.5 * CAT_W * (zf / tanh(lam) + CAT_L);
+}
+
+/* mooring.catenary_solve: Newton from (*H, *V), each step halved until H, V > 0 and the
+ * residual falls. 0 with the tensions in (*H, *V), or -1. */
+static int catenary_solve(double xf, double zf, double *H, double *V)
+{
+    const double tol = CAT_TOL * CAT_L;
+    double r[5], rn[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, h = *H, v = *V, hn = 0.0, vn = 0.0;
+    double norm, normn = 0.0;
+    int it, k;
+    if (!(h > 0.0 && isfinite(h) && isfinite(v))) {
+        return -1;
+    }
+    catenary_residual(h, v, xf, zf, r);
+    norm = fabs(r[0]) + fabs(r[1]);
+    for (it = 0; it < CAT_MAX_ITER; it++) {
+        double det, dH, dV, lam = 1.0;
+        if (!isfinite(norm)) {
+            return -1;
+        }
+        if (norm <= tol) {
+            *H = h;
+            *V = v;
+            return 0;
+        }
+        det = r[2] * r[4] - r[3] * r[3];
+        if (!(isfinite(det) && det != 0.0)) {
+            return -1;
+        }
+        dH = -(r[4] * r[0] - r[3] * r[1]) / det;
+        dV = -(r[2] * r[1] - r[3] * r[0]) / det;
+        for (k = 0; k < 40; k++) {
+            hn = h + lam * dH;
+            vn = v + lam * dV;
+            if (hn > 0.0 && vn > 0.0) {
+                catenary_residual(hn, vn, xf, zf, rn);
+                normn = fabs(rn[0]) + fabs(rn[1]);
+                if (normn < norm) {
+                    break;
+                }
+            }
+            lam *= 0.5;
+        }
+        if (k == 40) {
+            return -1;
+        }
+        h = hn;
+        v = vn;
+        memcpy(r, rn, sizeof r);
+        norm = normn;
+    }
+    if (norm <= tol) {
+        *H = h;
+        *V = v;
+        return 0;
+    }
+    return -1;
+}
+
+/* CatenaryMooring._total: the lines' load about the CG at pose q (not less the static
+ * load) into out; 0, or -1 with why. */
+static int catenary_total(const State *s, const double *q, double t, double *out, char *why,
+                          size_t len)
+{
+    static const double zero[3] = {0.0, 0.0, 0.0};
+    double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2];
+    const char *dom;
+    int i;
+    fairleads(s, q, zero, x, xd, lev);
+    dom = check_mooring_domain(x, xd, 0.0);
+    if (dom != NULL) {
+        snprintf(why, len, "mooring domain at t = %g s: %s", t, dom);
+        return -1;
+    }
+    for (i = 0; i < MD_NLINES; i++) {
+        const double dx = x[3 * i] - MD_ANCHOR[i][0], dy = x[3 * i + 1] - MD_ANCHOR[i][1];
+        const double zf = x[3 * i + 2] - MD_ANCHOR[i][2], xf = sqrt(dx * dx + dy * dy);
+        double H = CAT_REST[i][0], V = CAT_REST[i][1];
+        int ok = -1;
+        if (xf > 0.0 && zf > 0.0) {
+            ok = catenary_solve(xf, zf, &H, &V);
+            if (ok != 0) {
+                catenary_guess(xf, zf, &H, &V);
+                ok = catenary_solve(xf, zf, &H, &V);
+            }
+        }
+        if (ok != 0) {
+            snprintf(why, len, "mooring at t = %g s: no catenary of line %d reaches its "
+                     "fairlead", t, i + 1);
+            return -1;
+        }
+        f[3 * i] = -H * dx / xf;
+        f[3 * i + 1] = -H * dy / xf;
+        f[3 * i + 2] = -V;
+    }
+    moment_sum(lev, f, out);
+    return 0;
+}
+
+/* CatenaryMooring.step: the load at the state's pose less the static load into mo. */
+static int catenary_load(const State *s, double t, double *mo, char *why, size_t len)
+{
+    int i;
+    if (catenary_total(s, s->k.y, t, mo, why, len) != 0) {
+        return -1;
+    }
+    for (i = 0; i < 3; i++) {
+        mo[i] = mo[i] - s->cat_static[i];
+    }
+    return 0;
+}
+
+/* CatenaryMooring.initialize: the initial pose must be one the lines reach. */
+static int catenary_start(const State *s, char *why, size_t len)
+{
+    double mo[3];
+    char inner[320];
+    if (catenary_load(s, 0.0, mo, inner, sizeof inner) != 0) {
+        snprintf(why, len, "catenary mooring could not be initialised: %s", inner);
+        return -1;
+    }
+    return 0;
+}
+
 static int build_model(State *s, char *why, size_t len)
 {
     double m1 = value_or(s, VR_M1, DEF_M1);
@@ -1325,7 +1498,8 @@ static int build_model(State *s, char *why, size_t len)
     s->memory = s->k.val[VR_RADIATION_MODEL] == 1.0;
     s->drag = s->k.val[VR_VISCOUS_DRAG] != 0.0;
     s->moordyn = s->k.val[VR_MOORING_MODEL] == 2.0;
-    s->nonlinear = s->k.val[VR_NONLINEAR] != 0.0 || s->drag || s->moordyn;
+    s->catenary = s->k.val[VR_MOORING_MODEL] == 3.0;
+    s->nonlinear = s->k.val[VR_NONLINEAR] != 0.0 || s->drag || s->moordyn || s->catenary;
     if (s->memory && NR == 0) {
         snprintf(why, len, "%s", "radiation_model = 1 (Cummins) needs hydrodynamic data with "
                  "the infinite-frequency added mass and a radiation fit; the data this FMU "
@@ -1341,6 +1515,12 @@ static int build_model(State *s, char *why, size_t len)
         s->md_off[i][0] = MD_FAIRLEAD[i][0] - 0.0;
         s->md_off[i][1] = MD_FAIRLEAD[i][1] - 0.0;
         s->md_off[i][2] = MD_FAIRLEAD[i][2] - s->zG;
+    }
+    if (s->catenary) {
+        static const double rest[3] = {0.0, 0.0, 0.0};
+        if (catenary_total(s, rest, 0.0, s->cat_static, why, len) != 0) {
+            return -1;
+        }
     }
     s->n_act = (mu > 0.0) ? N : 3;
     for (i = 0; i < s->n_act; i++) {
@@ -2140,7 +2320,8 @@ static int validate_core(const Core *k, char *why, size_t len)
     }
     /* parts a model does not have are empty */
     memory = k->val[VR_RADIATION_MODEL] == 1.0;
-    held_possible = k->val[VR_VISCOUS_DRAG] != 0.0 || k->val[VR_MOORING_MODEL] == 2.0;
+    held_possible = k->val[VR_VISCOUS_DRAG] != 0.0 || k->val[VR_MOORING_MODEL] == 2.0 ||
+                    k->val[VR_MOORING_MODEL] == 3.0;
     for (i = NS; i < NY; i++) {
         if (!memory && k->y[i] != 0.0) {
             snprintf(why, len, "%s", "radiation memory states without radiation_model = 1");
@@ -2148,7 +2329,8 @@ static int validate_core(const Core *k, char *why, size_t len)
         }
     }
     if (!held_possible && (k->held[0] != 0.0 || k->held[1] != 0.0 || k->held[2] != 0.0)) {
-        snprintf(why, len, "%s", "a held load without viscous drag or MoorDyn mooring");
+        snprintf(why, len, "%s", "a held load without viscous drag or a MoorDyn or catenary "
+                 "mooring");
         return -1;
     }
     return 0;
@@ -2492,7 +2674,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     s->k.y[2] = s->k.val[VR_THETA1_0];
     s->k.h = 0.01;
     if (prepare_stepping(s, c->sea, why, sizeof why) != 0 ||
-        (s->moordyn && md_start(c, s, why, sizeof why) != 0)) {
+        (s->moordyn && md_start(c, s, why, sizeof why) != 0) ||
+        (s->catenary && catenary_start(s, why, sizeof why) != 0)) {
         return fail(c, "initialisation failed: %s; the instance stays in initialisation mode",
                     why);
     }
@@ -2738,6 +2921,16 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
             }
             if (s->drag) {
                 drag_load(s, s->k.y, s->k.y + N, ti, held);
+            }
+            if (s->catenary) {
+                double mo[3];
+                if (catenary_load(s, ti, mo, why, sizeof why) != 0) {
+                    failure = why;
+                } else {
+                    for (i = 0; i < 3; i++) {
+                        held[i] = held[i] + mo[i];
+                    }
+                }
             }
             if (s->moordyn) {
                 double mo[3];

@@ -22,11 +22,13 @@ from :class:`floatdamp.hydrodynamics.hydro.HydroTable`. Model choices (one switc
   inside the integrator instead, as a reference: at 0.0125 s steps the two decays differ by
   far less than the drag uncertainty (tests/test_oc4_model.py), and the held load costs one
   drag evaluation per step instead of six.
-* ``mooring="none"``, ``"linear"`` (OC4 linearised stiffness, added to ``K``) or
+* ``mooring="none"``, ``"linear"`` (OC4 linearised stiffness, added to ``K``),
   ``"moordyn"`` (three lumped-mass lines in MoorDyn, :mod:`floatdamp.hydrodynamics.mooring`,
   stepped once per communication step with the platform's pose and rates at the step start;
-  their load, less the static load at rest, is held over the step). The linearisation of a
-  MoorDyn model uses the quasi-static catenary stiffness at rest.
+  their load, less the static load at rest, is held over the step) or ``"catenary"`` (the
+  three lines as quasi-static elastic catenaries, MAP++'s model: their load at the pose at
+  the step start, less the static load, held over the step; no line dynamics). The
+  linearisation of a MoorDyn or catenary model uses the catenary stiffness at rest.
 * ``ballast_compensation``: where the damper weight goes. The reference study adds the
   damper masses to the platform (total mass m1 (1 + mu)) and leaves their weight out (spring
   preload). A designer keeps the platform at its draft instead: each damper replaces water
@@ -55,6 +57,7 @@ import importlib
 import math
 
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
@@ -76,7 +79,9 @@ DEFAULT_OMEGA = 0.363
 #: heave resonance for mu = 0.05, and a TID with a unit-order inerter and series spring.
 DEFAULT_PARAMETERS = {"mass_ratio": 0.05, "k": 2.8e4, "c": 2.1e4, "b": 2.0e5, "kd": 1.0e5}
 RADIATION_MODELS = ("constant", "cummins")
-MOORING_MODELS = ("none", "linear", "moordyn")
+MOORING_MODELS = ("none", "linear", "moordyn", "catenary")
+#: Mooring models that are nonlinear loads of the pose (their decays take the nonlinear path).
+NONLINEAR_MOORINGS = ("moordyn", "catenary")
 #: Model presets: the reference study's setting and the platform as it really floats.
 MODELS = {
     "paper": {"radiation": "constant", "drag": False, "mooring": "none",
@@ -121,7 +126,7 @@ class SemisubModel:
             (``radiation="constant"`` only).
         radiation: ``"constant"`` or ``"cummins"`` (module docstring).
         drag: Morison viscous drag on the members.
-        mooring: ``"none"``, ``"linear"`` or ``"moordyn"`` (``True``/``False`` mean
+        mooring: ``"none"``, ``"linear"``, ``"moordyn"`` or ``"catenary"`` (``True``/``False`` mean
             ``"linear"``/``"none"``).
         ballast_compensation: dampers replace ballast of equal mass (module docstring).
         hydro: hydro dataset, HydroTable or path (default: the shipped Capytaine data).
@@ -178,8 +183,8 @@ class SemisubModel:
         if not radiation_damping:
             self.B_hyd = np.zeros((3, 3))
             self.memory = None
-        self.K_moor_lin = np.zeros((3, 3))  # MoorDyn's linearisation (linear model only)
-        if self.mooring == "moordyn":
+        self.K_moor_lin = np.zeros((3, 3))  # MoorDyn's / catenary's linearisation
+        if self.mooring in NONLINEAR_MOORINGS:
             from ..hydrodynamics.mooring import rest_stiffness
 
             self.K_moor_lin = rest_stiffness(platform)
@@ -193,12 +198,14 @@ class SemisubModel:
         # DOFs that move: with no damper mass the damper coordinates are frozen at rest.
         self.active = np.arange(self.n) if self.mass_ratio > 0 else np.arange(3)
         self.p = self._parameter_vector()
+        self._has_damping = bool(np.any(self.B_hyd))
         self._linear = None
 
     @property
     def needs_nonlinear(self) -> bool:
-        """Drag and MoorDyn are nonlinear loads: their decays take the nonlinear path."""
-        return (self.drag or self.mooring == "moordyn") and not self.linearized
+        """Drag, MoorDyn and the catenary are nonlinear loads: their decays take the
+        nonlinear path."""
+        return (self.drag or self.mooring in NONLINEAR_MOORINGS) and not self.linearized
 
     @property
     def n_state(self) -> int:
@@ -206,11 +213,14 @@ class SemisubModel:
         return 2 * self.n + self.n_memory
 
     def new_mooring(self):
-        """A fresh MoorDyn system for one simulation (None unless ``mooring="moordyn"``)."""
-        if self.mooring != "moordyn" or self.linearized:
+        """A fresh mooring for one simulation: :class:`MoorDynMooring` or
+        :class:`CatenaryMooring` (None for the linear and no mooring)."""
+        if self.mooring not in NONLINEAR_MOORINGS or self.linearized:
             return None
-        from ..hydrodynamics.mooring import MoorDynMooring
+        from ..hydrodynamics.mooring import CatenaryMooring, MoorDynMooring
 
+        if self.mooring == "catenary":
+            return CatenaryMooring(self.platform)
         return MoorDynMooring(self.platform)
 
     # ------------------------------------------------------------------ parameters
@@ -279,7 +289,9 @@ class SemisubModel:
         and the held loads."""
         n = self.n
         q, qd = y[:3], y[n:n + 3]
-        F = u - self.B_hyd @ qd - self.K_hyd @ q
+        F = u - self.K_hyd @ q
+        if self._has_damping:  # none with Cummins radiation: skip the product
+            F = F - self.B_hyd @ qd
         if self.n_memory:
             F = F - self.memory[2] @ y[2 * n:]
         if self.drag_model is not None and self.drag_coupling == "continuous":
@@ -288,25 +300,34 @@ class SemisubModel:
 
     def acceleration(self, y, u) -> np.ndarray:
         """``q''`` (n,) of the exact nonlinear model at the full state ``y`` (frozen
-        coordinates stay 0)."""
+        coordinates stay 0).
+
+        The integrator's hot path (six calls per sub-step): the generated code takes Python
+        floats (arithmetic on numpy scalars is several times slower) and the mass-matrix
+        system goes straight to LAPACK's ``dgesv`` (numpy's ``solve`` costs more in its
+        checks than in the solve for n <= 9)."""
         n = self.n
-        q, qd = y[:n], y[n:2 * n]
+        q, qd = y[:n].tolist(), y[n:2 * n].tolist()
         M = np.asarray(self.eom.mass_matrix(q, self.p), float)
         f = np.asarray(self.eom.forces(q, qd, self.p), float)
         M[:3, :3] += self.A_hyd
         f[:3] += self.platform_load(y, u)
+        if len(self.active) == n:
+            return _solve(M, f)
         qdd = np.zeros(n)
         a = self.active
-        qdd[a] = np.linalg.solve(M[np.ix_(a, a)], f[a])
+        qdd[a] = _solve(M[np.ix_(a, a)], f[a])
         return qdd
 
     def state_derivative(self, y, u) -> np.ndarray:
         n = self.n
-        parts = [y[n:2 * n], self.acceleration(y, u)]
+        dy = np.empty(self.n_state)
+        dy[:n] = y[n:2 * n]
+        dy[n:2 * n] = self.acceleration(y, u)
         if self.n_memory:
             Ar, Br, _ = self.memory
-            parts.append(Ar @ y[2 * n:] + Br @ y[n:n + 3])
-        return np.concatenate(parts)
+            dy[2 * n:] = Ar @ y[2 * n:] + Br @ y[n:n + 3]
+        return dy
 
     def nonlinear_step(self, y, u, dt: float, h: float):
         """Advance the full state ``y`` (n_state,) over ``dt`` with the load ``u`` held;
@@ -344,6 +365,15 @@ class SemisubModel:
         qdd = self.acceleration(y, u)
         return (np.asarray(self.eom.strokes(q), float),
                 np.asarray(self.eom.top_forces(q, qd, qdd, self.p), float))
+
+
+def _solve(M: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """``M^-1 f`` by LAPACK ``dgesv``; ``numpy.linalg.LinAlgError`` when M is singular, as
+    ``numpy.linalg.solve``."""
+    _, _, x, info = _dgesv(M, f)
+    if info != 0:
+        raise np.linalg.LinAlgError("Singular matrix" if info > 0 else f"dgesv info {info}")
+    return x
 
 
 def full_state(model: SemisubModel, x_active: np.ndarray) -> np.ndarray:

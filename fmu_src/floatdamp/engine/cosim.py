@@ -7,10 +7,11 @@ keep their last valid values (never NaN).
 
 Stepping: the linear model advances exactly by its zero-order-hold discretisation (cached
 per step size, so any communication step works); the nonlinear model sub-steps with
-adaptive Dormand-Prince to a relative tolerance of 1e-10. Viscous drag and MoorDyn mooring
-are nonlinear loads, so with either of them the nonlinear path is taken whatever
-``nonlinear`` says. MoorDyn is stepped once per communication step with the pose and rates
-at the step start, and its load is held over the step (see :mod:`floatdamp.dynamics.model`).
+adaptive Dormand-Prince to a relative tolerance of 1e-10. Viscous drag and the MoorDyn and
+catenary moorings are nonlinear loads, so with any of them the nonlinear path is taken
+whatever ``nonlinear`` says. The mooring is stepped once per communication step with the
+pose and rates at the step start, and its load is held over the step (see
+:mod:`floatdamp.dynamics.model`).
 
 Waves (``wave_model`` 1 or 2, :mod:`floatdamp.hydrodynamics.waves`): the excitation is
 taken at the middle of each (sub-)step and held over it (second order in the step: the
@@ -35,7 +36,7 @@ from ..dynamics.model import SemisubModel, active_state, full_state
 from ..hydrodynamics.waves import Sea, WaveExcitation, WaveKinematics
 from ..platform import Platform
 from .variables import INPUTS, MODEL_NAMES, variables_for
-from ..dynamics.model import MOORING_MODELS, RADIATION_MODELS
+from ..dynamics.model import MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS
 
 
 #: Longest (sub-)step over which the wave excitation is held, s.
@@ -64,7 +65,7 @@ class PlatformStepper:
         self.outputs = [0.0] * len(self.output_names)
         self.errors: dict[str, str] = {}
         self.model: SemisubModel | None = None
-        self.mooring = None  # MoorDyn system (mooring_model = 2), owned by this instance
+        self.mooring = None  # MoorDyn system or catenary (mooring_model 2, 3) of this instance
         self._held = np.zeros(3)  # drag + mooring load held over the last step (N, N, N m)
         self.time = 0.0
         self.x = None  # linear: active state; nonlinear: full state (2n,)
@@ -191,9 +192,9 @@ class PlatformStepper:
 
     @property
     def nonlinear(self) -> bool:
-        """The nonlinear path: asked for, or needed by drag / MoorDyn."""
+        """The nonlinear path: asked for, or needed by drag / MoorDyn / the catenary."""
         return bool(self.values["nonlinear"]) or bool(self.values["viscous_drag"]) or (
-            int(self.values["mooring_model"]) == 2)
+            MOORING_MODELS[int(self.values["mooring_model"])] in NONLINEAR_MOORINGS)
 
     @property
     def x(self):
@@ -259,7 +260,7 @@ class PlatformStepper:
         return self._start_mooring()
 
     def _start_mooring(self) -> str | None:
-        """A fresh MoorDyn system at the current pose (MoorDyn mooring only)."""
+        """A fresh mooring at the current pose (MoorDyn or catenary mooring only)."""
         self.close_mooring()
         self._held = np.zeros(3)
         try:
@@ -270,7 +271,8 @@ class PlatformStepper:
         except Exception as exc:  # MoorDyn reports failures as exceptions of its own
             self.mooring = None
             self.model = None
-            return f"MoorDyn mooring could not be initialised: {exc}"
+            name = "MoorDyn" if self.values["mooring_model"] == 2 else "catenary"
+            return f"{name} mooring could not be initialised: {exc}"
         return None
 
     def close_mooring(self):
@@ -353,7 +355,7 @@ class PlatformStepper:
             x, h = self.model.nonlinear_step(x, u + held, dt, h)
         except StepFailure as exc:
             return f"{exc} at t = {t:g} s", x, h, None
-        except Exception as exc:  # MoorDyn failure: the step is rejected
+        except Exception as exc:  # MoorDyn or catenary failure: the step is rejected
             return f"mooring step failed at t = {t:g} s: {exc}", x, h, None
         return None, x, h, held
 

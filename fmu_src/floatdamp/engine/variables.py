@@ -96,8 +96,9 @@ TABLE: tuple[Variable, ...] = (
     Variable("viscous_drag", "parameter", "fixed", "Boolean", "", False,
              "Morison quadratic drag on the OC4 members (takes the nonlinear path)"),
     Variable("mooring_model", "parameter", "fixed", "Integer", "", 0,
-             "mooring: 0 none; 1 OC4 linearised stiffness; 2 three MoorDyn lines (nonlinear path)",
-             ALL, 0, 2),
+             "mooring: 0 none; 1 OC4 linearised stiffness; 2 three MoorDyn lines; 3 three "
+             "quasi-static catenaries (2, 3: nonlinear path)",
+             ALL, 0, 3),
     Variable("ballast_compensation", "parameter", "fixed", "Boolean", "", False,
              "dampers replace ballast of equal mass at their rest position (platform keeps "
              "its draft; true in the oc4 model)", DAMPED),

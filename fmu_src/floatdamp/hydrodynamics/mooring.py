@@ -106,7 +106,7 @@ from ..errors import FloatdampInputError, check_positive, check_range
 from ..platform import OC4, Platform
 
 __all__ = ["MooringLines", "OC4_MOORING", "R14_TABLE_LENGTH", "QuasiStaticCatenary",
-           "MoorDynMooring", "write_moordyn_input", "default_moordyn_dt", "moordyn_shared_library",
+           "CatenaryMooring", "catenary_solve", "MoorDynMooring", "write_moordyn_input", "default_moordyn_dt", "moordyn_shared_library",
            "fairlead_kinematics", "generalised_load"]
 
 
@@ -283,6 +283,86 @@ def _check_q(name: str, q) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- quasi-static catenary
+#: Newton's method on one line (:func:`catenary_solve`, the same in the native FMU): at most
+#: this many iterations, converged when |x - xF| + |z - zF| <= CATENARY_TOL x L.
+CATENARY_MAX_ITER = 50
+CATENARY_TOL = 1e-12
+
+
+def catenary_residual(H, V, xf, zf, L, w, EA):
+    """Elastic catenary with seabed contact (equations at :class:`QuasiStaticCatenary`):
+    ``(x - xF, z - zF, dx/dH, dx/dV, dz/dV)`` at the fairlead tensions ``H, V`` (N); the
+    Jacobian is symmetric (``dz/dH = dx/dV``: the line has a strain energy). Pure Python,
+    operation by operation as ``catenary_residual`` in the native FMU."""
+    a = V / H
+    sa = math.sqrt(1.0 + a * a)
+    if V > w * L:
+        b = (V - w * L) / H
+        sb = math.sqrt(1.0 + b * b)
+        x = H / w * (math.asinh(a) - math.asinh(b)) + H * L / EA
+        z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA
+        dxdH = (math.asinh(a) - math.asinh(b) - a / sa + b / sb) / w + L / EA
+        dxdV = (1.0 / sa - 1.0 / sb) / w
+        dzdV = (a / sa - b / sb) / w + L / EA
+    else:
+        x = L - V / w + H / w * math.asinh(a) + H * L / EA
+        z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w)
+        dxdH = (math.asinh(a) - a / sa) / w + L / EA
+        dxdV = (1.0 / sa - 1.0) / w
+        dzdV = (a / sa) / w + V / (EA * w)
+    return x - xf, z - zf, dxdH, dxdV, dzdV
+
+
+def catenary_initial_guess(xf, zf, L, w):
+    """Peyrot & Goulois' starting ``(H, V)`` for a line of length L reaching ``(xF, zF)``."""
+    if xf == 0.0:
+        lam = 1e6
+    elif math.hypot(xf, zf) >= L:
+        lam = 0.2
+    else:
+        lam = math.sqrt(3.0 * ((L * L - zf * zf) / (xf * xf) - 1.0))
+    return max(abs(w * xf / (2.0 * lam)), 1.0), 0.5 * w * (zf / math.tanh(lam) + L)
+
+
+def catenary_solve(xf, zf, L, w, EA, H, V):
+    """Fairlead tensions ``(H, V)`` (N) of one line from the start ``(H, V)``, or None.
+
+    Newton's method with the analytic Jacobian, each step halved until H and V stay
+    positive and the residual ``|x - xF| + |z - zF|`` falls; converged at
+    ``CATENARY_TOL x L`` (1e-9 m for OC4, where H is then exact to about 1e-4 N). None when
+    it does not converge in :data:`CATENARY_MAX_ITER` iterations (no catenary reaches the
+    fairlead from this start). Pure Python: the time-domain model calls it three times a
+    step, and the native FMU repeats it operation by operation (``catenary_solve``)."""
+    tol = CATENARY_TOL * L
+    if not (H > 0.0 and math.isfinite(H) and math.isfinite(V)):
+        return None
+    rx, rz, a, b, d = catenary_residual(H, V, xf, zf, L, w, EA)
+    norm = abs(rx) + abs(rz)
+    for _ in range(CATENARY_MAX_ITER):
+        if not math.isfinite(norm):
+            return None
+        if norm <= tol:
+            return H, V
+        det = a * d - b * b
+        if not (math.isfinite(det) and det != 0.0):
+            return None
+        dH = -(d * rx - b * rz) / det
+        dV = -(a * rz - b * rx) / det
+        lam = 1.0
+        for _ in range(40):
+            Hn, Vn = H + lam * dH, V + lam * dV
+            if Hn > 0.0 and Vn > 0.0:
+                rxn, rzn, an, bn, dn = catenary_residual(Hn, Vn, xf, zf, L, w, EA)
+                normn = abs(rxn) + abs(rzn)
+                if normn < norm:
+                    break
+            lam *= 0.5
+        else:
+            return None
+        H, V, rx, rz, a, b, d, norm = Hn, Vn, rxn, rzn, an, bn, dn, normn
+    return (H, V) if norm <= tol else None
+
+
 class QuasiStaticCatenary:
     """Elastic catenary with frictionless seabed contact, per line (Jonkman 2007, MAP).
 
@@ -303,8 +383,8 @@ class QuasiStaticCatenary:
         xF = L_B + H/w asinh a + H L / EA
         zF = H/w [sqrt(1+a^2) - 1] + V^2 / (2 EA w)
 
-    solved by Newton's method (scipy ``root``, analytic Jacobian) warm-started from the last
-    solution, first from Peyrot & Goulois' guess. A line pulls its fairlead towards the anchor
+    solved by Newton's method with the analytic Jacobian (:func:`catenary_solve`)
+    warm-started from the last solution, first from Peyrot & Goulois' guess. A line pulls its fairlead towards the anchor
     with H and down with V.
 
     Args:
@@ -326,37 +406,10 @@ class QuasiStaticCatenary:
 
     # -- one line
     def _residual(self, p, xf, zf):
-        H, V = p
-        L, w, EA = self.lines.unstretched_length, self.w, self.lines.EA
-        a = V / H
-        sa = math.sqrt(1.0 + a * a)
-        if V > w * L:
-            b = (V - w * L) / H
-            sb = math.sqrt(1.0 + b * b)
-            x = H / w * (math.asinh(a) - math.asinh(b)) + H * L / EA
-            z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA
-            dxdH = (math.asinh(a) - math.asinh(b) - a / sa + b / sb) / w + L / EA
-            dxdV = (1.0 / sa - 1.0 / sb) / w
-            dzdV = (a / sa - b / sb) / w + L / EA
-        else:
-            x = L - V / w + H / w * math.asinh(a) + H * L / EA
-            z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w)
-            dxdH = (math.asinh(a) - a / sa) / w + L / EA
-            dxdV = (1.0 / sa - 1.0) / w
-            dzdV = (a / sa) / w + V / (EA * w)
-        # the Jacobian is symmetric (dx/dV = dz/dH): the line has a strain energy
-        return np.array([x - xf, z - zf]), np.array([[dxdH, dxdV], [dxdV, dzdV]])
-
-    def _initial_guess(self, xf, zf):
-        L = self.lines.unstretched_length
-        if xf == 0.0:
-            lam = 1e6
-        elif math.hypot(xf, zf) >= L:
-            lam = 0.2
-        else:
-            lam = math.sqrt(3.0 * ((L * L - zf * zf) / (xf * xf) - 1.0))
-        return np.array([max(abs(self.w * xf / (2.0 * lam)), 1.0),
-                         0.5 * self.w * (zf / math.tanh(lam) + L)])
+        """Residual ``(x - xF, z - zF)`` and its Jacobian at ``p = (H, V)`` (numpy)."""
+        rx, rz, dxdH, dxdV, dzdV = catenary_residual(
+            p[0], p[1], xf, zf, self.lines.unstretched_length, self.w, self.lines.EA)
+        return np.array([rx, rz]), np.array([[dxdH, dxdV], [dxdV, dzdV]])
 
     def line_tension(self, xf: float, zf: float, guess=None) -> tuple[float, float]:
         """Horizontal and vertical fairlead tension ``(H, V)`` (N) of one line.
@@ -366,18 +419,15 @@ class QuasiStaticCatenary:
             zf: fairlead height above the anchor (m, > 0).
             guess: optional starting ``(H, V)``.
         """
-        from scipy.optimize import root
-
         xf = check_positive("xf", xf)
         zf = check_positive("zf", zf)
-        starts = [] if guess is None else [np.asarray(guess, float)]
-        starts.append(self._initial_guess(xf, zf))
-        for x0 in starts:
-            sol = root(self._residual, x0, args=(xf, zf), jac=True, method="hybr",
-                       options={"xtol": 1e-12})
-            H, V = sol.x
-            if sol.success and H > 0 and np.all(np.isfinite(sol.x)):
-                return float(H), float(V)
+        L, w, EA = self.lines.unstretched_length, self.w, self.lines.EA
+        starts = [] if guess is None else [tuple(float(g) for g in guess)]
+        starts.append(catenary_initial_guess(xf, zf, L, w))
+        for H0, V0 in starts:
+            sol = catenary_solve(xf, zf, L, w, EA, H0, V0)
+            if sol is not None:
+                return sol
         raise FloatdampInputError("fairlead position", (xf, zf),
                                   "a geometry the catenary can reach (line not over-stretched)")
 
@@ -462,6 +512,110 @@ class QuasiStaticCatenary:
         while fx(hi) > 0.0:
             hi *= 2.0
         return float(brentq(fx, 0.0, hi, xtol=1e-9, rtol=1e-12))
+
+
+class CatenaryMooring:
+    """The quasi-static catenary as the time-domain mooring (``mooring="catenary"``, FMU
+    ``mooring_model = 3``), with the coupling interface of :class:`MoorDynMooring`.
+
+    Per communication step the three lines' load at the pose at the step start, less the
+    static load at rest, is held over the step (the drag's coupling). The lines have no
+    dynamics: no line inertia, drag or damping, and their load follows the fairleads
+    at once; this is MAP++'s model, the default mooring of OpenFAST's OC4 model. Each line
+    is solved by :func:`catenary_solve` from its tensions at rest, so the load is a
+    function of the pose alone (no state to save; the native FMU does the same). A fairlead
+    farther from its anchor than twice the unstretched line (:func:`check_mooring_domain`)
+    or one no catenary reaches is refused with ``RuntimeError``.
+
+    Args:
+        platform: CG height, water density and gravity.
+        lines: line data (default OC4).
+    """
+
+    def __init__(self, platform: Platform = OC4, lines: MooringLines = OC4_MOORING):
+        self.platform = platform
+        self.lines = lines
+        self.w = lines.wet_weight(platform.rho, platform.g)
+        if self.w <= 0:
+            raise FloatdampInputError("mass_per_length", lines.mass_per_length,
+                                      "heavier than the displaced water")
+        self._offsets_list = _body_offsets(lines, platform).tolist()
+        self._anchors = [list(map(float, a)) for a in lines.anchors()]
+        L = lines.unstretched_length
+        #: each line's (H, V) at rest (N), Newton's start at every pose
+        self.rest_tensions = []
+        for (ax, ay, az), (fx, fy, fz) in zip(self._anchors, lines.fairleads().tolist()):
+            xf, zf = math.sqrt((fx - ax) ** 2 + (fy - ay) ** 2), fz - az
+            sol = catenary_solve(xf, zf, L, self.w, lines.EA,
+                                 *catenary_initial_guess(xf, zf, L, self.w))
+            if sol is None:
+                raise FloatdampInputError("mooring lines", lines, "lines that reach their "
+                                          "fairleads at rest")
+            self.rest_tensions.append(sol)
+        self._static = np.zeros(3)
+        self._static = np.array(self._total(0.0, [0.0, 0.0, 0.0], 0.0))
+
+    def _total(self, t, q, dt) -> tuple[float, float, float]:
+        """Load of the lines about the CG at pose ``q`` (not less the static load)."""
+        r, v, lev = _pose_points(q, (0.0, 0.0, 0.0), self._offsets_list, self.platform.zG)
+        L = self.lines.unstretched_length
+        why = check_mooring_domain(r, v, dt, self._anchors, 2.0 * L)
+        if why is not None:
+            raise RuntimeError(f"mooring domain at t = {t} s: {why}")
+        f = []
+        for i, (ax, ay, az) in enumerate(self._anchors):
+            dx, dy, zf = r[3 * i] - ax, r[3 * i + 1] - ay, r[3 * i + 2] - az
+            xf = math.sqrt(dx * dx + dy * dy)
+            sol = None
+            if xf > 0.0 and zf > 0.0:
+                sol = catenary_solve(xf, zf, L, self.w, self.lines.EA, *self.rest_tensions[i])
+                if sol is None:
+                    sol = catenary_solve(xf, zf, L, self.w, self.lines.EA,
+                                         *catenary_initial_guess(xf, zf, L, self.w))
+            if sol is None:
+                raise RuntimeError(f"mooring at t = {t} s: no catenary of line {i + 1} "
+                                   f"reaches its fairlead")
+            H, V = sol
+            f += (-H * dx / xf, -H * dy / xf, -V)
+        return _moment_sum(lev, f)
+
+    def static_load(self) -> np.ndarray:
+        """(3,) load of the lines about the CG at the undisplaced pose (N, N, N m), the value
+        :meth:`step` and :meth:`initialize` subtract."""
+        return self._static.copy()
+
+    def initialize(self, q, qd) -> np.ndarray:
+        """The load at the initial pose ``q`` minus the static load (3,) (``qd`` unused)."""
+        return self.step(q, qd, 0.0, 0.0)
+
+    def step(self, q, qd, t: float, dt: float) -> np.ndarray:
+        """The lines' load about the CG at pose ``q`` minus :meth:`static_load` (3,)
+        (N, N, N m), to hold over ``[t, t + dt]``; ``qd``, ``t`` and ``dt`` are checked only
+        (the catenary has no rate dependence)."""
+        q = _check_q_list("q", q)
+        _check_q_list("qd", qd)
+        check_range("dt", dt, 0.0)
+        t = check_range("t", t)
+        Fx, Fz, My = self._total(t, q, 0.0)
+        s0 = self._static
+        return np.array([Fx - s0[0], Fz - s0[1], My - s0[2]])
+
+    def get_state(self) -> bytes:
+        """No state: the load is a function of the pose (``b""``)."""
+        return b""
+
+    def set_state(self, state: bytes) -> None:
+        if state not in (b"", bytearray()):
+            raise FloatdampInputError("state", type(state).__name__, "b'' from get_state()")
+
+    def close(self) -> None:
+        """Nothing to release (the interface of :class:`MoorDynMooring`)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 # ---------------------------------------------------------------- MoorDyn input

@@ -22,6 +22,10 @@ _B5 = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0
 _B4 = np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100,
                 1 / 40])
 _E = _B5 - _B4
+# The tableau as matrices for the stage sums: row i of _A_MAT holds a_ij (j < i), zeros after.
+_A_MAT = np.zeros((7, 7))
+for _i, _row in enumerate(_A):
+    _A_MAT[_i, :len(_row)] = _row
 
 
 class StepFailure(RuntimeError):
@@ -41,18 +45,18 @@ def advance(f, y, dt: float, h: float, rtol: float = 1e-10, atol=1e-12,
     """
     t = 0.0
     y = np.array(y, dtype=float)
+    ks = np.empty((7, y.size))  # the stages k_i as rows: stage sums are matrix products
     k0 = f(y)
     h = min(h, dt)
     for _ in range(max_steps):
         if t >= dt * (1 - 1e-14):
             return y, h
         h_try = min(h, dt - t)
-        ks = [k0]
+        ks[0] = k0
         for i in range(1, 7):
-            yi = y + h_try * sum(a * k for a, k in zip(_A[i], ks))
-            ks.append(f(yi))
-        y_new = y + h_try * sum(b * k for b, k in zip(_B5[:6], ks[:6]))
-        err_vec = h_try * sum(e * k for e, k in zip(_E, ks))
+            ks[i] = f(y + h_try * (_A_MAT[i, :i] @ ks[:i]))
+        y_new = y + h_try * (_B5 @ ks)  # b_7 = 0
+        err_vec = h_try * (_E @ ks)
         scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
         err = float(np.sqrt(np.mean((err_vec / scale) ** 2)))
         if not np.isfinite(err):
@@ -60,7 +64,7 @@ def advance(f, y, dt: float, h: float, rtol: float = 1e-10, atol=1e-12,
         if err <= 1.0:
             t += h_try
             y = y_new
-            k0 = ks[6]  # first-same-as-last
+            k0 = ks[6].copy()  # first-same-as-last
             factor = 5.0 if err == 0 else min(5.0, 0.9 * err ** -0.2)
             if h_try == h:
                 h = h_try * factor
