@@ -199,6 +199,7 @@ class SemisubModel:
         self.active = np.arange(self.n) if self.mass_ratio > 0 else np.arange(3)
         self.p = self._parameter_vector()
         self._has_damping = bool(np.any(self.B_hyd))
+        self._rhs = None  # see _rhs_matrix
         self._linear = None
 
     @property
@@ -319,14 +320,42 @@ class SemisubModel:
         qdd[a] = _solve(M[np.ix_(a, a)], f[a])
         return qdd
 
+    def _rhs_matrix(self) -> np.ndarray:
+        """(n_state, n_state) linear part of :meth:`state_derivative`: ``q'`` in the first
+        rows, the platform load's ``-K q_p - B q_p' - Cr xr`` in the rows of the platform's
+        accelerations (before the mass-matrix solve), ``Ar xr + Br q_p'`` in the memory's."""
+        if self._rhs is None:
+            n, L = self.n, np.zeros((self.n_state, self.n_state))
+            L[:n, n:2 * n] = np.eye(n)
+            L[n:n + 3, :3] = -self.K_hyd
+            L[n:n + 3, n:n + 3] = -self.B_hyd
+            if self.n_memory:
+                Ar, Br, Cr = self.memory
+                L[n:n + 3, 2 * n:] = -Cr
+                L[2 * n:, 2 * n:] = Ar
+                L[2 * n:, n:n + 3] = Br
+            self._rhs = L
+        return self._rhs
+
     def state_derivative(self, y, u) -> np.ndarray:
+        """``y'`` (n_state,) of the exact nonlinear model with the load ``u`` held: the same
+        equations as :meth:`acceleration`, with every linear term in one matrix product
+        (:meth:`_rhs_matrix`; the integrator calls this six times per sub-step)."""
         n = self.n
-        dy = np.empty(self.n_state)
-        dy[:n] = y[n:2 * n]
-        dy[n:2 * n] = self.acceleration(y, u)
-        if self.n_memory:
-            Ar, Br, _ = self.memory
-            dy[2 * n:] = Ar @ y[2 * n:] + Br @ y[n:n + 3]
+        dy = self._rhs_matrix() @ y
+        q, qd = y[:n].tolist(), y[n:2 * n].tolist()
+        M = np.asarray(self.eom.mass_matrix(q, self.p), float)
+        f = np.asarray(self.eom.forces(q, qd, self.p), float)
+        M[:3, :3] += self.A_hyd
+        f[:3] += u + dy[n:n + 3]
+        if self.drag_model is not None and self.drag_coupling == "continuous":
+            f[:3] += self.drag_model.force(y[:3], y[n:n + 3])
+        if len(self.active) == n:
+            dy[n:2 * n] = _solve(M, f)
+        else:
+            a = self.active
+            dy[n:2 * n] = 0.0
+            dy[n + a] = _solve(M[np.ix_(a, a)], f[a])
         return dy
 
     def nonlinear_step(self, y, u, dt: float, h: float):

@@ -337,10 +337,17 @@ class PlatformStepper:
                 if saved is not None:
                     self.mooring.set_state(saved)  # a rejected step leaves no trace
                 return msg
+        state0 = (self.x, self.h, self.time, self._held, self.outputs)
         self.x, self.h = x, h
         self.time = current_time + step_size
         self._held = held
         self._update_outputs(inputs)
+        if not all(math.isfinite(v) for v in self.outputs):  # no trace of this step either
+            self.x, self.h, self.time, self._held, self.outputs = state0
+            if saved is not None:
+                self.mooring.set_state(saved)
+            return (f"an output became non-finite at t = {current_time:g} s; "
+                    "step rejected")
         return None
 
     def _nonlinear_substep(self, x, h, inputs, t: float, dt: float):

@@ -553,18 +553,18 @@ class CatenaryMooring:
                                           "fairleads at rest")
             self.rest_tensions.append(sol)
         self._static = np.zeros(3)
-        self._static = np.array(self._total(0.0, [0.0, 0.0, 0.0], 0.0))
+        self._static = np.array(self._total(0.0, [0.0, 0.0, 0.0]))
 
-    def _total(self, t, q, dt) -> tuple[float, float, float]:
+    def _total(self, t, q) -> tuple[float, float, float]:
         """Load of the lines about the CG at pose ``q`` (not less the static load)."""
-        r, v, lev = _pose_points(q, (0.0, 0.0, 0.0), self._offsets_list, self.platform.zG)
+        r, _, lev = _pose_points(q, (0.0, 0.0, 0.0), self._offsets_list, self.platform.zG)
         L = self.lines.unstretched_length
-        why = check_mooring_domain(r, v, dt, self._anchors, 2.0 * L)
-        if why is not None:
-            raise RuntimeError(f"mooring domain at t = {t} s: {why}")
         f = []
         for i, (ax, ay, az) in enumerate(self._anchors):
             dx, dy, zf = r[3 * i] - ax, r[3 * i + 1] - ay, r[3 * i + 2] - az
+            if not dx * dx + dy * dy + zf * zf <= 4.0 * L * L:  # check_mooring_domain's reach
+                raise RuntimeError(f"mooring domain at t = {t} s: a fairlead would be farther "
+                                   "from its anchor than twice the line length")
             xf = math.sqrt(dx * dx + dy * dy)
             sol = None
             if xf > 0.0 and zf > 0.0:
@@ -596,7 +596,7 @@ class CatenaryMooring:
         _check_q_list("qd", qd)
         check_range("dt", dt, 0.0)
         t = check_range("t", t)
-        Fx, Fz, My = self._total(t, q, 0.0)
+        Fx, Fz, My = self._total(t, q)
         s0 = self._static
         return np.array([Fx - s0[0], Fz - s0[1], My - s0[2]])
 

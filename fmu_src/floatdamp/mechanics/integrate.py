@@ -5,6 +5,8 @@ the same numbers. Inputs are held constant over the interval (zero-order hold).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 # Dormand-Prince 5(4) tableau
@@ -45,21 +47,22 @@ def advance(f, y, dt: float, h: float, rtol: float = 1e-10, atol=1e-12,
     """
     t = 0.0
     y = np.array(y, dtype=float)
-    ks = np.empty((7, y.size))  # the stages k_i as rows: stage sums are matrix products
+    n = y.size
+    ks = np.empty((7, n))  # the stages k_i as rows: stage sums are matrix products
     k0 = f(y)
     h = min(h, dt)
     for _ in range(max_steps):
         if t >= dt * (1 - 1e-14):
             return y, h
         h_try = min(h, dt - t)
+        hA = h_try * _A_MAT
         ks[0] = k0
         for i in range(1, 7):
-            ks[i] = f(y + h_try * (_A_MAT[i, :i] @ ks[:i]))
-        y_new = y + h_try * (_B5 @ ks)  # b_7 = 0
-        err_vec = h_try * (_E @ ks)
-        scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
-        err = float(np.sqrt(np.mean((err_vec / scale) ** 2)))
-        if not np.isfinite(err):
+            ks[i] = f(y + hA[i, :i] @ ks[:i])
+        y_new = y + hA[6] @ ks  # FSAL: the last stage's weights are b (b_7 = 0)
+        r = (h_try * (_E @ ks)) / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
+        err = math.sqrt(float(r @ r) / n)
+        if not math.isfinite(err):
             raise StepFailure("non-finite state in the nonlinear model")
         if err <= 1.0:
             t += h_try
