@@ -5,6 +5,7 @@ with the oc4 model's MoorDyn lines and with its quasi-static catenary lines
 (``--mooring catenary``).
 
     python benchmarks/bench_system.py [--stop-time 3600] [--python] [--mooring moordyn catenary]
+                                      [--all-cores]
 
 Target (issue 9): <= 60 s for the native system on one core. Printed: wall times, real-time
 factors and their ratios, all measured in this run.
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -23,14 +25,21 @@ SEA = dict(wind=11.0, ti=0.1, hs=2.5, tp=9.0, wind_seed=3, wave_seed=3)
 STEP = 0.025
 
 
-def system_run(spec, folder: Path, stop: float) -> dict:
+def _one_core():
+    """Pin the process to one of the cores it may use (libcosim steps the FMUs on a thread
+    pool: without this its threads would share two cores)."""
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+def system_run(spec, folder: Path, stop: float, one_core: bool) -> dict:
     from harness.ssp import write_system
 
     files = write_system(spec, folder / f"{spec.name}.ssp")
     cmd = [sys.executable, "-m", "harness.cli_system", "cosim", "--system", str(files.ssp),
            "--stop-time", repr(stop), "--step", repr(STEP), "--transient", repr(stop / 2),
            "--json"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True,
+                          preexec_fn=_one_core if one_core else None)
     if proc.returncode != 0:
         raise SystemExit(f"cosim failed: {proc.stderr[-1500:]}")
     return json.loads(proc.stdout)
@@ -72,6 +81,9 @@ def main(argv=None) -> int:
     p.add_argument("--python", action="store_true", help="also the Python platform FMU")
     p.add_argument("--mooring", nargs="+", choices=("moordyn", "catenary"),
                    default=["moordyn", "catenary"], help="the oc4 model's mooring lines")
+    p.add_argument("--all-cores", action="store_true",
+                   help="let libcosim's threads use every core (default: the system on one "
+                        "core, as the target is set)")
     args = p.parse_args(argv)
     from harness.ssp import MOORINGS
 
@@ -84,15 +96,17 @@ def main(argv=None) -> int:
                 spec = SystemSpec("tmd", native=native, model="oc4", mooring=mooring,
                                   mass_ratio=0.05, **SEA)
                 folder = tmp / f"{label}-{mooring}"
-                res = system_run(spec, folder, args.stop_time)
+                res = system_run(spec, folder, args.stop_time, not args.all_cores)
                 fmu = next((folder / spec.name).glob("Semisub*.fmu"))
                 alone = platform_alone(fmu, args.stop_time, MOORINGS.index(mooring))
                 wall = res["wall_time_s"]
                 print(f"{label:6s} platform, {mooring} lines: {args.stop_time:g} s of wind + JONSWAP "
                       f"(Hs {SEA['hs']} m, Tp {SEA['tp']} s, U {SEA['wind']} m/s, TI {SEA['ti']}), "
                       f"oc4 model, {STEP} s steps")
+                cores = "all cores" if args.all_cores else "one core"
                 print(f"  system in libcosim  {wall:8.2f} s  ({args.stop_time / wall:6.1f} x real time)"
-                      f"   target <= 60 s per hour: {'met' if wall * 3600 / args.stop_time <= 60 else 'missed'}")
+                      f"   target <= 60 s per hour: {'met' if wall * 3600 / args.stop_time <= 60 else 'missed'}"
+                      f" ({cores})")
                 print(f"  platform alone      {alone:8.2f} s  ({args.stop_time / alone:6.1f} x real time)"
                       f"   system / platform = {wall / alone:.2f}")
                 st = res["statistics"]

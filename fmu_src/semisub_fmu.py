@@ -254,8 +254,7 @@ class SemisubSlave(Fmi2Slave):
     def _bounded_nonlinear_step(self, t, dt):
         """One nonlinear step with at most MAX_EVALUATIONS right-hand-side evaluations; a
         step that fails or would give non-finite outputs leaves no trace (the engine takes
-        back its own state and the mooring's: MoorDyn's lines are serialised once a step,
-        by the engine, at 0.3-0.4 ms the dearest part of a MoorDyn step)."""
+        back its own state and the mooring's, see ``MoorDynMooring.mark``)."""
         e = self.engine
         model = e.model
         saved = (list(e.x), e.h, e.time, list(e.outputs))

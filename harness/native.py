@@ -22,10 +22,13 @@ printed with 17 significant digits (exact round trip), so no coefficient exists 
   the wheel's MoorDyn library (:func:`~floatdamp.hydrodynamics.mooring.moordyn_shared_library`,
   BSD-3-Clause, shipped in ``binaries/linux64/`` with its license in
   ``documentation/licenses/``) and the layout of its serialised state (which words are
-  counts), used by the FMU to validate MoorDyn words inside FMU states.
+  counts), used by the FMU to validate MoorDyn words inside FMU states;
+* the quasi-static catenary lines (``mooring_model = 3``): the line's length, wet weight
+  and EA, Newton's limits and each line's tensions at rest from
+  :class:`~floatdamp.hydrodynamics.mooring.CatenaryMooring` (:func:`catenary_header`).
 
 The MoorDyn library (and, through it, libstdc++) is loaded at run time only by instances
-with ``mooring_model = 2``.
+with ``mooring_model = 2``; the catenary lines are plain C.
 """
 from __future__ import annotations
 

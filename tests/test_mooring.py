@@ -238,6 +238,35 @@ def test_state_round_trip_gives_identical_loads(md):
     assert np.ptp(np.array(first)[:, 0]) > 1e4  # the lines did move
 
 
+def test_rollback_to_a_mark_is_exact(md):
+    """`mark`/`rollback` (how a rejected step is taken back without serialising the lines
+    every step): back to any mark, across checkpoints, the lines are bit for bit what they
+    were, and go on as if nothing had happened."""
+    md.initialize((2.0, 0.0, 0.01), (0.0, 0.0, 0.0))
+    n = 3 * md.CHECKPOINT_STEPS + 5
+    for k in range(n):
+        mark = md.mark()
+        before = md.get_state() if k % 7 == 0 or k == n - 1 else None
+        md.step(*_motion(k), k * DT, DT)
+        if before is not None:  # a rejected step: the lines go back
+            md.step(*_motion(k + 1), (k + 1) * DT, DT)  # and even one more
+            md.rollback(mark)
+            assert md.get_state() == before
+            md.step(*_motion(k), k * DT, DT)
+    ref = MoorDynMooring()
+    try:
+        ref.initialize((2.0, 0.0, 0.01), (0.0, 0.0, 0.0))
+        for k in range(n):
+            ref.step(*_motion(k), k * DT, DT)
+        assert ref.get_state() == md.get_state()
+        np.testing.assert_array_equal(ref.step(*_motion(n), n * DT, DT),
+                                      md.step(*_motion(n), n * DT, DT))
+    finally:
+        ref.close()
+    with pytest.raises(RuntimeError, match="no such mark"):
+        md.rollback(10 ** 6)
+
+
 def test_two_instances_are_independent(md):
     md.initialize((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     alone = [md.step(*_motion(k), k * DT, DT) for k in range(60)]

@@ -8,9 +8,9 @@ the C implementation of every ingredient against the Python reference
 kinds (same fairlead kinematics, same coupling inputs, same static load), so no extra
 tolerance is needed for it.
 
-Durations: the pythonfmu FMU needs about 1.5 ms per 12.5 ms step with MoorDyn (it
+Durations: the pythonfmu FMU needs about 1 ms per 12.5 ms step with MoorDyn (it
 serialises MoorDyn's lines before every step so that a failed step can be undone), i.e.
-about 30 s per 250 s decay. The full 250 s heave decay is compared for the baseline; the
+about 20 s per 250 s decay, and about 0.45 ms with the catenary lines. The full 250 s heave decay is compared for the baseline; the
 other oc4 and ingredient decays are compared over their first 40 s (3200 steps, past the
 first two heave extremes and the first pitch half-period, where drag and the lines do the
 most), Cummins alone (the fast linear path) over 250 s.

@@ -3,9 +3,9 @@
  *
  * The model-specific parts (equations of motion generated from the sympy derivation, the
  * variable table, the hydrodynamic coefficient table, the Cummins radiation fit, the
- * Morison drag strips and the MoorDyn coupling layout) are in "model.h", written by
- * `floatdamp build --native` (harness/native.py) from the Python core, so that no number
- * exists twice. This file holds what every configuration shares:
+ * Morison drag strips, the MoorDyn coupling layout and the catenary lines' data) are in
+ * "model.h", written by `floatdamp build --native` (harness/native.py) from the Python
+ * core, so that no number exists twice. This file holds what every configuration shares:
  *
  *   - the FMI 2.0 co-simulation life cycle and its state machine (FMI 2.0.4, section 4.2.4):
  *     instantiated -> initialisation mode -> stepping -> terminated; calls out of order are

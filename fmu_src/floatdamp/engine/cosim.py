@@ -326,7 +326,7 @@ class PlatformStepper:
                                      Ad.shape[0], n_sub)
             return self.step(current_time, step_size)
         x0, h0, held0 = self.x, self.h, self._held
-        saved = None if self.mooring is None else self.mooring.get_state()
+        mark = None if self.mooring is None else self.mooring.mark()
         x, h, held = x0, h0, held0
         for i in range(n_sub):
             t = current_time + i * h_sub
@@ -334,8 +334,8 @@ class PlatformStepper:
             if msg is None and not np.all(np.isfinite(x)):
                 msg = f"the state became non-finite at t = {t:g} s; step rejected"
             if msg is not None:
-                if saved is not None:
-                    self.mooring.set_state(saved)  # a rejected step leaves no trace
+                if self.mooring is not None:
+                    self.mooring.rollback(mark)  # a rejected step leaves no trace
                 return msg
         state0 = (self.x, self.h, self.time, self._held, self.outputs)
         self.x, self.h = x, h
@@ -344,8 +344,8 @@ class PlatformStepper:
         self._update_outputs(inputs)
         if not all(math.isfinite(v) for v in self.outputs):  # no trace of this step either
             self.x, self.h, self.time, self._held, self.outputs = state0
-            if saved is not None:
-                self.mooring.set_state(saved)
+            if self.mooring is not None:
+                self.mooring.rollback(mark)
             return (f"an output became non-finite at t = {current_time:g} s; "
                     "step rejected")
         return None

@@ -604,6 +604,13 @@ class CatenaryMooring:
         """No state: the load is a function of the pose (``b""``)."""
         return b""
 
+    def mark(self):
+        """No state to take back (the interface of :meth:`MoorDynMooring.mark`)."""
+        return None
+
+    def rollback(self, mark) -> None:
+        """Nothing to take back."""
+
     def set_state(self, state: bytes) -> None:
         if state not in (b"", bytearray()):
             raise FloatdampInputError("state", type(state).__name__, "b'' from get_state()")
@@ -849,6 +856,8 @@ class MoorDynMooring:
                                           segments=self.segments, dt=self.dt_internal)
         self._system = None
         self._finalizer = None
+        self._checkpoint = None  # see mark(): serialised lines, and the steps taken since
+        self._replay = []
         self._static = self._build(np.zeros(3), np.zeros(3))
         self._state0 = self.get_state()
         self._state_size = len(self._state0)
@@ -859,6 +868,7 @@ class MoorDynMooring:
         import moordyn
 
         self._release()
+        self._checkpoint = None
         r, v, lever = fairlead_kinematics(q, qd, self._offsets, self.platform.zG)
         system, err = None, None
         with _quiet_stdio() as captured:
@@ -940,6 +950,8 @@ class MoorDynMooring:
             f = moordyn.Step(system, r, v, t, dt)
         except RuntimeError as exc:
             raise RuntimeError(f"MoorDyn_Step failed at t = {t} s: {exc}") from exc
+        if self._checkpoint is not None:
+            self._replay.append((r, v, t, dt))
         # The forces at t + dt act where MoorDyn moved the fairleads, r + v dt; the CG moved
         # by v_G dt, so each lever grew by (omega x lever) dt = (thd lz, -thd lx) dt.
         w = qd[2] * dt
@@ -947,6 +959,37 @@ class MoorDynMooring:
         Fx, Fz, My = _moment_sum(lev, f)
         s0 = self._static
         return np.array([Fx - s0[0], Fz - s0[1], My - s0[2]])
+
+    # -- taking a step back
+    #: steps between two checkpoints of :meth:`mark`
+    CHECKPOINT_STEPS = 32
+
+    def mark(self):
+        """A point to come back to with :meth:`rollback` (the lines as they are now).
+
+        Serialising MoorDyn's lines costs 0.3-0.4 ms, more than a step of them: a mark is
+        a checkpoint of the lines taken every :attr:`CHECKPOINT_STEPS` marks, plus the
+        number of steps since. MoorDyn is deterministic, so replaying those steps with the
+        same fairlead motion rebuilds the marked state exactly."""
+        self._live()
+        if self._checkpoint is None or len(self._replay) >= self.CHECKPOINT_STEPS:
+            self._checkpoint = self.get_state()
+            self._replay = []
+        return len(self._replay)
+
+    def rollback(self, mark) -> None:
+        """Bring the lines back to where they were at :meth:`mark` ``mark`` (the last mark,
+        or one after the last checkpoint)."""
+        import moordyn
+
+        if self._checkpoint is None or not 0 <= mark <= len(self._replay):
+            raise RuntimeError("MoorDynMooring.rollback: no such mark")
+        steps, checkpoint = self._replay[:mark], self._checkpoint
+        self.set_state(checkpoint)
+        system = self._live()
+        for r, v, t, dt in steps:
+            moordyn.Step(system, r, v, t, dt)
+        self._checkpoint, self._replay = checkpoint, steps
 
     # -- state
     def get_state(self) -> bytes:
@@ -965,6 +1008,7 @@ class MoorDynMooring:
                                       f"bytes of length {self._state_size} from get_state()")
         moordyn.Deserialize(system, bytes(state))
         _restore_none_ref()
+        self._checkpoint, self._replay = None, []
 
     @property
     def n_coupled_dof(self) -> int:
