@@ -293,6 +293,28 @@ def test_failed_step_after_the_lines_moved_leaves_no_trace(two_tmd):
     assert _steps(a, 200 * DT, 100) == _steps(b, 200 * DT, 100)
 
 
+def test_python_fmu_failed_step_after_the_lines_moved_leaves_no_trace(fmu_dir):
+    """The same in the pythonfmu FMU, whose engine takes MoorDyn back by checkpoint and
+    replay (`MoorDynMooring.mark`/`rollback`): after 100 steps (three checkpoints of 32), a
+    step whose integration fails after MoorDyn moved is rejected, and the run continues
+    bit for bit like a twin that never tried it."""
+    a = FMURunner(fmu_dir / "SemisubTMD.fmu", "tmd_py_a")
+    b = FMURunner(fmu_dir / "SemisubTMD.fmu", "tmd_py_b")
+    try:
+        values = {**oc4_settings("tmd", "heave")}
+        sa, sb = _start(a, values, 100), _start(b, values, 100)
+        k = a.vr["k"]
+        for s in (sa, sb):
+            s.setReal([k], [1e20])
+        assert "nonlinear model at t = 1.25 s" in refused(a, sa.doStep, 100 * DT, 9.9)
+        for s in (sa, sb):
+            s.setReal([k], [2.8e4])
+        assert _steps(a, 100 * DT, 60) == _steps(b, 100 * DT, 60)
+    finally:
+        a.close()
+        b.close()
+
+
 def test_moordyn_domain_refuses_absurd_poses(two_tmd):
     a, _ = two_tmd
     s = a.slave
