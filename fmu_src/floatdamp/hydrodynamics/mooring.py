@@ -289,6 +289,15 @@ CATENARY_MAX_ITER = 50
 CATENARY_TOL = 1e-12
 
 
+def _wet_weight(lines: MooringLines, platform: Platform) -> float:
+    """Apparent weight per length in water (N/m); refused unless the line sinks."""
+    w = lines.wet_weight(platform.rho, platform.g)
+    if w <= 0:
+        raise FloatdampInputError("mass_per_length", lines.mass_per_length,
+                                  "heavier than the displaced water")
+    return w
+
+
 def catenary_residual(H, V, xf, zf, L, w, EA):
     """Elastic catenary with seabed contact (equations at :class:`QuasiStaticCatenary`):
     ``(x - xF, z - zF, dx/dH, dx/dV, dz/dV)`` at the fairlead tensions ``H, V`` (N); the
@@ -384,8 +393,8 @@ class QuasiStaticCatenary:
         zF = H/w [sqrt(1+a^2) - 1] + V^2 / (2 EA w)
 
     solved by Newton's method with the analytic Jacobian (:func:`catenary_solve`)
-    warm-started from the last solution, first from Peyrot & Goulois' guess. A line pulls its fairlead towards the anchor
-    with H and down with V.
+    warm-started from the last solution, first from Peyrot & Goulois' guess. A line pulls
+    its fairlead towards the anchor with H and down with V.
 
     Args:
         platform: CG height, water density and gravity.
@@ -395,10 +404,7 @@ class QuasiStaticCatenary:
     def __init__(self, platform: Platform = OC4, lines: MooringLines = OC4_MOORING):
         self.platform = platform
         self.lines = lines
-        self.w = lines.wet_weight(platform.rho, platform.g)
-        if self.w <= 0:
-            raise FloatdampInputError("mass_per_length", lines.mass_per_length,
-                                      "heavier than the displaced water")
+        self.w = _wet_weight(lines, platform)
         self._offsets = _body_offsets(lines, platform)
         self._anchors = lines.anchors()
         self._guess = [None] * lines.n_lines
@@ -535,10 +541,7 @@ class CatenaryMooring:
     def __init__(self, platform: Platform = OC4, lines: MooringLines = OC4_MOORING):
         self.platform = platform
         self.lines = lines
-        self.w = lines.wet_weight(platform.rho, platform.g)
-        if self.w <= 0:
-            raise FloatdampInputError("mass_per_length", lines.mass_per_length,
-                                      "heavier than the displaced water")
+        self.w = _wet_weight(lines, platform)
         self._offsets_list = _body_offsets(lines, platform).tolist()
         self._anchors = [list(map(float, a)) for a in lines.anchors()]
         L = lines.unstretched_length
