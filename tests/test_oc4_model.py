@@ -128,3 +128,31 @@ def test_drag_held_per_step_equals_drag_inside_the_integrator():
         traj = free_decay(model, "heave", duration=40.0, dt=0.0125)
         rms[coupling] = traj.heave_rms()
     assert rms["step"] == pytest.approx(rms["continuous"], rel=5e-4)
+
+
+@pytest.mark.parametrize("config, options, linear", [
+    ("baseline", model_options("oc4"), True),
+    ("baseline", model_options("paper", drag=True), True),
+    ("tmd", {"mass_ratio": 0.0, "drag": True}, True),     # dampers frozen: the bare platform
+    ("tmd", model_options("oc4", mooring="catenary"), False),  # columns tilt the dampers
+    ("tid", {"mass_ratio": 0.05, "drag": True}, False),
+    ("baseline", {"drag": True, "drag_coupling": "continuous"}, False),
+])
+def test_exact_step_of_linear_mechanics_equals_the_integrator(config, options, linear):
+    """The bare platform's exact equations of motion are linear (mass matrix free of the
+    pose, no velocity forces): with the drag and the mooring held over a step its nonlinear
+    path takes the exact zero-order-hold step, equal to adaptive Dormand-Prince to 1e-10
+    relative RMS of the excited DOF over 40 s of heave and pitch decays, every state to 1e-9
+    of the largest (the damped models and the continuous drag still integrate)."""
+    model = SemisubModel(config, **options)
+    assert model.linear_mechanics is linear
+    if not linear:
+        return
+    for test in ("heave", "pitch"):
+        exact = free_decay(model, test, duration=40.0, dt=0.0125)
+        model._linear_mech = False  # force the integrator
+        dopri = free_decay(model, test, duration=40.0, dt=0.0125)
+        model._linear_mech = True
+        a, b = getattr(exact, test), getattr(dopri, test)
+        assert math.sqrt(np.mean((a - b) ** 2)) <= 1e-10 * math.sqrt(np.mean(b ** 2))
+        assert np.abs(exact.y - dopri.y).max() <= 1e-9 * np.abs(dopri.y).max()

@@ -61,7 +61,7 @@ from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
-from ..mechanics.integrate import advance
+from ..mechanics.integrate import StepFailure, advance
 from ..mechanics.linear import LinearSystem
 from ..mechanics.networks import CONFIGS, NETWORKS
 from ..platform import OC4, Platform
@@ -200,6 +200,8 @@ class SemisubModel:
         self.p = self._parameter_vector()
         self._has_damping = bool(np.any(self.B_hyd))
         self._rhs = None  # see _rhs_matrix
+        self._linear_mech = None  # see linear_mechanics
+        self._held_system = None
         self._linear = None
 
     @property
@@ -358,9 +360,63 @@ class SemisubModel:
             dy[n + a] = _solve(M[np.ix_(a, a)], f[a])
         return dy
 
+    @property
+    def linear_mechanics(self) -> bool:
+        """The exact equations of motion are linear: the generated mass matrix does not
+        depend on the pose and the velocity forces vanish (the bare platform, whose
+        coordinates are those of its CG: ``zP = 0``, no damper), and no load inside the
+        integrator is nonlinear (drag coupled per step). Then the loads held over a step
+        leave a linear system, which :meth:`nonlinear_step` advances exactly.
+
+        Decided once per model from the generated code at sample states (exact zeros and
+        equal entries: a pose-dependent term that vanishes there would have to vanish at
+        every one of them)."""
+        if self._linear_mech is None:
+            n = self.n
+            a = self.active
+            rng = np.random.default_rng(0)
+            M0 = np.asarray(self.eom.mass_matrix([0.0] * n, self.p), float)[np.ix_(a, a)]
+            same = self.drag_model is None or self.drag_coupling == "step"
+            for _ in range(4):
+                q, qd = np.zeros(n), np.zeros(n)
+                q[a] = rng.uniform(-0.5, 0.5, len(a))
+                qd[a] = rng.uniform(-0.5, 0.5, len(a))
+                M = np.asarray(self.eom.mass_matrix(q.tolist(), self.p), float)
+                f = np.asarray(self.eom.forces(q.tolist(), qd.tolist(), self.p), float)
+                same = same and np.array_equal(M[np.ix_(a, a)], M0) and not np.any(f[a])
+            self._linear_mech = bool(same)
+        return self._linear_mech
+
+    def _held_load_system(self) -> LinearSystem:
+        """The model with its loads held: :meth:`linear` without the mooring's
+        linearisation (the mooring is one of the held loads on the nonlinear path)."""
+        if self._held_system is None:
+            M0, C0, K0 = (np.asarray(X, float) for X in self.eom.linear_matrices(self.p))
+            M0[:3, :3] += self.A_hyd
+            C0[:3, :3] += self.B_hyd
+            K0[:3, :3] += self.K_hyd
+            F = np.zeros((self.n, 3))
+            F[:3, :3] = np.eye(3)
+            a = self.active
+            ix = np.ix_(a, a)
+            self._held_system = LinearSystem(M0[ix], C0[ix], K0[ix], F[a],
+                                             tuple(self.coordinate_names[i] for i in a),
+                                             memory=self.memory)
+        return self._held_system
+
     def nonlinear_step(self, y, u, dt: float, h: float):
         """Advance the full state ``y`` (n_state,) over ``dt`` with the load ``u`` held;
-        returns (y, h_next)."""
+        returns (y, h_next).
+
+        Adaptive Dormand-Prince (rtol 1e-10); with :attr:`linear_mechanics` the exact
+        zero-order-hold step of the held-load system instead (equal to it within the
+        tolerance, one matrix product instead of six right-hand sides per sub-step)."""
+        if self.linear_mechanics:
+            Ad, Bd = self._held_load_system().discretize(dt)
+            x = Ad @ active_state(self, y) + Bd @ np.asarray(u, float)
+            if not np.all(np.isfinite(x)):
+                raise StepFailure("non-finite state in the nonlinear model")
+            return full_state(self, x), h
         return advance(lambda s: self.state_derivative(s, u), y, dt, h, rtol=1e-10,
                        atol=np.full(self.n_state, 1e-12))
 

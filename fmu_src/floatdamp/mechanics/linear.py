@@ -146,9 +146,12 @@ class LinearSystem:
         return q.T
 
     def discretize(self, dt: float):
-        """Exact zero-order-hold ``(Ad, Bd)`` for step ``dt`` (s); cached per step size."""
+        """Exact zero-order-hold ``(Ad, Bd)`` for step ``dt`` (s); cached per step size (the
+        last 32: a co-simulation with varying steps does not grow it without bound)."""
         key = float(dt)
         if key not in self._disc:
+            if len(self._disc) >= 32:
+                self._disc.clear()
             A, B = self.state_space()
             ns, m = B.shape
             aug = np.zeros((ns + m, ns + m))
