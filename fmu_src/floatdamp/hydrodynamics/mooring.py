@@ -527,7 +527,7 @@ class CatenaryMooring:
     Per communication step the three lines' load at the pose at the step start, less the
     static load at rest, is held over the step (the drag's coupling). The lines have no
     dynamics: no line inertia, drag or damping, and their load follows the fairleads
-    at once; this is MAP++'s model, the default mooring of OpenFAST's OC4 model. Each line
+    at once; this is MAP++'s model, OpenFAST's quasi-static mooring. Each line
     is solved by :func:`catenary_solve` from its tensions at rest, so the load is a
     function of the pose alone (no state to save; the native FMU does the same). A fairlead
     farther from its anchor than twice the unstretched line (:func:`check_mooring_domain`)
