@@ -465,3 +465,13 @@ def test_catenary_mooring_is_the_quasi_static_load(cat):
         m.step((2000.0, 0.0, 0.0), (0, 0, 0), 0.0, DT)
     with pytest.raises(FloatdampInputError, match="qd"):
         m.step((0.0, 0.0, 0.0), (math.nan, 0, 0), 0.0, DT)
+
+
+def test_taut_within_rounding_of_the_line_length_is_solved():
+    """A fairlead whose distance from the anchor is the line length to rounding (Peyrot's
+    guess then has a zero or negative square root) is solved like the taut line."""
+    L, w, EA = _line()
+    xf, zf = 776.6934900362311, 307.50096753561434  # hypot(xf, zf) = L to 1e-16
+    H, V = QuasiStaticCatenary().line_tension(xf, zf)
+    assert math.isfinite(H) and math.isfinite(V) and V > w * L  # lifted off the seabed
+    assert catenary_initial_guess(xf, zf, L, w)[0] > 0.0

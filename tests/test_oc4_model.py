@@ -156,3 +156,19 @@ def test_exact_step_of_linear_mechanics_equals_the_integrator(config, options, l
         a, b = getattr(exact, test), getattr(dopri, test)
         assert math.sqrt(np.mean((a - b) ** 2)) <= 1e-10 * math.sqrt(np.mean(b ** 2))
         assert np.abs(exact.y - dopri.y).max() <= 1e-9 * np.abs(dopri.y).max()
+
+
+def test_an_overflowing_step_is_refused_as_non_finite():
+    """The generated equations take Python floats, which overflow with an exception rather
+    than to inf: a step driven that far is still refused as a non-finite state (not as a
+    mooring failure, there is none), and leaves no trace."""
+    from floatdamp.engine.cosim import PlatformStepper
+
+    e = PlatformStepper("tmd")
+    for name, value in (("nonlinear", True), ("M_pitch", 1e200)):
+        assert e.set(name, value) is None
+    assert e.initialize() is None
+    x0 = e.full_state().copy()
+    msg = e.step(0.0, 1.0)
+    assert "non-finite state" in msg and "mooring" not in msg
+    assert e.time == 0.0 and np.array_equal(e.full_state(), x0)

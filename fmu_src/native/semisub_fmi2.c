@@ -1286,14 +1286,6 @@ static double value_or(const State *s, int vr, double fallback)
     return vr >= 0 ? s->k.val[vr] : fallback;
 }
 
-/* Derive the model from the values; 0 on success, else -1 with the reason in why.
- *
- * Mechanics parameters as SemisubModel._parameter_vector (floatdamp/dynamics/model.py): each
- * damper mass is m_d = mass_ratio m1 / 3. Without ballast compensation the dampers add to
- * the platform (body m1, J1 about the system CG, zP = 0). With it each damper replaces
- * ballast of its own mass at its rest position (z_r = Lz - L_mass0 above the CG, columns at
- * x = Lx, -2 Lx, Lx): the body keeps m1' = m1 - 3 m_d, its CG sits zP = -3 m_d z_r / m1'
- * from the system CG and J1' = J1 - m_d sum(x_i^2 + z_r^2) - 3 J_damper - m1' zP^2. */
 /* ------------------------------------------------------------------ quasi-static catenary */
 /* mooring_model = 3: floatdamp.hydrodynamics.mooring.CatenaryMooring, operation by
  * operation. Each line an elastic catenary with frictionless seabed contact, solved by
@@ -1330,10 +1322,9 @@ static void catenary_guess(double xf, double zf, double *H, double *V)
     double lam, h;
     if (xf == 0.0) {
         lam = 1e6;
-    } else if (sqrt(xf * xf + zf * zf) >= CAT_L) {
-        lam = 0.2;
     } else {
-        lam = sqrt(3.0 * ((CAT_L * CAT_L - zf * zf) / (xf * xf) - 1.0));
+        const double arg = 3.0 * ((CAT_L * CAT_L - zf * zf) / (xf * xf) - 1.0);
+        lam = arg > 0.0 && sqrt(xf * xf + zf * zf) < CAT_L ? sqrt(arg) : 0.2;
     }
     h = fabs(CAT_W * xf / (2.0 * lam));
     *H = h > 1.0 ? h : 1.0;
@@ -1462,6 +1453,14 @@ static int catenary_start(const State *s, char *why, size_t len)
     return 0;
 }
 
+/* Derive the model from the values; 0 on success, else -1 with the reason in why.
+ *
+ * Mechanics parameters as SemisubModel._parameter_vector (floatdamp/dynamics/model.py): each
+ * damper mass is m_d = mass_ratio m1 / 3. Without ballast compensation the dampers add to
+ * the platform (body m1, J1 about the system CG, zP = 0). With it each damper replaces
+ * ballast of its own mass at its rest position (z_r = Lz - L_mass0 above the CG, columns at
+ * x = Lx, -2 Lx, Lx): the body keeps m1' = m1 - 3 m_d, its CG sits zP = -3 m_d z_r / m1'
+ * from the system CG and J1' = J1 - m_d sum(x_i^2 + z_r^2) - 3 J_damper - m1' zP^2. */
 static int build_model(State *s, char *why, size_t len)
 {
     double m1 = value_or(s, VR_M1, DEF_M1);

@@ -98,7 +98,8 @@ def simulate(model: SemisubModel, y0, n_steps: int, dt: float = DT, inputs=None,
         nonlinear = model.needs_nonlinear
     if model.needs_nonlinear and not nonlinear:
         raise FloatdampInputError("nonlinear", nonlinear,
-                                  "True for a model with drag or MoorDyn mooring")
+                                  "True for a model with drag or MoorDyn or catenary "
+                                  "mooring")
     U = np.zeros((n_steps, 3))
     if inputs is not None:
         U[:] = np.asarray(inputs, float)

@@ -343,8 +343,12 @@ class PlatformStepper:
         self.x, self.h = x, h
         self.time = current_time + step_size
         self._held = held
-        self._update_outputs(inputs)
-        if not all(math.isfinite(v) for v in self.outputs):  # no trace of this step either
+        try:
+            self._update_outputs(inputs)
+            bad = not all(math.isfinite(v) for v in self.outputs)
+        except (ArithmeticError, np.linalg.LinAlgError):  # Python floats overflow, not inf
+            bad = True
+        if bad:  # no trace of this step either
             self.x, self.h, self.time, self._held, self.outputs = state0
             if self.mooring is not None:
                 self.mooring.rollback(mark)
@@ -358,14 +362,20 @@ class PlatformStepper:
         try:
             wv = None if self._kinematics is None else self._kinematics.velocity(t)
             held = self.model.held_load(x, wv)
-            if self.mooring is not None:
+        except (ArithmeticError, ValueError) as exc:
+            return f"the drag load failed at t = {t:g} s: {exc}", x, h, None
+        if self.mooring is not None:
+            try:
                 n = self.model.n
                 held = held + self.mooring.step(x[:3], x[n:n + 3], t, dt)
+            except Exception as exc:  # MoorDyn or catenary failure: the step is rejected
+                return f"mooring step failed at t = {t:g} s: {exc}", x, h, None
+        try:
             x, h = self.model.nonlinear_step(x, u + held, dt, h)
         except StepFailure as exc:
             return f"{exc} at t = {t:g} s", x, h, None
-        except Exception as exc:  # MoorDyn or catenary failure: the step is rejected
-            return f"mooring step failed at t = {t:g} s: {exc}", x, h, None
+        except (ArithmeticError, np.linalg.LinAlgError) as exc:
+            return f"the nonlinear integration failed at t = {t:g} s: {exc}", x, h, None
         return None, x, h, held
 
     # ------------------------------------------------------------------ outputs

@@ -326,10 +326,10 @@ def catenary_initial_guess(xf, zf, L, w):
     """Peyrot & Goulois' starting ``(H, V)`` for a line of length L reaching ``(xF, zF)``."""
     if xf == 0.0:
         lam = 1e6
-    elif math.hypot(xf, zf) >= L:
-        lam = 0.2
     else:
-        lam = math.sqrt(3.0 * ((L * L - zf * zf) / (xf * xf) - 1.0))
+        arg = 3.0 * ((L * L - zf * zf) / (xf * xf) - 1.0)
+        # taut (the chord at least L long, also within rounding of it): Peyrot's 0.2
+        lam = math.sqrt(arg) if arg > 0.0 and math.sqrt(xf * xf + zf * zf) < L else 0.2
     return max(abs(w * xf / (2.0 * lam)), 1.0), 0.5 * w * (zf / math.tanh(lam) + L)
 
 
@@ -565,7 +565,7 @@ class CatenaryMooring:
         f = []
         for i, (ax, ay, az) in enumerate(self._anchors):
             dx, dy, zf = r[3 * i] - ax, r[3 * i + 1] - ay, r[3 * i + 2] - az
-            if not dx * dx + dy * dy + zf * zf <= 4.0 * L * L:  # check_mooring_domain's reach
+            if not math.sqrt(dx * dx + dy * dy + zf * zf) <= 2.0 * L:  # the domain's reach
                 raise RuntimeError(f"mooring domain at t = {t} s: a fairlead would be farther "
                                    "from its anchor than twice the line length")
             xf = math.sqrt(dx * dx + dy * dy)
@@ -964,15 +964,15 @@ class MoorDynMooring:
         return np.array([Fx - s0[0], Fz - s0[1], My - s0[2]])
 
     # -- taking a step back
-    #: steps between two checkpoints of :meth:`mark`
+    #: MoorDyn steps between two checkpoints of :meth:`mark`
     CHECKPOINT_STEPS = 32
 
     def mark(self):
         """A point to come back to with :meth:`rollback` (the lines as they are now).
 
         Serialising MoorDyn's lines costs 0.3-0.4 ms, more than a step of them: a mark is
-        a checkpoint of the lines taken every :attr:`CHECKPOINT_STEPS` marks, plus the
-        number of steps since. MoorDyn is deterministic, so replaying those steps with the
+        a checkpoint of the lines, renewed once :attr:`CHECKPOINT_STEPS` steps have been
+        taken since it, plus the number of steps since. MoorDyn is deterministic, so replaying those steps with the
         same fairlead motion rebuilds the marked state exactly."""
         self._live()
         if self._checkpoint is None or len(self._replay) >= self.CHECKPOINT_STEPS:

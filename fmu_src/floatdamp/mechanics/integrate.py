@@ -49,7 +49,10 @@ def advance(f, y, dt: float, h: float, rtol: float = 1e-10, atol=1e-12,
     y = np.array(y, dtype=float)
     n = y.size
     ks = np.empty((7, n))  # the stages k_i as rows: stage sums are matrix products
-    k0 = f(y)
+    try:
+        k0 = f(y)
+    except (ArithmeticError, np.linalg.LinAlgError):
+        raise StepFailure("non-finite state in the nonlinear model") from None
     h = min(h, dt)
     for _ in range(max_steps):
         if t >= dt * (1 - 1e-14):
@@ -57,8 +60,11 @@ def advance(f, y, dt: float, h: float, rtol: float = 1e-10, atol=1e-12,
         h_try = min(h, dt - t)
         hA = h_try * _A_MAT
         ks[0] = k0
-        for i in range(1, 7):
-            ks[i] = f(y + hA[i, :i] @ ks[:i])
+        try:
+            for i in range(1, 7):
+                ks[i] = f(y + hA[i, :i] @ ks[:i])
+        except (ArithmeticError, np.linalg.LinAlgError):  # Python floats overflow, not inf
+            raise StepFailure("non-finite state in the nonlinear model") from None
         y_new = y + hA[6] @ ks  # FSAL: the last stage's weights are b (b_7 = 0)
         r = (h_try * (_E @ ks)) / (atol + rtol * np.maximum(np.abs(y), np.abs(y_new)))
         err = math.sqrt(float(r @ r) / n)
