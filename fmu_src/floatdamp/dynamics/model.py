@@ -262,18 +262,22 @@ class SemisubModel:
         linear part about rest (it is quadratic in velocity) and is left out; MoorDyn enters
         by its quasi-static stiffness."""
         if self._linear is None:
-            M0, C0, K0 = (np.asarray(X, float) for X in self.eom.linear_matrices(self.p))
-            M0[:3, :3] += self.A_hyd
-            C0[:3, :3] += self.B_hyd
-            K0[:3, :3] += self.K_hyd + self.K_moor_lin
-            F = np.zeros((self.n, 3))
-            F[:3, :3] = np.eye(3)
-            a = self.active
-            ix = np.ix_(a, a)
-            self._linear = LinearSystem(M0[ix], C0[ix], K0[ix], F[a],
-                                        tuple(self.coordinate_names[i] for i in a),
-                                        memory=self.memory)
+            self._linear = self._linear_system(self.K_hyd + self.K_moor_lin)
         return self._linear
+
+    def _linear_system(self, K_platform) -> LinearSystem:
+        """The mechanics linearised about rest over the active coordinates, with the
+        hydrodynamics and the platform stiffness ``K_platform`` (3, 3) about the CG."""
+        M0, C0, K0 = (np.asarray(X, float) for X in self.eom.linear_matrices(self.p))
+        M0[:3, :3] += self.A_hyd
+        C0[:3, :3] += self.B_hyd
+        K0[:3, :3] += K_platform
+        F = np.zeros((self.n, 3))
+        F[:3, :3] = np.eye(3)
+        a = self.active
+        ix = np.ix_(a, a)
+        return LinearSystem(M0[ix], C0[ix], K0[ix], F[a],
+                            tuple(self.coordinate_names[i] for i in a), memory=self.memory)
 
     # ------------------------------------------------------------------ nonlinear model
     def held_load(self, y, water_velocity=None) -> np.ndarray:
@@ -391,17 +395,7 @@ class SemisubModel:
         """The model with its loads held: :meth:`linear` without the mooring's
         linearisation (the mooring is one of the held loads on the nonlinear path)."""
         if self._held_system is None:
-            M0, C0, K0 = (np.asarray(X, float) for X in self.eom.linear_matrices(self.p))
-            M0[:3, :3] += self.A_hyd
-            C0[:3, :3] += self.B_hyd
-            K0[:3, :3] += self.K_hyd
-            F = np.zeros((self.n, 3))
-            F[:3, :3] = np.eye(3)
-            a = self.active
-            ix = np.ix_(a, a)
-            self._held_system = LinearSystem(M0[ix], C0[ix], K0[ix], F[a],
-                                             tuple(self.coordinate_names[i] for i in a),
-                                             memory=self.memory)
+            self._held_system = self._linear_system(self.K_hyd)
         return self._held_system
 
     def nonlinear_step(self, y, u, dt: float, h: float):
