@@ -198,7 +198,6 @@ class SemisubModel:
         # DOFs that move: with no damper mass the damper coordinates are frozen at rest.
         self.active = np.arange(self.n) if self.mass_ratio > 0 else np.arange(3)
         self.p = self._parameter_vector()
-        self._has_damping = bool(np.any(self.B_hyd))
         self._rhs = None  # see _rhs_matrix
         self._linear_mech = None  # see linear_mechanics
         self._held_system = None
@@ -290,41 +289,11 @@ class SemisubModel:
         n = self.n
         return self.drag_model.force(y[:3], y[n:n + 3], water_velocity)
 
-    def platform_load(self, y, u) -> np.ndarray:
-        """Platform load about the CG except the added-mass term, (3,) N, N, N m:
-        ``u - B q_p' - K q_p - F_mem (+ F_drag when continuous)``; ``u`` holds the external
-        and the held loads."""
-        n = self.n
-        q, qd = y[:3], y[n:n + 3]
-        F = u - self.K_hyd @ q
-        if self._has_damping:  # none with Cummins radiation: skip the product
-            F = F - self.B_hyd @ qd
-        if self.n_memory:
-            F = F - self.memory[2] @ y[2 * n:]
-        if self.drag_model is not None and self.drag_coupling == "continuous":
-            F = F + self.drag_model.force(q, qd)
-        return F
-
     def acceleration(self, y, u) -> np.ndarray:
-        """``q''`` (n,) of the exact nonlinear model at the full state ``y`` (frozen
-        coordinates stay 0).
-
-        The integrator's hot path (six calls per sub-step): the generated code takes Python
-        floats (arithmetic on numpy scalars is several times slower) and the mass-matrix
-        system goes straight to LAPACK's ``dgesv`` (numpy's ``solve`` costs more in its
-        checks than in the solve for n <= 9)."""
+        """``q''`` (n,) of the exact nonlinear model at the full state ``y`` with the load
+        ``u`` (frozen coordinates stay 0): the acceleration rows of :meth:`state_derivative`."""
         n = self.n
-        q, qd = y[:n].tolist(), y[n:2 * n].tolist()
-        M = np.asarray(self.eom.mass_matrix(q, self.p), float)
-        f = np.asarray(self.eom.forces(q, qd, self.p), float)
-        M[:3, :3] += self.A_hyd
-        f[:3] += self.platform_load(y, u)
-        if len(self.active) == n:
-            return _solve(M, f)
-        qdd = np.zeros(n)
-        a = self.active
-        qdd[a] = _solve(M[np.ix_(a, a)], f[a])
-        return qdd
+        return self.state_derivative(y, u)[n:2 * n]
 
     def _rhs_matrix(self) -> np.ndarray:
         """(n_state, n_state) linear part of :meth:`state_derivative`: ``q'`` in the first
@@ -344,9 +313,14 @@ class SemisubModel:
         return self._rhs
 
     def state_derivative(self, y, u) -> np.ndarray:
-        """``y'`` (n_state,) of the exact nonlinear model with the load ``u`` held: the same
-        equations as :meth:`acceleration`, with every linear term in one matrix product
-        (:meth:`_rhs_matrix`; the integrator calls this six times per sub-step)."""
+        """``y'`` (n_state,) of the exact nonlinear model with the load ``u`` (N, N, N m)
+        held, ``M(q) q'' = f(q, q') + P^T F_p``.
+
+        The integrator's hot path (six calls per sub-step): every linear term in one matrix
+        product (:meth:`_rhs_matrix`), the generated code fed Python floats (arithmetic on
+        numpy scalars is several times slower) and the mass-matrix system sent straight to
+        LAPACK's ``dgesv`` (numpy's ``solve`` costs more in its checks than in the solve for
+        n <= 9)."""
         n = self.n
         dy = self._rhs_matrix() @ y
         q, qd = y[:n].tolist(), y[n:2 * n].tolist()

@@ -346,7 +346,7 @@ class PlatformStepper:
         try:
             self._update_outputs(inputs)
             bad = not all(math.isfinite(v) for v in self.outputs)
-        except (ArithmeticError, np.linalg.LinAlgError):  # Python floats overflow, not inf
+        except (ArithmeticError, np.linalg.LinAlgError, StepFailure):  # overflow, budget
             bad = True
         if bad:  # no trace of this step either
             self.x, self.h, self.time, self._held, self.outputs = state0

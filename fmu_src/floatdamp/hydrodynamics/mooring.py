@@ -106,8 +106,9 @@ from ..errors import FloatdampInputError, check_positive, check_range
 from ..platform import OC4, Platform
 
 __all__ = ["MooringLines", "OC4_MOORING", "R14_TABLE_LENGTH", "QuasiStaticCatenary",
-           "CatenaryMooring", "catenary_solve", "MoorDynMooring", "write_moordyn_input", "default_moordyn_dt", "moordyn_shared_library",
-           "fairlead_kinematics", "generalised_load"]
+           "CatenaryMooring", "catenary_solve", "MoorDynMooring", "write_moordyn_input",
+           "default_moordyn_dt", "moordyn_shared_library", "fairlead_kinematics",
+           "generalised_load"]
 
 
 @dataclass(frozen=True)
@@ -555,7 +556,6 @@ class CatenaryMooring:
                 raise FloatdampInputError("mooring lines", lines, "lines that reach their "
                                           "fairleads at rest")
             self.rest_tensions.append(sol)
-        self._static = np.zeros(3)
         self._static = np.array(self._total(0.0, [0.0, 0.0, 0.0]))
 
     def _total(self, t, q) -> tuple[float, float, float]:
