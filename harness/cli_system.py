@@ -165,7 +165,9 @@ def cmd_loadcase(args) -> int:
 
 # ---------------------------------------------------------------- parsers
 def add_parsers(subparsers) -> None:
-    """Add ``system`` and ``cosim`` to an argparse sub-command action."""
+    """Add ``system``, ``cosim``, ``loadcase`` and ``install-rosco`` to an argparse sub-command
+    action."""
+    from harness.rosco_setup import add_parser as add_install_rosco
     from floatdamp.aero.wind import WIND_VARIABLES
     from floatdamp.dynamics.model import DEFAULT_PARAMETERS
     from harness.ssp import MOORINGS
@@ -268,6 +270,8 @@ def add_parsers(subparsers) -> None:
     lc.add_argument("--json", action="store_true", help="print the summary as JSON")
     lc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     lc.set_defaults(func=cmd_loadcase)
+
+    add_install_rosco(subparsers)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -111,18 +111,44 @@ class RoscoFiles:
                 raise FileNotFoundError(f"ROSCO file not found: {p}")
 
 
-def installed_rosco_files() -> RoscoFiles:
-    """The files of the installed ``rosco`` wheel (pip puts ``Examples/`` beside ``rosco/``)."""
-    import importlib.util
+ROSCO_VERSION = "2.10.6"    # the DISCON interface and the NREL 5 MW inputs this model is tested with
+ROSCO_INSTALL_COMMAND = "floatdamp install-rosco"
 
-    spec = importlib.util.find_spec("rosco")
-    if spec is None or spec.origin is None:
-        raise FileNotFoundError("the rosco package is not installed (pip install rosco)")
-    site = Path(spec.origin).resolve().parent.parent
+
+def rosco_home() -> Path:
+    """Where ``floatdamp install-rosco`` unpacks the controller: inside this Python environment
+    (``$FLOATDAMP_ROSCO_HOME`` overrides), so that pip never sees an installed ``rosco``
+    distribution whose own dependencies (WISDEM, OpenMDAO, ...) are missing."""
+    import sys
+
+    env = os.environ.get("FLOATDAMP_ROSCO_HOME")
+    return Path(env) if env else Path(sys.prefix) / "share" / "floatdamp" / f"rosco-{ROSCO_VERSION}"
+
+
+def _rosco_files_under(site: Path) -> RoscoFiles:
+    """The files as the ``rosco`` wheel lays them out (``Examples/`` beside ``rosco/``)."""
     runtime = tuple(sorted((site / "rosco.libs").glob("*.so*")))
     case = site.joinpath(*ROSCO_CASE)
-    files = RoscoFiles(site / "rosco" / "lib" / "libdiscon.so", runtime, case / DISCON_NAME,
-                       case / PERF_NAME)
+    return RoscoFiles(site / "rosco" / "lib" / "libdiscon.so", runtime, case / DISCON_NAME,
+                      case / PERF_NAME)
+
+
+def installed_rosco_files() -> RoscoFiles:
+    """ROSCO's files: those unpacked by ``floatdamp install-rosco``, else those of an installed
+    ``rosco`` package."""
+    import importlib.util
+
+    home = rosco_home()
+    if (home / "rosco" / "lib" / "libdiscon.so").is_file():
+        files = _rosco_files_under(home)
+        files.check()
+        return files
+    spec = importlib.util.find_spec("rosco")
+    if spec is None or spec.origin is None:
+        raise FileNotFoundError(
+            f"ROSCO's controller is not installed: run `{ROSCO_INSTALL_COMMAND}` (unpacks the "
+            f"rosco {ROSCO_VERSION} wheel into {home}, no other packages)")
+    files = _rosco_files_under(Path(spec.origin).resolve().parent.parent)
     files.check()
     return files
 
