@@ -10,6 +10,9 @@ files are unpacked into :func:`floatdamp.aero.rotor.rosco_home`, atomically.
 """
 from __future__ import annotations
 
+import base64
+import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -30,19 +33,44 @@ def _wanted(member: str) -> bool:
             or member in (f"{_CASE}/{DISCON_NAME}", f"{_CASE}/{PERF_NAME}"))
 
 
+MANIFEST = "floatdamp-rosco.json"   # version, wheel and sha256 of every unpacked file
+
+
+def wheel_hash(data: bytes) -> str:
+    """A file's hash as a wheel's RECORD writes it (PEP 376/427: urlsafe base64, no padding)."""
+    return "sha256=" + base64.urlsafe_b64encode(hashlib.sha256(data).digest()).rstrip(b"=").decode()
+
+
+def _record(zf: zipfile.ZipFile) -> dict[str, str]:
+    name = next((n for n in zf.namelist() if n.endswith(".dist-info/RECORD")), None)
+    if name is None:
+        raise RuntimeError("the wheel has no RECORD: not a rosco wheel")
+    rows = (line.split(",") for line in zf.read(name).decode().splitlines() if line)
+    return {r[0]: r[1] for r in rows if len(r) >= 2 and r[1]}
+
+
 def unpack_wheel(wheel: Path, home: Path) -> list[str]:
-    """Unpack the controller's files of ``wheel`` into ``home`` (replaced whole, atomically)."""
+    """Unpack the controller's files of ``wheel`` into ``home`` (replaced whole, atomically),
+    each checked against the wheel's RECORD hash."""
     home.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{home.name}.", dir=home.parent))
     try:
         with zipfile.ZipFile(wheel) as zf:
+            record = _record(zf)
             names = [n for n in zf.namelist() if _wanted(n)]
+            if "rosco/lib/libdiscon.so" not in names:
+                raise RuntimeError(f"{Path(wheel).name} has no rosco/lib/libdiscon.so")
             for name in names:
+                data = zf.read(name)
+                if record.get(name) != wheel_hash(data):
+                    raise RuntimeError(f"{name} in {Path(wheel).name} does not match its RECORD hash")
                 target = staging / name
                 target.parent.mkdir(parents=True, exist_ok=True)
-                with zf.open(name) as src, open(target, "wb") as dst:
-                    shutil.copyfileobj(src, dst)
+                target.write_bytes(data)
         (staging / "rosco" / "lib" / "libdiscon.so").chmod(0o755)
+        (staging / MANIFEST).write_text(json.dumps(
+            {"rosco": ROSCO_VERSION, "wheel": Path(wheel).name,
+             "files": {n: record[n] for n in names}}, indent=1))
         old = None
         if home.exists():
             old = home.with_name(f".{home.name}.old.{os.getpid()}")
