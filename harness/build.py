@@ -10,6 +10,12 @@ The FMU's Linux binary is then replaced by a guard library compiled here with gc
 the slave's logged errors into ``fmi2Error`` and never lets a recoverable error become
 ``fmi2Fatal``; pythonfmu's own wrapper stays in the FMU, unchanged, as
 ``binaries/linux64/<id>_pythonfmu.so`` behind it. The Windows binary is pythonfmu's, unguarded.
+The guard records the Python that built the FMU (:func:`python_record`): a C host starts
+that interpreter, whatever its PATH, and is refused with a message where it is missing.
+
+Every FMU is written to a unique temporary name in its folder and renamed into place
+(:mod:`harness.files`), so builds into one folder can run at once and a killed build never
+leaves a truncated FMU.
 """
 from __future__ import annotations
 
@@ -28,6 +34,7 @@ from xml.etree import ElementTree
 import floatdamp
 from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
 from floatdamp.engine.variables import MODEL_NAMES
+from harness import files
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
@@ -140,8 +147,21 @@ def _libpython() -> tuple[str, str]:
     return (str(path) if path.exists() else soname), soname
 
 
-def guard_header(model_description: bytes, inner_file: str, lib_python=None) -> str:
-    """``guard_model.h``: the tables the guard needs, read from the FMU's modelDescription."""
+def python_record() -> dict:
+    """The building interpreter as the guard records it: its executable (a C host starts
+    Python under that name, so Python finds its own prefix, standard library and venv
+    without the host's PATH), its standard library and its extension-module folder (both
+    checked before Python starts: a Python without them aborts its host)."""
+    paths = sysconfig.get_paths()
+    dynload = sysconfig.get_config_var("DESTSHARED") or str(Path(paths["platstdlib"]) /
+                                                             "lib-dynload")
+    return {"executable": sys.executable, "stdlib": paths["stdlib"], "dynload": dynload}
+
+
+def guard_header(model_description: bytes, inner_file: str, lib_python=None,
+                 python=None) -> str:
+    """``guard_model.h``: the tables the guard needs, read from the FMU's modelDescription,
+    and the Python that built it (``python``: :func:`python_record` by default)."""
     root = ElementTree.fromstring(model_description)
     cs = root.find("CoSimulation")
     ident = cs.get("modelIdentifier")
@@ -157,6 +177,7 @@ def guard_header(model_description: bytes, inner_file: str, lib_python=None) -> 
     if [r[0] for r in rows] != list(range(len(rows))):
         raise RuntimeError(f"{ident}: value references are not 0..n-1")
     lib_path, soname = lib_python or _libpython()
+    python = python or python_record()
     in_venv = sys.prefix != sys.base_prefix
     paths = sysconfig.get_paths()
     site = ":".join(dict.fromkeys([paths["purelib"], paths["platlib"]])) if in_venv else ""
@@ -171,6 +192,9 @@ def guard_header(model_description: bytes, inner_file: str, lib_python=None) -> 
              f"#define GUARD_LIBPYTHON {c_string(lib_path)}",
              f"#define GUARD_LIBPYTHON_SONAME {c_string(soname)}",
              f"#define GUARD_PYTHONPATH {c_string(site)}",
+             f"#define GUARD_PYTHON_EXECUTABLE {c_string(python['executable'])}",
+             f"#define GUARD_PYTHON_STDLIB {c_string(python['stdlib'])}",
+             f"#define GUARD_PYTHON_DYNLOAD {c_string(python['dynload'])}",
              f"#define GUARD_CAN_STATE {int(cs.get('canGetAndSetFMUstate') == 'true')}",
              f"#define G_N_VARS {len(rows)}",
              "static const unsigned char G_TYPE[G_N_VARS] = {" + ", ".join(r[2] for r in rows) + "};",
@@ -193,10 +217,11 @@ def compile_guard(header: str, out_so: Path, extra_flags=()) -> None:
             raise RuntimeError(f"gcc failed for the pythonfmu guard:\n{proc.stderr[-4000:]}")
 
 
-def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=()) -> Path:
-    """Copy a pythonfmu FMU to ``out_fmu`` with the guard as its Linux binary and
-    pythonfmu's wrapper behind it (``<id>_pythonfmu.so``); the guard's sources go to
-    ``documentation/pythonfmu_guard/``."""
+def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=(), python=None) -> Path:
+    """Copy a pythonfmu FMU to ``out_fmu`` (atomically) with the guard as its Linux binary
+    and pythonfmu's wrapper behind it (``<id>_pythonfmu.so``); the guard's sources go to
+    ``documentation/pythonfmu_guard/``. ``python``: the interpreter record
+    (:func:`python_record` by default)."""
     if shutil.which("gcc") is None:
         raise RuntimeError("gcc is needed to build the Python FMUs' guard library "
                            "(Debian: apt-get install gcc)")
@@ -205,12 +230,12 @@ def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=()) -> Path:
         ident = ElementTree.fromstring(md).find("CoSimulation").get("modelIdentifier")
         so = f"binaries/linux64/{ident}.so"
         inner = f"{ident}_pythonfmu.so"
-        header = guard_header(md, inner)
+        header = guard_header(md, inner, python=python)
         with tempfile.TemporaryDirectory(prefix="floatdamp_guard_") as tmp:
             guard_so = Path(tmp) / f"{ident}.so"
             compile_guard(header, guard_so, extra_flags)
-            part = out_fmu.with_name(out_fmu.name + ".part")
-            with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as out:
+            with files.atomic_path(out_fmu) as part, \
+                    zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as out:
                 for item in z.infolist():
                     data = z.read(item.filename)
                     if item.filename == so:
@@ -221,7 +246,6 @@ def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=()) -> Path:
                 out.writestr("documentation/pythonfmu_guard/pythonfmu_guard.c",
                              GUARD_SOURCE.read_text())
                 out.writestr("documentation/pythonfmu_guard/guard_model.h", header)
-            part.replace(out_fmu)
     return out_fmu
 
 

@@ -13,7 +13,20 @@
  *     the call, and after a genuine fmi2Fatal never calls that instance again (its memory is
  *     leaked rather than freed, which would crash);
  *   - the binary does not link libpython: in a non-Python host the guard loads the libpython
- *     the FMU was built with (RTLD_GLOBAL) before the wrapper;
+ *     the FMU was built with (RTLD_GLOBAL) before the wrapper, and starts that interpreter
+ *     as the Python the FMU records (GUARD_PYTHON_EXECUTABLE): Python otherwise looks for
+ *     "python3" on the host's PATH and, finding the system's, runs our libpython on another
+ *     standard library ("No module named 'math'"). A recorded Python that is missing is
+ *     refused at fmi2Instantiate with a message, before Python could abort the host;
+ *   - pythonfmu strips "file://" from fmuResourceLocation without decoding it, so a folder
+ *     with '%', '#', ' ' or non-ASCII characters (which hosts percent-encode) was not found
+ *     and the host crashed: the guard decodes the URI, checks the folder and hands pythonfmu
+ *     the plain path;
+ *   - instances are only used while they are live: a pointer that this guard did not hand
+ *     out, or one already freed, is refused with fmi2Error (fmi2FreeInstance ignores it),
+ *     like stale FMU-state pointers. Freed instances stay allocated in a quarantine of the
+ *     last GUARD_QUARANTINE so that their address cannot come back as a new instance; the
+ *     host's callbacks of a freed instance are never called again;
  *   - the wrapper destroys its interpreter handle twice at exit (a static shared_ptr reset
  *     again by its library destructor), which corrupts the heap, and finalises Python from
  *     that destructor: the guard opens the wrapper with RTLD_NODELETE, releases the handle
@@ -40,6 +53,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <wchar.h>
 
 #include "fmi2Functions.h"
 #include "guard_model.h"
@@ -119,21 +134,47 @@ static void *symbol(void *lib, const char *name)
  * handlers, and release the GIL. pythonfmu then finds Python initialised and never finalises
  * it: its finalisation from a library destructor at process exit races with numpy's and
  * OpenBLAS' own teardown (measured: segfaults and heap corruption at exit in C hosts). The
- * interpreter's memory is reclaimed with the process. */
+ * interpreter's memory is reclaimed with the process.
+ *
+ * The interpreter starts as the executable the FMU records: Python derives its prefix, its
+ * standard library and a venv's site-packages from its program name, which otherwise is
+ * "python3" looked up on the host's PATH (on a standard PATH: the system's Python, whose
+ * standard library does not fit our libpython). */
 static void start_python(void)
 {
     typedef int is_initialized_t(void);
     typedef void initialize_ex_t(int);
     typedef void *save_thread_t(void);
+    typedef void set_program_name_t(const wchar_t *);
+    typedef wchar_t *decode_locale_t(const char *, size_t *);
     is_initialized_t *is_initialized = (is_initialized_t *)dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     initialize_ex_t *initialize_ex = (initialize_ex_t *)dlsym(RTLD_DEFAULT, "Py_InitializeEx");
     save_thread_t *save_thread = (save_thread_t *)dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
+    set_program_name_t *set_program_name =
+        (set_program_name_t *)dlsym(RTLD_DEFAULT, "Py_SetProgramName");
+    decode_locale_t *decode_locale = (decode_locale_t *)dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
     if (is_initialized == NULL || initialize_ex == NULL || save_thread == NULL ||
         is_initialized()) {
         return; /* a Python host: its interpreter serves the FMU */
     }
+    if (set_program_name != NULL && decode_locale != NULL && GUARD_PYTHON_EXECUTABLE[0] != '\0') {
+        /* Python keeps the pointer for the life of the process: never freed */
+        wchar_t *program = decode_locale(GUARD_PYTHON_EXECUTABLE, NULL);
+        if (program != NULL) {
+            set_program_name(program);
+        }
+    }
     initialize_ex(0);
     (void)save_thread(); /* the thread state is kept by Python; the GIL is free */
+}
+
+/* 1 if the recorded Python's standard library is there: Python aborts the process when it
+ * cannot find it, so a missing one must be refused before starting it. */
+static int python_present(void)
+{
+    struct stat st;
+    return stat(GUARD_PYTHON_STDLIB "/os.py", &st) == 0 && S_ISREG(st.st_mode) &&
+           stat(GUARD_PYTHON_DYNLOAD, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
 static void load_inner(void)
@@ -152,6 +193,13 @@ static void load_inner(void)
              GUARD_INNER_FILE);
     if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") == NULL) {
         /* not a Python process: bring in the Python the FMU was built with */
+        if (!python_present()) {
+            snprintf(load_error, sizeof load_error, "this Python FMU needs the Python it was "
+                     "built with, %s, whose standard library %s is missing on this machine: "
+                     "install that Python or rebuild the FMU (floatdamp build) with a Python "
+                     "that is installed here", GUARD_PYTHON_EXECUTABLE, GUARD_PYTHON_STDLIB);
+            return;
+        }
         if (GUARD_PYTHONPATH[0] != '\0') {
             setenv("PYTHONPATH", GUARD_PYTHONPATH, 0); /* only if the host has none */
         }
@@ -206,7 +254,8 @@ typedef struct GState {
     int phase;
 } GState;
 
-typedef struct {
+typedef struct G {
+    struct G *next_live;            /* the registry of live instances */
     fmi2CallbackFunctions host;
     fmi2CallbackFunctions inner_cb; /* handed to the wrapper; its environment is this struct */
     char name[128];
@@ -218,6 +267,64 @@ typedef struct {
     int worst;    /* worst status the slave logged during the current call */
     GState *states;
 } G;
+
+/* ------------------------------------------------------------------ the live instances */
+#define GUARD_QUARANTINE 64
+
+static pthread_mutex_t registry_lock = PTHREAD_MUTEX_INITIALIZER;
+static G *live_instances;
+static G *quarantine[GUARD_QUARANTINE]; /* freed instances, oldest overwritten first */
+static size_t quarantine_next;
+
+static void register_instance(G *g)
+{
+    pthread_mutex_lock(&registry_lock);
+    g->next_live = live_instances;
+    live_instances = g;
+    pthread_mutex_unlock(&registry_lock);
+}
+
+/* 1 if g was handed out by fmi2Instantiate and not freed since. */
+static int is_live(const G *g)
+{
+    const G *it;
+    pthread_mutex_lock(&registry_lock);
+    for (it = live_instances; it != NULL && it != g; it = it->next_live) {
+    }
+    pthread_mutex_unlock(&registry_lock);
+    return it != NULL;
+}
+
+/* Take g out of the live instances (0 if it was not live: a double or foreign free). */
+static int unregister_instance(G *g)
+{
+    G **link;
+    int found = 0;
+    pthread_mutex_lock(&registry_lock);
+    for (link = &live_instances; *link != NULL; link = &(*link)->next_live) {
+        if (*link == g) {
+            *link = g->next_live;
+            found = 1;
+            break;
+        }
+    }
+    pthread_mutex_unlock(&registry_lock);
+    return found;
+}
+
+/* Keep a freed instance's memory for a while, so that a stale pointer to it is never taken
+ * for a newer instance at the same address; the oldest one is released. */
+static void quarantine_instance(G *g)
+{
+    G *oldest;
+    memset(g, 0, sizeof *g);
+    pthread_mutex_lock(&registry_lock);
+    oldest = quarantine[quarantine_next];
+    quarantine[quarantine_next] = g;
+    quarantine_next = (quarantine_next + 1) % GUARD_QUARANTINE;
+    pthread_mutex_unlock(&registry_lock);
+    free(oldest);
+}
 
 static const char *category_for(fmi2Status status)
 {
@@ -319,9 +426,11 @@ static fmi2Status outcome(G *g, fmi2Status status, const char *function)
     return status;
 }
 
+/* A NULL, foreign or freed instance is refused without a message: its callbacks may be
+ * gone with it. */
 #define LIVE(g, function)                                                                      \
     do {                                                                                       \
-        if ((g) == NULL) {                                                                     \
+        if ((g) == NULL || !is_live(g)) {                                                      \
             return fmi2Error;                                                                  \
         }                                                                                      \
         if ((g)->dead) {                                                                       \
@@ -376,6 +485,53 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     return fmi2OK;
 }
 
+static int hex_digit(char h)
+{
+    if (h >= '0' && h <= '9') {
+        return h - '0';
+    }
+    if ((h | 32) >= 'a' && (h | 32) <= 'f') {
+        return (h | 32) - 'a' + 10;
+    }
+    return -1;
+}
+
+/* The folder of a file: URI (file:///p, file://localhost/p or file:/p) with its percent
+ * escapes decoded, into out; 0, or -1 if it is not such a URI or does not fit. */
+static int uri_to_path(const char *uri, char *out, size_t len)
+{
+    const char *p = uri + 5; /* after "file:" */
+    size_t j = 0;
+    if (strncmp(p, "//", 2) == 0) {
+        p += 2;
+        if (strncmp(p, "localhost/", 10) == 0) {
+            p += 9;
+        } else if (*p != '/') {
+            return -1; /* another host: not a local folder */
+        }
+    }
+    if (*p != '/') {
+        return -1;
+    }
+    for (; *p != '\0' && *p != '?' && *p != '#'; p++) {
+        int c = (unsigned char)*p;
+        if (c == '%') {
+            int hi = hex_digit(p[1]), lo = hi >= 0 ? hex_digit(p[2]) : -1;
+            if (lo < 0 || (hi == 0 && lo == 0)) {
+                return -1; /* a malformed escape, or an encoded NUL */
+            }
+            c = hi * 16 + lo;
+            p += 2;
+        }
+        if (j + 1 >= len) {
+            return -1;
+        }
+        out[j++] = (char)c;
+    }
+    out[j] = '\0';
+    return 0;
+}
+
 static void host_error(const fmi2CallbackFunctions *f, const char *name, const char *msg)
 {
     if (f->logger != NULL) {
@@ -389,6 +545,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean loggingOn)
 {
     const char *name = instanceName != NULL ? instanceName : GUARD_IDENTIFIER;
+    char folder[4096], plain[4096 + 8], msg[1024];
+    struct stat st;
     G *g;
     if (functions == NULL) {
         return NULL;
@@ -407,6 +565,17 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                                     "must be a file: URI");
         return NULL;
     }
+    /* pythonfmu takes the text after "file://" as the path, undecoded: hand it the decoded
+     * folder (a percent-encoded '%', '#' or non-ASCII character was a crash) */
+    if (uri_to_path(fmuResourceLocation, folder, sizeof folder) != 0 ||
+        stat(folder, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        snprintf(msg, sizeof msg, GUARD_IDENTIFIER " needs its resources folder: "
+                 "fmuResourceLocation = %.900s is not a file: URI of an existing folder",
+                 fmuResourceLocation);
+        host_error(functions, name, msg);
+        return NULL;
+    }
+    snprintf(plain, sizeof plain, "file://%s", folder);
     pthread_once(&load_once, load_inner);
     if (!loaded) {
         host_error(functions, name, load_error);
@@ -425,14 +594,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     snprintf(g->name, sizeof g->name, "%s", name);
     g->logging_on = loggingOn ? 1 : 0;
     g->phase = PHASE_INSTANTIATED;
-    g->inner = F.instantiate(name, fmuType, fmuGUID, fmuResourceLocation, &g->inner_cb, visible,
-                             fmi2True);
+    g->inner = F.instantiate(name, fmuType, fmuGUID, plain, &g->inner_cb, visible, fmi2True);
     if (g->inner == NULL) {
         host_error(functions, name, "the Python slave could not be created (see the messages "
                                     "above)");
         free(g);
         return NULL;
     }
+    register_instance(g);
     return g;
 }
 
@@ -452,14 +621,14 @@ static void free_states(G *g)
 void fmi2FreeInstance(fmi2Component c)
 {
     G *g = (G *)c;
-    if (g == NULL) {
-        return;
+    if (g == NULL || !unregister_instance(g)) {
+        return; /* freed already, or not an instance of this FMU: nothing to do */
     }
     free_states(g);
     if (!g->dead) {
         F.free_instance(g->inner); /* a dead wrapper instance is leaked: freeing it crashes */
     }
-    free(g);
+    quarantine_instance(g);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
