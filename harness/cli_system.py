@@ -51,6 +51,8 @@ def cmd_system(args) -> int:
         files = write_system(spec, out)
     except FloatdampInputError as exc:
         return _bad(exc)
+    except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
+        return _fail(str(exc))
     except RuntimeError as exc:  # a failed pythonfmu/gcc build or an FMU without the coupling
         return _fail(str(exc).strip().splitlines()[0], 1)
     problems = check_ssp(files.ssp)
@@ -58,22 +60,42 @@ def cmd_system(args) -> int:
         return _fail(f"{files.ssp} does not check: " + "; ".join(problems[:3]), 1)
     print(f"wrote {files.ssp} (SystemStructure.ssd valid against SSP 1.0, "
           f"resources/FloatingTurbine.ssv, 3 FMUs)")
-    print(f"wrote {files.osp} (FMUs in {files.fmu_dir}/)")
+    print(f"wrote {files.osp} (beside its FMUs)")
     return 0
 
 
 # ---------------------------------------------------------------- cosim
+def _cosim_progress():
+    """Progress lines on stderr: every tenth of the run (and the first after a few s)."""
+    state = {"tenth": 0}
+
+    def say(simulated: float, stop: float, wall: float) -> None:
+        tenth = int(10 * simulated / stop + 1e-9)
+        if tenth > state["tenth"] or (state["tenth"] == 0 and wall > 5.0):
+            state["tenth"] = max(tenth, 1)
+            left = wall * (stop - simulated) / simulated if simulated > 0 else float("nan")
+            print(f"{PROG}: cosim: {simulated:g} of {stop:g} s simulated "
+                  f"({100 * simulated / stop:.0f} %), {wall:.0f} s, about {left:.0f} s left",
+                  file=sys.stderr, flush=True)
+
+    return say
+
+
 def cmd_cosim(args) -> int:
     from harness.cosim_system import UNITS, check_transient, run, steps_for
 
     try:
         n = steps_for(args.stop_time, args.step)
         transient = check_transient(args.transient, args.stop_time)
-        result = run(args.system, args.stop_time, args.step, args.engine)
+        result = run(args.system, args.stop_time, args.step, args.engine,
+                     progress=None if args.quiet else _cosim_progress())
     except FloatdampInputError as exc:
         return _bad(exc)
     except (RuntimeError, ImportError) as exc:
         return _fail(" ".join(str(exc).split())[:400], 1)
+    except KeyboardInterrupt:  # the engine child is gone with its files (cosim_system.run)
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
     stats = result.statistics(transient)
     if args.csv:
         result.write_csv(args.csv)
@@ -139,6 +161,8 @@ def cmd_loadcase(args) -> int:
                             scheduler=args.scheduler, progress=progress)
     except FloatdampInputError as exc:
         return _bad(exc)
+    except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
+        return _fail(str(exc))
     except KeyboardInterrupt:
         done = len(list((Path(args.out) / "cases").glob("*.json")))
         print(f"{PROG}: interrupted: {done} cases saved in {Path(args.out) / 'cases'}; rerun "
@@ -149,14 +173,18 @@ def cmd_loadcase(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
+    from harness.cosim_system import UNITS
+
     st = summary["statistics"]
     lines = [f"load case in {args.out}: {args.seeds} seeds x (baseline, tmd, tid), "
-             f"std after {summary['load_case']['transient']:g} s (reduction vs baseline):"]
+             f"std after {summary['load_case']['transient']:g} s (reduction vs baseline):",
+             f"  {'signal':16s} {'unit':5s} {'baseline std':>12s}  {'tmd std':>20s}  "
+             f"{'tid std':>20s}"]
     for sig in ("surge", "heave", "pitch", "hub_velocity", "thrust", "generator_power"):
-        cells = [f"{st['baseline'][sig]['std']:.4g}"] + [
-            f"{st[c][sig]['std']:.4g} ({st[c][sig]['std_reduction_pct']:+.1f} %)"
-            for c in ("tmd", "tid")]
-        lines.append(f"  {sig:16s} " + "  ".join(cells))
+        cells = [f"{st[c][sig]['std']:.4g} ({st[c][sig]['std_reduction_pct']:+.1f} %)"
+                 for c in ("tmd", "tid")]
+        lines.append(f"  {sig:16s} {UNITS[sig]:5s} {st['baseline'][sig]['std']:12.4g}  "
+                     + "  ".join(f"{c:>20s}" for c in cells))
     lines.append("wrote loadcase.csv, strokes.csv, psd.csv, " + ", ".join(
         Path(p).name for p in summary["figures"]))
     print("\n".join(lines))
@@ -170,8 +198,11 @@ def add_parsers(subparsers) -> None:
     from harness.rosco_setup import add_parser as add_install_rosco
     from floatdamp.aero.wind import WIND_VARIABLES
     from floatdamp.dynamics.model import DEFAULT_PARAMETERS
-    from harness.ssp import MOORINGS
-    from harness.cosim_system import DEFAULT_TRANSIENT, ENGINES
+    from harness.ssp import MOORINGS, tp_range
+    from harness.cosim_system import DEFAULT_TRANSIENT, ENGINES, MAX_STEP
+    from harness.loadcase import DEFAULT_STEP
+
+    tp_lo, tp_hi = tp_range()  # the range the check enforces (JONSWAP on the shipped data)
 
     wv = {v.name: v for v in WIND_VARIABLES}
     help_ = "write the floating turbine (Wind, Rotor5MW, platform) as an SSP 1.0 archive " \
@@ -203,8 +234,8 @@ def add_parsers(subparsers) -> None:
                    help="turbulence seed (default: 1)")
     s.add_argument("--hs", type=float, default=0.0,
                    help="JONSWAP significant wave height (m), 0: still water (default: 0)")
-    s.add_argument("--tp", type=float, help="JONSWAP peak period (s), in [1, 40]; required "
-                   "with --hs > 0")
+    s.add_argument("--tp", type=float, help=f"JONSWAP peak period (s), in [{tp_lo:.3g}, "
+                   f"{tp_hi:.3g}]; required with --hs > 0, refused without")
     s.add_argument("--wave-seed", type=int, default=1, dest="wave_seed", metavar="N",
                    help="wave seed (default: 1)")
     s.add_argument("--start", choices=("rest", "equilibrium"), default="rest",
@@ -222,7 +253,8 @@ def add_parsers(subparsers) -> None:
     c.add_argument("--stop-time", type=float, required=True, dest="stop_time", metavar="T",
                    help="simulated time (s), a whole number of steps")
     c.add_argument("--step", type=float, required=True, metavar="H",
-                   help="communication step (s)")
+                   help=f"communication step (s), in (0, {MAX_STEP:g}] (the coupling holds "
+                        "thrust and hub velocity over a step)")
     c.add_argument("--transient", type=float, default=DEFAULT_TRANSIENT, metavar="S",
                    help="statistics over t >= S (s), S < T (default: 600)")
     c.add_argument("--csv", metavar="FILE", help="write the time series (pitch in deg)")
@@ -230,6 +262,7 @@ def add_parsers(subparsers) -> None:
                    help="libcosim (OSP) or fmpy (the reference master loop; default: "
                         "libcosim)")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
+    c.add_argument("--quiet", action="store_true", help="no progress on stderr")
     c.set_defaults(func=cmd_cosim)
 
     help_ = ("baseline, TMD and TID in the same wind and sea over several seeds (resumable): "
@@ -240,14 +273,16 @@ def add_parsers(subparsers) -> None:
                          f"[{wv['mean_wind_speed'].min:g}, {wv['mean_wind_speed'].max:g}]")
     lc.add_argument("--ti", type=float, default=0.0, help="turbulence intensity, in [0, 0.5] (default: 0)")
     lc.add_argument("--hs", type=float, default=0.0, help="JONSWAP Hs (m; default: 0, still water)")
-    lc.add_argument("--tp", type=float, help="JONSWAP peak period (s); required with --hs > 0")
+    lc.add_argument("--tp", type=float, help=f"JONSWAP peak period (s), in [{tp_lo:.3g}, "
+                    f"{tp_hi:.3g}]; required with --hs > 0, refused without")
     lc.add_argument("--duration", type=float, required=True, metavar="T",
                     help="simulated time per case (s), transient included")
     lc.add_argument("--transient", type=float, default=None, metavar="S",
                     help="statistics after this time (s; default: 600 s or a fifth of the "
                          "duration, whichever is shorter)")
-    lc.add_argument("--step", type=float, default=0.025, metavar="H",
-                    help="communication step (s; default: 0.025)")
+    lc.add_argument("--step", type=float, default=DEFAULT_STEP, metavar="H",
+                    help=f"communication step (s), in (0, {MAX_STEP:g}] (default: "
+                         f"{DEFAULT_STEP:g})")
     lc.add_argument("--seeds", type=int, required=True, metavar="N",
                     help="seeds 1..N (wind and wave seed of each case)")
     lc.add_argument("--out", required=True, metavar="DIR", help="output folder (rerun to resume)")
@@ -285,6 +320,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
+    from harness.procs import watch_parent
+
+    watch_parent()  # a loadcase's cosim child ends with the worker that started it
     parser = _Parser(prog="python -m harness.cli_system")
     add_parsers(parser.add_subparsers(dest="command", required=True, parser_class=_Parser))
     args = parser.parse_args(argv)

@@ -28,15 +28,39 @@ the damper strokes ``stroke_2..4`` (m) when the platform has dampers, ``wind_spe
 and ``wave_elevation`` (m) when the platform FMU has it. Statistics: ``mean``, ``std``
 (population), ``min``, ``max`` of the samples with ``t >= transient``.
 
-Python FMUs share the host's interpreter; run this in its own process when a crash must not
-take the caller down (the tests do): ``python -m harness.cli_system cosim ...``.
+Process: :func:`run` steps the engine in a child process of its own
+(``python -m harness.cosim_system``) whose temporary folder (``TMPDIR``: libcosim's and fmpy's
+unpacked FMUs, the loaded archive) belongs to the call and is removed whatever the child did.
+libcosim terminates its process when an FMU fails inside its worker threads (``std::terminate``,
+status 134), and Python FMUs share the host's interpreter, so any engine failure (an exception,
+an abort, a crash) becomes one RuntimeError with the engine's own message here. The child dies
+with its caller (:mod:`harness.procs`) and reports its progress, which ``floatdamp cosim``
+prints on stderr.
+
+Communication step: at most :data:`MAX_STEP`. libcosim's fixed-step coupling holds the rotor
+thrust (on the platform) and the hub velocity and wind (on the rotor) over each step, so the
+aerodynamic damping of the platform and ROSCO's feedback see the motion one step late; the
+rotor itself calls ROSCO every DISCON ``DT`` (0.0125 s) whatever the step. Measured on the
+paper TMD system (native FMU, 12 m/s, TI 0.1, JONSWAP Hs 2 m, Tp 10 s, 1200 s, statistics after
+200 s) against a step of 0.0125 s (one controller sample): platform pitch std -0.6 % at
+0.025 s, -0.8 % at 0.05 s, -4.1 % at 0.1 s, -10.6 % at 0.2 s, -43 % at 1 s; thrust std -0.3,
+-1.9, -4.1, -8.3, -27 %; rotor-speed std -0.8, -1.8, -3.8, -7.8, -31 %. 0.05 s (four
+controller samples, 60 steps per period of the shortest wave of the hydrodynamic data,
+2 rad/s) keeps every std within 2 %.
+
+CSV columns carry their units: ``time_s``, ``surge_m``, ``pitch_deg``,
+``hub_velocity_m_per_s``, ``thrust_N``, ``rotor_speed_rpm``, ... (:data:`CSV_COLUMNS`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import csv
 import math
+import os
 from pathlib import Path
+import signal
+import subprocess
+import sys
 import tempfile
 import time as _time
 import zipfile
@@ -68,8 +92,14 @@ UNITS = {"surge": "m", "heave": "m", "pitch": "deg", "hub_velocity": "m/s", "thr
          "rotor_speed": "rpm", "blade_pitch": "deg", "generator_power": "W",
          "stroke_2": "m", "stroke_3": "m", "stroke_4": "m", "wind_speed": "m/s",
          "wave_elevation": "m"}
+#: CSV column of each signal (and of the time), the unit in the name.
+_UNIT_SUFFIX = {"m": "m", "deg": "deg", "m/s": "m_per_s", "N": "N", "rpm": "rpm", "W": "W",
+                "s": "s"}
+CSV_COLUMNS = {"time": "time_s", **{n: f"{n}_{_UNIT_SUFFIX[u]}" for n, u in UNITS.items()}}
 DEFAULT_TRANSIENT = 600.0
 ENGINES = ("libcosim", "fmpy")
+#: Largest communication step (s): see the module docstring for why and the measured errors.
+MAX_STEP = 0.05
 
 
 # --------------------------------------------------------------------------- system files
@@ -198,7 +228,7 @@ def signals_of(system: System) -> list[tuple]:
 def steps_for(stop_time: float, step: float) -> int:
     """Number of steps of ``step`` (s) to ``stop_time`` (s); the stop time must be a whole
     number of steps (FloatdampInputError otherwise)."""
-    step = check_range("--step", step, 0.0, 10.0, lo_open=True)
+    step = check_step(step)
     stop_time = check_range("--stop-time", stop_time, 0.0, 1.0e7, lo_open=True)
     n = round(stop_time / step)
     if n < 1 or abs(n * step - stop_time) > 1e-6 * step:
@@ -207,6 +237,16 @@ def steps_for(stop_time: float, step: float) -> int:
     if round(step * 1e9) < 1 or abs(round(step * 1e9) - step * 1e9) > 1e-3:
         raise FloatdampInputError("--step", step, "a whole number of nanoseconds")
     return n
+
+
+def check_step(step: float, field: str = "--step") -> float:
+    """A communication step in (0, MAX_STEP] s (module docstring: the coupling's error)."""
+    try:
+        return check_range(field, step, 0.0, MAX_STEP, lo_open=True)
+    except FloatdampInputError:
+        raise FloatdampInputError(
+            field, step, f"(0, {MAX_STEP:g}] s (thrust and hub velocity are held over a "
+            "step: coarser steps change the pitch and thrust std by more than 2 %)") from None
 
 
 def check_transient(transient: float, stop_time: float) -> float:
@@ -234,40 +274,143 @@ class Result:
         return out
 
     def write_csv(self, path) -> None:
-        """Columns ``time`` (s) and every signal in its reported unit (pitch in deg),
-        full double precision."""
+        """Columns :data:`CSV_COLUMNS` (``time_s`` and every signal in its reported unit,
+        pitch in deg), full double precision; written atomically."""
+        from harness.files import atomic_path
+
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         names = list(self.series)
-        with open(path, "w", newline="") as f:
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(["time"] + names)
+            w.writerow([CSV_COLUMNS["time"]] + [CSV_COLUMNS[n] for n in names])
             cols = [self.time] + [self.series[n] for n in names]
             for row in zip(*cols):
                 w.writerow([repr(float(v)) for v in row])
 
 
 def read_csv(path) -> tuple[np.ndarray, dict]:
-    """(time, {signal: values}) of a CSV written by :meth:`Result.write_csv`."""
+    """(time, {signal: values}) of a CSV written by :meth:`Result.write_csv` (signal names
+    without the unit; files of older versions, with bare column names, read the same)."""
+    signal_of = {col: name for name, col in CSV_COLUMNS.items()}
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     head, data = rows[0], np.array(rows[1:], dtype=float)
-    return data[:, 0], {n: data[:, i + 1] for i, n in enumerate(head[1:])}
+    return data[:, 0], {signal_of.get(n, n): data[:, i + 1] for i, n in enumerate(head[1:])}
 
 
-def run(system_path, stop_time: float, step: float, engine: str = "libcosim") -> Result:
-    """Run a system file to ``stop_time`` with communication step ``step`` (s)."""
+def run(system_path, stop_time: float, step: float, engine: str = "libcosim",
+        progress=None) -> Result:
+    """Run a system file to ``stop_time`` with communication step ``step`` (s), the engine
+    in a child process (module docstring). ``progress(simulated_s, stop_time_s, wall_s)``
+    is called as the run goes. FloatdampInputError for bad input (checked here, before the
+    child starts), RuntimeError with the engine's message for any failure of the run."""
     if engine not in ENGINES:
         raise FloatdampInputError("--engine", engine, "one of " + ", ".join(ENGINES))
     n = steps_for(stop_time, step)
     system = load_system(system_path)
     try:
-        sigs = signals_of(system)
-        if engine == "libcosim":
-            return _run_libcosim(system, sigs, n, step)
-        return _run_fmpy(system, sigs, n, step)
+        signals_of(system)
     finally:
         system.close()
+    return _run_child(Path(system_path).resolve(), stop_time, step, n, engine, progress)
+
+
+def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
+               progress) -> Result:
+    from harness.procs import child_kwargs
+
+    with tempfile.TemporaryDirectory(prefix="floatdamp_cosim_") as tmp:
+        out = Path(tmp) / "result.npz"
+        kw = child_kwargs(dict(os.environ, TMPDIR=tmp))
+        with open(Path(tmp) / "stderr.txt", "w+") as err:
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "harness.cosim_system", str(path), repr(stop_time),
+                 repr(step), engine, str(out)], stdout=subprocess.PIPE, stderr=err,
+                stdin=subprocess.DEVNULL, text=True, **kw)
+            try:
+                for line in proc.stdout:
+                    parts = line.split()
+                    if progress is not None and len(parts) == 4 and parts[0] == "progress":
+                        k, _n, wall = int(parts[1]), int(parts[2]), float(parts[3])
+                        progress(k * step, stop_time, wall)
+                rc = proc.wait()
+            finally:
+                if proc.poll() is None:  # interrupted here: the child goes too
+                    proc.kill()
+                    proc.wait()
+                proc.stdout.close()
+            err.seek(0)
+            message = _engine_message(err.read())
+        if rc != 0 or not out.exists():
+            how = (f"ended by {signal.Signals(-rc).name}" if rc < 0 else f"status {rc}")
+            raise RuntimeError(f"the {engine} run of {path.name} failed ({how}): {message}")
+        with np.load(out) as z:
+            names = [str(x) for x in z["names"]]
+            return Result(z["time"], {nm: z["data"][:, j] for j, nm in enumerate(names)},
+                          engine, float(z["wall"]))
+
+
+#: Line prefix of the engine child's own error report on stderr.
+_ERROR_TAG = "floatdamp-engine-error: "
+
+
+def _engine_message(stderr: str) -> str:
+    """The one line that says why an engine child failed: its own report, else the C++
+    exception libcosim terminated with, else libcosim's last error log, else the last line."""
+    lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+    for tag in (_ERROR_TAG, "what():"):
+        hits = [ln.split(tag, 1)[1].strip() for ln in lines if tag in ln]
+        if hits:
+            return " ".join(hits[-1].split())[:400]
+    errors = [ln for ln in lines if "[error]" in ln]
+    if errors:
+        return " ".join(errors[-1].split("]")[-1].split())[:400]
+    return " ".join(lines[-1].split())[:400] if lines else "no message"
+
+
+def _child_main(argv) -> int:
+    """The engine child: ``SYSTEM STOP STEP ENGINE OUT.npz``; progress lines on stdout."""
+    from harness.procs import watch_parent
+
+    watch_parent()
+    path, stop_time, step, engine, out = argv
+    stop_time, step = float(stop_time), float(step)
+    n = steps_for(stop_time, step)
+
+    def progress(k, wall):
+        print(f"progress {k} {n} {wall:.3f}", flush=True)
+
+    try:
+        system = load_system(path)
+        try:
+            sigs = signals_of(system)
+            run_engine = _run_libcosim if engine == "libcosim" else _run_fmpy
+            result = run_engine(system, sigs, n, step, progress)
+        finally:
+            system.close()
+    except Exception as exc:  # noqa: BLE001 - reported to the parent as one line
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        print(_ERROR_TAG + msg, file=sys.stderr, flush=True)
+        return 1
+    names = list(result.series)
+    data = np.column_stack([result.series[nm] for nm in names])
+    tmp = out + ".part"
+    with open(tmp, "wb") as fh:
+        np.savez(fh, time=result.time, names=np.array(names), data=data,
+                 wall=np.array(result.wall_time))
+    os.replace(tmp, out)
+    return 0
+
+
+def _chunks(n: int):
+    """Step counts of the progress chunks of an n-step run (about 1 % each)."""
+    size = max(1, -(-n // 100))
+    done = 0
+    while done < n:
+        k = min(size, n - done)
+        done += k
+        yield k, done
 
 
 # --------------------------------------------------------------------------- libcosim
@@ -292,7 +435,7 @@ def _osp_copy(system: System, step: float, folder: Path) -> Path:
     return out
 
 
-def _run_libcosim(system: System, sigs, n: int, step: float) -> Result:
+def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> Result:
     from libcosimpy.CosimEnums import CosimExecutionState, CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -320,10 +463,13 @@ def _run_libcosim(system: System, sigs, n: int, step: float) -> Result:
         for _name, comp, var, _f, _r in sigs:
             ts.start_time_series(index[comp], refs[comp][var], CosimVariableType.REAL)
         t0 = _time.perf_counter()
-        ok = ex.step(n)
+        for k, done in _chunks(n):  # the same n steps, in pieces so that progress is seen
+            ok = ex.step(k)
+            if not ok or CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR:
+                raise RuntimeError(f"libcosim step failed: {get_last_error_message()}")
+            if progress is not None:
+                progress(done, _time.perf_counter() - t0)
         wall = _time.perf_counter() - t0
-        if not ok or CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR:
-            raise RuntimeError(f"libcosim step failed: {get_last_error_message()}")
         series, time_ns = {}, None
         for name, comp, var, factor, _r in sigs:
             t, _steps, values = ts.time_series_real_samples(index[comp], refs[comp][var],
@@ -421,7 +567,7 @@ class _Slave:
             self.outputs.update(zip(vrs, self.fmu.getReal(vrs)))
 
 
-def _run_fmpy(system: System, sigs, n: int, step: float) -> Result:
+def _run_fmpy(system: System, sigs, n: int, step: float, progress=None) -> Result:
     with tempfile.TemporaryDirectory(prefix="floatdamp_fmpy_") as tmp:
         slaves = {c: _Slave(c, system.components[c], Path(tmp)) for c in COMPONENTS}
         links = []
@@ -461,7 +607,10 @@ def _run_fmpy(system: System, sigs, n: int, step: float) -> Result:
             h_ns = int(round(step * 1e9))
             data = np.empty((n, len(observed)))
             t0 = _time.perf_counter()
+            report = {done for _k, done in _chunks(n)}
             for k in range(n):
+                if progress is not None and k in report:
+                    progress(k, _time.perf_counter() - t0)
                 t = (k * h_ns) / 1e9
                 h = ((k + 1) * h_ns) / 1e9 - t  # libcosim: end point minus start point
                 for s in slaves.values():
@@ -473,6 +622,8 @@ def _run_fmpy(system: System, sigs, n: int, step: float) -> Result:
                 for j, (_name, s, vr, factor) in enumerate(observed):
                     data[k, j] = s.outputs[vr] * factor
             wall = _time.perf_counter() - t0
+            if progress is not None:
+                progress(n, wall)
             for s in slaves.values():
                 s.fmu.terminate()
         finally:
@@ -486,5 +637,10 @@ def _run_fmpy(system: System, sigs, n: int, step: float) -> Result:
                   "fmpy", wall)
 
 
-__all__ = ["SIGNALS", "UNITS", "DEFAULT_TRANSIENT", "ENGINES", "System", "Result",
-           "load_system", "run", "read_csv", "steps_for", "check_transient", "signals_of"]
+__all__ = ["SIGNALS", "UNITS", "CSV_COLUMNS", "DEFAULT_TRANSIENT", "ENGINES", "MAX_STEP",
+           "System", "Result", "load_system", "run", "read_csv", "steps_for", "check_step",
+           "check_transient", "signals_of"]
+
+
+if __name__ == "__main__":
+    sys.exit(_child_main(sys.argv[1:]))

@@ -10,6 +10,14 @@ a rerun of the same command skips the cases already there (resume), and a rerun 
 settings is refused (``DIR/loadcase_settings.json``). Cases run on local processes
 (``workers``) or on a Dask cluster (``scheduler``, whose workers must see ``DIR``).
 
+Everything is checked before ``DIR`` is touched: the settings, every case's system (wind, sea,
+damper values against the FMUs' declared ranges), ROSCO's installation and the cluster's
+address. ``DIR`` is locked for the run as a study folder is (:class:`harness.study.StudyFolder`),
+so a second run into it is refused. Every file is written under a unique temporary name and
+renamed into place, and every process of a run (pool workers, each case's ``cosim`` and its
+engine) dies with its parent (:mod:`harness.procs`): after a kill or Ctrl-C nothing keeps
+running, and a rerun never shares a file with a process of the run before.
+
 Results (``DIR``):
 
 * ``loadcase.csv``: per configuration and signal, the mean over seeds of the mean and of
@@ -33,12 +41,15 @@ from pathlib import Path
 import numpy as np
 
 from floatdamp.errors import FloatdampInputError, check_range
+from harness import files as _files
 
 CONFIGS = ("baseline", "tmd", "tid")
 SIGNALS = ("surge", "heave", "pitch", "hub_velocity", "thrust", "rotor_speed", "blade_pitch",
            "generator_power")
 STROKES = ("stroke_2", "stroke_3", "stroke_4")
 DEFAULT_STEP = 0.025
+#: The flags of the damper values of each configuration (messages name what the user typed).
+DAMPER_FLAGS = {c: {f"--{n}": f"--{c}-{n}" for n in ("k", "c", "b", "kd")} for c in ("tmd", "tid")}
 DEFAULT_TRANSIENT = 600.0
 
 
@@ -68,12 +79,18 @@ class LoadCase:
         seeds = self.seeds
         if isinstance(seeds, bool) or not float(seeds).is_integer() or not 1 <= seeds <= 1000:
             raise FloatdampInputError("--seeds", seeds, "an integer in [1, 1000]")
-        step = check_range("--step", self.step, 0.0, 1.0, lo_open=True)
+        from harness.cosim_system import check_step
+
+        step = check_step(self.step)
         if abs(duration / step - round(duration / step)) > 1e-6 * duration / step:
             raise FloatdampInputError("--duration", duration, f"a multiple of the step {step:g} s")
         out = replace(self, duration=duration, transient=transient, seeds=int(seeds), step=step)
         for config in CONFIGS:  # every system spec checks (wind, sea, dampers) before any run
-            out.spec(config, 1).checked()
+            try:
+                out.spec(config, 1).checked()
+            except FloatdampInputError as exc:
+                flag = DAMPER_FLAGS.get(config, {}).get(exc.field, exc.field)
+                raise FloatdampInputError(flag, exc.value, exc.allowed) from None
         return out
 
     def spec(self, config: str, seed: int):
@@ -122,14 +139,23 @@ def run_case(ssp_path: str, json_path: str, csv_path: str, duration: float, step
     cmd = [sys.executable, "-m", "harness.cli_system", "cosim", "--system", ssp_path,
            "--stop-time", repr(duration), "--step", repr(step), "--transient", repr(transient),
            "--csv", csv_path, "--json"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    from harness.procs import child_kwargs
+
+    # the child dies with this process (a killed worker leaves no case running), and a
+    # Ctrl-C here stops it at once; its CSV and this JSON go in by atomic rename
+    proc = subprocess.Popen(cmd + ["--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            stdin=subprocess.DEVNULL, text=True, **child_kwargs())
+    try:
+        stdout, stderr = proc.communicate()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     if proc.returncode != 0:
-        raise RuntimeError(f"{Path(ssp_path).name}: cosim failed ({proc.returncode}): "
-                           + " ".join(proc.stderr.split())[-600:])
-    res = json.loads(proc.stdout)
-    tmp = Path(json_path + ".tmp")
-    tmp.write_text(json.dumps(res, indent=1))
-    tmp.replace(json_path)
+        raise RuntimeError(f"{Path(ssp_path).parent.name}: cosim failed ({proc.returncode}): "
+                           + " ".join(stderr.split())[-600:])
+    res = json.loads(stdout)
+    _files.write_text(json_path, json.dumps(res, indent=1))
     return res
 
 
@@ -146,7 +172,6 @@ def prepare(lc: LoadCase, out: Path, progress=print) -> dict:
     from harness.ssp import PLATFORM, ROTOR, WIND, write_system
     from harness.turbine_build import build_rotor_fmu, build_wind_fmu
 
-    out.mkdir(parents=True, exist_ok=True)
     settings = out / "loadcase_settings.json"
     mine = json.loads(json.dumps(_settings(lc)))
     if settings.exists():
@@ -154,7 +179,7 @@ def prepare(lc: LoadCase, out: Path, progress=print) -> dict:
             raise FloatdampInputError("--out", str(out), "a folder of this load case (it holds "
                                       "cases of other settings: use another --out)")
     else:
-        settings.write_text(json.dumps(mine, indent=1))
+        _files.write_text(settings, json.dumps(mine, indent=1))
     fmu_dir = out / "fmus"
     systems, fmus = {}, {}
     for config in CONFIGS:
@@ -165,49 +190,82 @@ def prepare(lc: LoadCase, out: Path, progress=print) -> dict:
             if ssp.exists():
                 continue
             if not fmus:
-                progress(f"building the Wind and Rotor5MW FMUs into {fmu_dir}")
-                fmus = {WIND: build_wind_fmu(fmu_dir), ROTOR: build_rotor_fmu(fmu_dir)}
+                progress(f"building the Wind FMU into {fmu_dir}")
+                fmus[WIND] = build_wind_fmu(fmu_dir)
+                progress(f"building the Rotor5MW FMU (NREL 5 MW + ROSCO) into {fmu_dir}")
+                fmus[ROTOR] = build_rotor_fmu(fmu_dir)
             if config not in fmus:
-                progress(f"building the {config} platform FMU")
+                kind = "native C" if lc.native else "Python"
+                progress(f"building the {kind} {config} platform FMU into {fmu_dir} (about "
+                         f"{20 if lc.native else 5} s)")
                 if lc.native:
                     from harness.native import build_native_fmu as build_platform
                 else:
                     from harness.build import build_fmu as build_platform
                 fmus[config] = build_platform(config, fmu_dir)
+            progress(f"writing the system of case {name}")
             write_system(lc.spec(config, seed), ssp,
                          fmus={WIND: fmus[WIND], ROTOR: fmus[ROTOR], PLATFORM: fmus[config]})
     return systems
 
 
+def check_environment() -> None:
+    """What every case needs beyond the settings: ROSCO's controller (FileNotFoundError
+    naming the command that installs it)."""
+    from floatdamp.aero.rotor import installed_rosco_files
+
+    installed_rosco_files()
+
+
 def run(lc: LoadCase, out, workers: int = 1, scheduler: str | None = None,
         progress=print) -> dict:
-    """Run (or resume) the load case into ``out``; returns the summary (also written)."""
-    from harness.study import _executor
+    """Run (or resume) the load case into ``out``; returns the summary (also written).
+
+    Every input is checked and the cluster connected before ``out`` is created or locked
+    (a refused run leaves nothing); KeyboardInterrupt stops every case in progress."""
+    from harness.study import StudyFolder, _executor, check_scheduler
 
     lc = lc.checked()
+    check_environment()
+    if scheduler:
+        check_scheduler(scheduler, field="--scheduler")
     out = Path(out)
-    systems = prepare(lc, out, progress)
-    cases = out / "cases"
-    cases.mkdir(exist_ok=True)
-    todo = [name for name in systems if not (cases / f"{name}.json").exists()]
-    if len(todo) < len(systems):
-        progress(f"{len(systems) - len(todo)} of {len(systems)} cases already in {cases}")
-    pool = _executor(workers, scheduler)
+    if out.exists() and not out.is_dir():
+        raise FloatdampInputError("--out", str(out), "a folder (it is a file)")
+    pool = _executor(workers, scheduler, field="--scheduler")
     try:
-        futures = {pool.submit(run_case, str(systems[n].resolve()),
-                               str((cases / f"{n}.json").resolve()),
-                               str((cases / f"{n}.csv").resolve()), lc.duration, lc.step,
-                               lc.transient): n for n in todo}
-        for k, fut in enumerate(pool.as_completed(list(futures)), 1):
-            res = fut.result()
-            name = futures[fut]
-            progress(f"case {k}/{len(todo)} {name}: pitch std "
-                     f"{res['statistics']['pitch']['std']:.4g} deg, "
-                     f"{res['wall_time_s']:.1f} s")
+        with StudyFolder(out, field="--out", what="load case"):
+            result = _run_locked(lc, out, pool, workers, scheduler, progress)
     except BaseException:
         pool.close(abort=True)
         raise
     pool.close()
+    return result
+
+
+def _run_locked(lc: LoadCase, out: Path, pool, workers, scheduler, progress) -> dict:
+    systems = prepare(lc, out, progress)
+    cases = out / "cases"
+    cases.mkdir(exist_ok=True)
+    for part in cases.glob(".*.part"):  # a killed run's temporaries (its processes are gone)
+        part.unlink(missing_ok=True)
+    todo = [name for name in systems if not (cases / f"{name}.json").exists()]
+    if len(todo) < len(systems):
+        progress(f"{len(systems) - len(todo)} of {len(systems)} cases already in {cases}")
+    if todo:
+        where = f"the Dask cluster {scheduler}" if scheduler else (
+            f"{workers} worker processes" if workers > 1 else "this process")
+        progress(f"running {len(todo)} cases of {lc.duration:g} s on {where}")
+    futures = {pool.submit(run_case, str(systems[n].resolve()),
+                           str((cases / f"{n}.json").resolve()),
+                           str((cases / f"{n}.csv").resolve()), lc.duration, lc.step,
+                           lc.transient): n for n in todo}
+    for k, fut in enumerate(pool.as_completed(list(futures)), 1):
+        res = fut.result()
+        name = futures[fut]
+        progress(f"case {k}/{len(todo)} {name}: pitch std "
+                 f"{res['statistics']['pitch']['std']:.4g} deg, "
+                 f"{res['wall_time_s']:.1f} s")
     return summarise(lc, out)
 
 
@@ -230,7 +288,7 @@ def summarise(lc: LoadCase, out: Path) -> dict:
             base = table["baseline"][sig]["std"]
             table[c][sig]["std_reduction_pct"] = (
                 100.0 * (1.0 - table[c][sig]["std"] / base) if base > 0 else float("nan"))
-    with open(out / "loadcase.csv", "w", newline="") as f:
+    with _files.atomic_path(out / "loadcase.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["config", "signal", "mean", "std", "std_reduction_pct", "seeds"])
         for c in CONFIGS:
@@ -239,7 +297,7 @@ def summarise(lc: LoadCase, out: Path) -> dict:
                 w.writerow([c, sig, repr(t["mean"]), repr(t["std"]),
                             f"{t['std_reduction_pct']:.3f}", lc.seeds])
     strokes = {}
-    with open(out / "strokes.csv", "w", newline="") as f:
+    with _files.atomic_path(out / "strokes.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["config", "column", "std_m", "max_abs_m"])
         for c in ("tmd", "tid"):
@@ -253,7 +311,7 @@ def summarise(lc: LoadCase, out: Path) -> dict:
     figures = _figures(lc, out, psd)
     summary = {"load_case": asdict(lc), "statistics": table, "strokes": strokes,
                "figures": [str(p) for p in figures]}
-    (out / "loadcase.json").write_text(json.dumps(summary, indent=1))
+    _files.write_text(out / "loadcase.json", json.dumps(summary, indent=1))
     return summary
 
 
@@ -279,7 +337,7 @@ def _spectra(lc: LoadCase, out: Path) -> dict:
             acc["omega"] = 2 * math.pi * f
         res[c] = {"omega": acc["omega"], **{k: np.mean(v, axis=0) for k, v in acc.items()
                                             if k != "omega"}}
-    with open(out / "psd.csv", "w", newline="") as f:
+    with _files.atomic_path(out / "psd.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["omega_rad_s"] + [f"{c}_{s}" for c in CONFIGS for s in ("pitch", "heave")])
         for i, om in enumerate(res["baseline"]["omega"]):
@@ -326,7 +384,8 @@ def _figures(lc: LoadCase, out: Path, psd: dict) -> list[Path]:
         ax.legend(loc="upper right", fontsize=8)
         fig.tight_layout()
         path = out / f"psd_{sig}.png"
-        fig.savefig(path, dpi=120)
+        with _files.atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
         plt.close(fig)
         paths.append(path)
     return paths

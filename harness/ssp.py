@@ -12,10 +12,17 @@ Parameterization 1.0, Modelica Association 2019) holding
   with the damper values, the platform model switches, the wind and the sea state;
 * ``resources/*.fmu``: the three FMUs.
 
-Next to the archive it writes ``OspSystemStructure.xml`` (OSP system structure 0.1, the
-format libcosim and the OSP tools load) with the same components, initial values and
-connections, and the FMUs it references in the folder ``FloatingTurbine_<config>/``. That
-file name is fixed by OSP, so it describes the system written last into that folder.
+Beside the archive it writes the folder ``FloatingTurbine_<config>/`` (named after the
+archive) holding the FMUs and ``OspSystemStructure.xml`` (OSP system structure 0.1, the format
+libcosim and the OSP tools load) with the same components, initial values and connections.
+OSP fixes that file name, so each system gets a folder of its own: two systems written into
+one folder never overwrite each other's OSP file. Every file is written to a unique temporary
+name and renamed into place (:mod:`harness.files`).
+
+Every parameter value is checked, before anything is built or written, against the range the
+FMU declares: the variable tables the modelDescriptions are generated from
+(:mod:`floatdamp.engine.variables` for the platform, :data:`floatdamp.aero.wind.WIND_VARIABLES`);
+the modelDescription of the FMUs actually used is checked again when the system is written.
 
 Conventions of the coupling (SI units, ``x`` downwind, see :mod:`floatdamp.platform` and
 :mod:`floatdamp.aero`): the rotor sees ``wind_speed - hub_velocity``, its ``thrust`` (N,
@@ -46,13 +53,13 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 import math
 from pathlib import Path
-import shutil
 import tempfile
 import zipfile
 from xml.etree import ElementTree as ET
 
 from floatdamp.dynamics.model import MOORING_MODELS
 from floatdamp.errors import FloatdampInputError, check_choice, check_range
+from harness import files as _files
 
 # --------------------------------------------------------------------------- names
 NS = {
@@ -84,6 +91,12 @@ MOORINGS = MOORING_MODELS  # the index is the platform FMU's mooring_model
 #: Platform FMU wave parameters (issue 9 item 1); written only when the FMU has them.
 WAVE_VARIABLES = ("wave_model", "wave_height", "wave_period", "wave_seed")
 JONSWAP = 2
+#: The command-line flag that sets each parameter of the system (messages name the flag).
+PARAMETER_FLAGS = {"mass_ratio": "--mass-ratio", "k": "--k", "c": "--c", "b": "--b",
+                   "kd": "--kd", "mean_wind_speed": "--wind", "turbulence_intensity": "--ti",
+                   "wind_seed": "--wind-seed", "wave_height": "--hs", "wave_period": "--tp",
+                   "wave_seed": "--wave-seed", "x1_0": "--start", "z1_0": "--start",
+                   "theta1_0": "--start"}
 
 # SSP units (ssc:TUnit): SI base exponents and factor to the SI unit, for every unit the FMUs
 # use. Connectors with a unit outside this table are written without one.
@@ -147,7 +160,8 @@ class SystemSpec:
     def checked(self) -> "SystemSpec":
         """A validated copy with the defaults filled in; FloatdampInputError naming the flag."""
         from floatdamp.aero.wind import WIND_VARIABLES
-        from floatdamp.dynamics.model import DEFAULT_PARAMETERS, MASS_RATIO_RANGE, TUNABLES
+        from floatdamp.dynamics.model import DEFAULT_PARAMETERS, TUNABLES
+        from floatdamp.engine.variables import variables_for
 
         check_choice("--config", self.config, ("baseline", "tmd", "tid"))
         check_choice("--model", self.model, MODELS)
@@ -165,26 +179,27 @@ class SystemSpec:
                                               "has no such damper parameter")
                 continue
             value = DEFAULT_PARAMETERS[name] if value is None else value
-            if name == "mass_ratio":
-                damper[name] = check_range(flag, value, *MASS_RATIO_RANGE)
-            elif name == "b":
-                damper[name] = check_range(flag, value, 0.0, math.inf, lo_open=True, hi_open=True)
-            else:
-                damper[name] = check_range(flag, value, 0.0, math.inf, hi_open=True)
+            # the range the platform FMU declares (its modelDescription is made from this
+            # table): a value it would refuse at initialisation is refused here
+            var = {v.name: v for v in variables_for(self.config)}[name]
+            damper[name] = check_range(flag, value, var.min, var.max, lo_open=var.lo_open,
+                                       hi_open=math.isinf(var.max))
         wv = {v.name: v for v in WIND_VARIABLES}
         wind = check_range("--wind", self.wind, wv["mean_wind_speed"].min,
                            wv["mean_wind_speed"].max)
         ti = check_range("--ti", self.ti, wv["turbulence_intensity"].min,
                          wv["turbulence_intensity"].max)
         seed = _integer("--wind-seed", self.wind_seed, wv["wind_seed"].min, wv["wind_seed"].max)
-        hs = check_range("--hs", self.hs, 0.0, 30.0)
+        hs = check_range("--hs", self.hs, *HS_RANGE)
         tp = self.tp
+        tp_lo, tp_hi = tp_range()
         if hs > 0.0:
             if tp is None:
-                raise FloatdampInputError("--tp", None, "a peak period in [1, 40] s with --hs > 0")
-            tp = check_range("--tp", tp, 1.0, 40.0)
-        elif tp is not None:
-            tp = check_range("--tp", tp, 1.0, 40.0)
+                raise FloatdampInputError("--tp", None, f"a peak period in [{tp_lo:.3g}, "
+                                          f"{tp_hi:.3g}] s with --hs > 0")
+            tp = check_range("--tp", tp, tp_lo, tp_hi)
+        elif tp is not None:  # a peak period of still water would be silently ignored
+            raise FloatdampInputError("--tp", tp, "no value with --hs 0 (still water)")
         wave_seed = _integer("--wave-seed", self.wave_seed, 0, 2 ** 31 - 1)
         if hs > 0.0:
             check_sea(hs, tp, seed=wave_seed)
@@ -204,6 +219,21 @@ class SystemSpec:
         kw = {n: getattr(self, n) for n in ("mass_ratio", "k", "c", "b", "kd")
               if getattr(self, n) is not None}
         return SemisubModel(self.config, **kw, **opts)
+
+
+#: Significant wave height range (m) of the platform FMU (its ``wave_height``).
+HS_RANGE = (0.0, 30.0)
+
+
+def tp_range(gamma: float | None = None, hydro=None) -> tuple[float, float]:
+    """The JONSWAP peak periods (s) the platform FMU takes on the hydrodynamic data (default:
+    the shipped data): the one source of the ``--tp`` range in help texts and checks."""
+    from floatdamp.hydrodynamics.hydro import as_table
+    from floatdamp.hydrodynamics.waves import JONSWAP_GAMMA, Sea
+
+    lo, hi = Sea.jonswap_period_range(JONSWAP_GAMMA if gamma is None else gamma,
+                                      as_table(hydro).frequency_range)
+    return float(lo), float(hi)
 
 
 #: The command-line flag of each sea-state field of :class:`floatdamp.hydrodynamics.waves.Sea`.
@@ -274,6 +304,20 @@ class FmuVariable:
     variability: str
     type: str
     unit: str
+    min: float | None = None   # the range the modelDescription declares (None: none)
+    max: float | None = None
+
+    def allowed(self) -> str:
+        lo = "-inf" if self.min is None else f"{self.min:g}"
+        hi = "inf" if self.max is None else f"{self.max:g}"
+        return f"{'(' if self.min is None else '['}{lo}, {hi}{')' if self.max is None else ']'}"
+
+    def admits(self, value) -> bool:
+        if self.type == "Boolean":
+            return True
+        x = float(value)
+        return (math.isfinite(x) and (self.min is None or x >= self.min)
+                and (self.max is None or x <= self.max))
 
 
 def fmu_variables(path) -> dict[str, FmuVariable]:
@@ -285,7 +329,10 @@ def fmu_variables(path) -> dict[str, FmuVariable]:
     for v in md.modelVariables:
         unit = getattr(v, "unit", None) or (v.declaredType.unit if getattr(v, "declaredType", None)
                                             is not None else None) or ""
-        out[v.name] = FmuVariable(v.name, v.causality, v.variability, v.type, unit)
+        lo, hi = (getattr(v, a, None) for a in ("min", "max"))
+        out[v.name] = FmuVariable(v.name, v.causality, v.variability, v.type, unit,
+                                  None if lo is None else float(lo),
+                                  None if hi is None else float(hi))
     return out
 
 
@@ -344,6 +391,9 @@ def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariabl
             var = variables[comp].get(name)
             if var is None or var.causality not in ("parameter", "input"):
                 raise RuntimeError(f"{comp} FMU has no parameter {name!r}")
+            if not var.admits(vals[name]):  # the FMU would refuse it at initialisation
+                raise FloatdampInputError(PARAMETER_FLAGS.get(name, name), vals[name],
+                                          f"{var.allowed()} ({comp} FMU {name})")
     # one set, bound to every component with values: each name must belong to one of them
     bound = [c for c in COMPONENTS if values[c]]
     for name in {n for c in bound for n in values[c]}:
@@ -521,8 +571,8 @@ def _zip_write(z: zipfile.ZipFile, name: str, data: bytes) -> None:
 
 def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
                  step: float = DEFAULT_STEP) -> SystemFiles:
-    """Write the SSP archive ``out`` (default ``build/FloatingTurbine_<config>.ssp``), the
-    ``OspSystemStructure.xml`` beside it and the FMUs it references.
+    """Write the SSP archive ``out`` (default ``build/FloatingTurbine_<config>.ssp``) and,
+    in the folder :func:`system_folder` beside it, the FMUs and ``OspSystemStructure.xml``.
 
     ``fmus``: component -> prebuilt FMU path (default: build all three into a temporary
     folder). Returns the paths written. Validates ``spec`` first (FloatdampInputError)."""
@@ -531,7 +581,10 @@ def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
     out = Path(out) if out is not None else Path("build") / f"{spec.name}.ssp"
     if out.suffix != ".ssp":
         raise FloatdampInputError("--out", str(out), "a file name ending in .ssp")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    if fmus is None or ROTOR not in fmus:
+        from floatdamp.aero.rotor import installed_rosco_files
+
+        installed_rosco_files()  # FileNotFoundError naming the install command, before any build
     with tempfile.TemporaryDirectory(prefix="floatdamp_ssp_") as tmp:
         if fmus is None:
             fmus = build_fmus(spec, tmp)
@@ -542,23 +595,29 @@ def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
         ssd = ssd_document(spec, values, variables,
                            {c: f"resources/{names[c]}" for c in COMPONENTS}, step)
         ssv = ssv_document(values, variables)
-        part = out.with_name(out.name + ".part")
-        with zipfile.ZipFile(part, "w") as z:
+        out.parent.mkdir(parents=True, exist_ok=True)  # only now: a refused system leaves nothing
+        with _files.atomic_path(out) as part, zipfile.ZipFile(part, "w") as z:
             _zip_write(z, SSD_FILE, ssd)
             _zip_write(z, SSV_FILE, ssv)
             for c in COMPONENTS:
                 _zip_write(z, f"resources/{names[c]}", fmus[c].read_bytes())
-        part.replace(out)
-        fmu_dir = out.parent / out.stem
+        # the OSP file and its FMUs in the system's own folder (OSP fixes the file name)
+        fmu_dir = system_folder(out)
         fmu_dir.mkdir(exist_ok=True)
         for c in COMPONENTS:
             if fmus[c].resolve() != (fmu_dir / names[c]).resolve():
-                shutil.copyfile(fmus[c], fmu_dir / names[c])
-        osp = out.parent / OSP_FILE
-        osp.write_bytes(osp_document(values, variables,
-                                     {c: f"{fmu_dir.name}/{names[c]}" for c in COMPONENTS},
-                                     step))
+                _files.copy_file(fmus[c], fmu_dir / names[c])
+        osp = fmu_dir / OSP_FILE
+        _files.write_bytes(osp, osp_document(values, variables,
+                                             {c: names[c] for c in COMPONENTS}, step))
     return SystemFiles(out, osp, fmu_dir)
+
+
+def system_folder(ssp) -> Path:
+    """The folder of a system's FMUs and its ``OspSystemStructure.xml``: beside the archive,
+    named after it (``build/FloatingTurbine_tmd.ssp`` -> ``build/FloatingTurbine_tmd/``)."""
+    ssp = Path(ssp)
+    return ssp.parent / ssp.stem
 
 
 # --------------------------------------------------------------------------- checking

@@ -231,10 +231,12 @@ def rewrite_sorted(path: Path) -> list[dict]:
 # ---------------------------------------------------------------- the output folder
 class StudyFolder:
     """The ``--out`` folder held for one run: created if needed, locked against a second
-    run, and removed again when a refused run leaves nothing in it."""
+    run, and removed again when a refused run leaves nothing in it. ``field`` and ``what``
+    name the folder in messages (a ``loadcase`` folder is held the same way)."""
 
-    def __init__(self, out):
+    def __init__(self, out, field: str = "out", what: str = "study"):
         self.path = Path(out)
+        self.field, self.what = field, what
         self.created = False
         self._fh = None
 
@@ -243,7 +245,7 @@ class StudyFolder:
 
         p = self.path
         if p.exists() and not p.is_dir():
-            raise FloatdampInputError("out", str(p), "a folder (it is a file)")
+            raise FloatdampInputError(self.field, str(p), "a folder (it is a file)")
         try:
             if not p.exists():
                 p.mkdir(parents=True)
@@ -251,7 +253,7 @@ class StudyFolder:
             self._fh = open(p / LOCK_NAME, "a+")
         except OSError as exc:
             self._cleanup()
-            raise FloatdampInputError("out", str(p),
+            raise FloatdampInputError(self.field, str(p),
                                       f"a folder that can be written ({exc.strerror})") from None
         try:
             fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -260,8 +262,8 @@ class StudyFolder:
             pid = self._fh.read().strip() or "?"
             self._fh.close()
             self._fh = None
-            raise FloatdampInputError("out", str(p), "a folder no other study is writing "
-                                      f"to (process {pid} holds its lock)") from None
+            raise FloatdampInputError(self.field, str(p), f"a folder no other {self.what} is "
+                                      f"writing to (process {pid} holds its lock)") from None
         self._fh.seek(0)
         self._fh.truncate()
         self._fh.write(f"{os.getpid()}\n")
@@ -288,19 +290,20 @@ class StudyFolder:
 
 
 # ---------------------------------------------------------------- executors
-def _ignore_sigint():
-    """Worker initialiser: Ctrl-C is the parent's business (it stops the workers)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 class _LocalPool:
+    """Local worker processes that die with this one (:func:`harness.procs.worker_init`:
+    a study or load case killed with SIGKILL leaves no worker running) and ignore Ctrl-C
+    (this process stops them)."""
+
     def __init__(self, workers: int):
         import concurrent.futures as cf
         import multiprocessing as mp
 
+        from harness.procs import worker_init
+
         self.pool = cf.ProcessPoolExecutor(max_workers=workers,
                                            mp_context=mp.get_context("spawn"),
-                                           initializer=_ignore_sigint)
+                                           initializer=worker_init, initargs=(os.getpid(),))
 
     def submit(self, fn, *args):
         return self.pool.submit(fn, *args)
@@ -341,15 +344,15 @@ class _Serial:
 
 
 class _DaskPool:
-    def __init__(self, address: str):
+    def __init__(self, address: str, field: str = "scheduler"):
         from distributed import Client
 
-        check_scheduler(address)
+        check_scheduler(address, field=field)
         try:
-            self.client = Client(address, timeout="5s")
+            self.client = Client(address, timeout=f"{CONNECT_TIMEOUT_S:g}s")
         except Exception as exc:  # refused, timed out, or not speaking Dask at all
             reason = " ".join(str(exc).split())[:120] or type(exc).__name__
-            raise FloatdampInputError("scheduler", address, "the address of a running Dask "
+            raise FloatdampInputError(field, address, "the address of a running Dask "
                                       f"scheduler (connecting failed: {reason})") from None
 
     def submit(self, fn, *args):
@@ -364,7 +367,12 @@ class _DaskPool:
         self.client.close()
 
 
-def check_scheduler(address: str, timeout: float = 3.0) -> str:
+#: Seconds to wait for a Dask scheduler to answer (a TCP connect, then Dask's handshake).
+CONNECT_TIMEOUT_S = 2.0
+
+
+def check_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S,
+                    field: str = "scheduler") -> str:
     """Fail fast on an unreachable Dask scheduler: a TCP connection within ``timeout`` s
     (protocols other than tcp/tls are left to Dask)."""
     import socket
@@ -378,20 +386,20 @@ def check_scheduler(address: str, timeout: float = 3.0) -> str:
     except ValueError:
         host, port = None, None
     if not host or not port:
-        raise FloatdampInputError("scheduler", address, "an address tcp://HOST:PORT")
+        raise FloatdampInputError(field, address, "an address tcp://HOST:PORT")
     try:
         socket.create_connection((host, port), timeout=timeout).close()
     except OSError as exc:
         reason = (f"no answer within {timeout:g} s" if isinstance(exc, TimeoutError)
                   else (exc.strerror or type(exc).__name__).lower())
-        raise FloatdampInputError("scheduler", address,
+        raise FloatdampInputError(field, address,
                                   f"a reachable Dask scheduler ({reason})") from None
     return address
 
 
-def _executor(workers: int, scheduler: str | None):
+def _executor(workers: int, scheduler: str | None, field: str = "scheduler"):
     if scheduler:
-        return _DaskPool(scheduler)
+        return _DaskPool(scheduler, field)
     if workers > 1:
         return _LocalPool(workers)
     return _Serial()
