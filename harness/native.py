@@ -48,6 +48,7 @@ from floatdamp.mechanics.derive import PARAMETERS, derive
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4
 from floatdamp.engine.variables import MODEL_NAMES, variables_for
+from harness import files
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 NATIVE_DIR = CORE_DIR.parent / "native"
@@ -538,7 +539,9 @@ def build_native_fmu(config: str, out_dir, hydro=None) -> Path:
         if proc.returncode != 0:
             raise RuntimeError(f"gcc failed for {name}:\n{proc.stderr[-4000:]}")
         fmu = out_dir / f"{name}.fmu"
-        with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        # a unique temporary name, renamed into place: concurrent builds into one folder
+        # both succeed, and a killed build never leaves a truncated FMU
+        with files.atomic_path(fmu) as part, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             for path in sorted(root.rglob("*")):
                 if path.is_file():
                     z.write(path, path.relative_to(root).as_posix())
