@@ -24,13 +24,15 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from floatdamp.dynamics.model import SemisubModel, TUNABLES, model_options
-from floatdamp.dynamics.spectral import DragElements, response_power, sea_response
+from floatdamp.dynamics.spectral import (DragElements, frequency_grid, model_poles,
+                                         response_power, sea_response)
 from floatdamp.errors import FloatdampInputError, check_range
 from floatdamp.hydrodynamics.hydro import as_table
 from floatdamp.hydrodynamics.waves import JONSWAP_GAMMA, jonswap
@@ -38,6 +40,12 @@ from floatdamp.platform import OC4
 
 THREE_HOURS = 10800.0
 DRAG_OUTER_TOL = 1e-3
+#: Evaluations of one sea optimisation, all searches together (the TID's two phases take
+#: up to 10,000; each drag relinearisation repeats them): beyond it the search stops at its
+#: best point and the result says so (``budget_exhausted``).
+MAX_EVALUATIONS = 30000
+#: Seconds between progress lines of a search.
+PROGRESS_SECONDS = 10.0
 
 
 @dataclass(frozen=True)
@@ -46,6 +54,12 @@ class SeaState:
     tp: float
     gamma: float = JONSWAP_GAMMA
     probability: float = 1.0
+    #: where the user gave it, for messages: "--hs 2 --tp 12" or "scatter.csv:3"
+    source: str = field(default="", compare=False)
+
+    @property
+    def label(self) -> str:
+        return self.source or f"--hs {self.hs:g} --tp {self.tp:g} --gamma {self.gamma:g}"
 
 
 def read_scatter(path) -> list[SeaState]:
@@ -76,36 +90,61 @@ def read_scatter(path) -> list[SeaState]:
     return [SeaState(s.hs, s.tp, s.gamma, s.probability / total) for s in states]
 
 
+#: Points of the fixed grid on which a sea state's drag excitation is tabulated (and
+#: interpolated linearly to each model's grid: smooth in omega, 2e-6 relative error).
+DRAG_LOAD_POINTS = 4001
+
+
 class _SeaCase:
-    """One sea state's fixed data: grid, spectrum weights, excitation, drag linearisation."""
+    """One sea state's fixed data: band, grid level, drag linearisation. Every model gets
+    its own grid (:func:`frequency_grid` around its poles, at the level the sea's baseline
+    converged at): a damper's poles move with its values, and a grid fixed for one model
+    misses another's resonances."""
 
     def __init__(self, state: SeaState, table, options, platform, drag_at=None):
         self.state = state
-        res = sea_response(drag_at[0] if drag_at else "baseline", hs=state.hs, tp=state.tp,
-                           gamma=state.gamma, hydro=table, platform=platform,
-                           **(drag_at[1] if drag_at else {}), **options)
-        self.grid = res["grid_points"]
-        w = np.linspace(*res["band_rad_s"], self.grid)
-        quad = np.full(len(w), w[1] - w[0])
-        quad[[0, -1]] *= 0.5
-        self.w = w
-        self.weight = jonswap(w, state.hs, state.tp, state.gamma) * quad
+        try:
+            res = sea_response(drag_at[0] if drag_at else "baseline", hs=state.hs,
+                               tp=state.tp, gamma=state.gamma, hydro=table, platform=platform,
+                               **(drag_at[1] if drag_at else {}), **options)
+        except FloatdampInputError as exc:
+            if exc.field != "sea state":
+                raise
+            raise FloatdampInputError(state.label, exc.value, exc.allowed) from None
+        self.table, self.platform = table, platform
+        self.band = tuple(res["band_rad_s"])
+        self.level = res["grid_level"]
         self.B_eq = np.array(res["equivalent_damping"])
-        self.load = table.excitation(w, platform)
+        self.drag_load = None
         if res["drag_iterations"]:  # the converged linearisation's drag excitation
             c = np.asarray(res["element_coefficients"], float)
-            self.load = self.load + DragElements(w, platform).linear(c)[1]
+            wd = np.union1d(np.linspace(*self.band, DRAG_LOAD_POINTS), table.omega[
+                (table.omega > self.band[0]) & (table.omega < self.band[1])])
+            self.drag_load = (wd, DragElements(wd, platform).linear(c)[1])
         self.drag = bool(options.get("drag"))
+
+    def grid(self, model):
+        """(frequencies, spectrum times quadrature weights, load amplitudes) for ``model``."""
+        w, quad = frequency_grid(self.band, model_poles(model), self.table.omega, self.level)
+        load = self.table.excitation(w, self.platform)
+        if self.drag_load is not None:
+            wd, F = self.drag_load
+            load = load + np.column_stack([np.interp(w, wd, F[:, i].real)
+                                           + 1j * np.interp(w, wd, F[:, i].imag)
+                                           for i in range(3)])
+        st = self.state
+        return w, jonswap(w, st.hs, st.tp, st.gamma) * quad, load
 
 
 def _stds(model: SemisubModel, case: _SeaCase) -> dict:
     """Standard deviations and 3-hour most probable maximum strokes of one model in one sea."""
-    names, power = response_power(model, case.w, case.load)
-    m0 = power.T @ case.weight
+    w, weight, load = case.grid(model)
+    names, power = response_power(model, w, load)
+    m0 = power.T @ weight
     out = {nm: float(math.sqrt(v)) for nm, v in zip(names, m0)}
     for i, nm in enumerate(names):
         if nm.startswith("stroke_"):
-            m2 = float((power[:, i] * case.w ** 2) @ case.weight)
+            m2 = float((power[:, i] * w ** 2) @ weight)
             tz = 2 * math.pi * math.sqrt(m0[i] / m2) if m2 > 0 else THREE_HOURS
             n = max(THREE_HOURS / tz, math.e)
             out[nm.replace("_m", "_max_m")] = math.sqrt(m0[i]) * math.sqrt(2 * math.log(n))
@@ -121,22 +160,39 @@ class SeaObjective:
         weights: ``{"heave": w, "pitch": w}`` (>= 0, not both 0).
         options: SemisubModel options (the ``--model`` preset), drag linearised as stated.
         max_stroke: stroke limit (m) or None.
+        budget: evaluations after which every new point costs +inf (the searches then stop
+            at their best point within a few polls); ``exhausted`` says it happened.
+        progress: None or a callable given a progress line every :data:`PROGRESS_SECONDS`.
     """
 
     def __init__(self, config: str, mass_ratio: float, states, weights=None, options=None,
-                 hydro=None, max_stroke: float | None = None, platform=OC4):
+                 hydro=None, max_stroke: float | None = None, platform=OC4,
+                 budget: int | None = None, progress=None):
         self.config = config
         self.mass_ratio = mass_ratio
         self.states = list(states)
         self.weights = dict(weights or {"heave": 1.0, "pitch": 1.0})
-        if any(w < 0 for w in self.weights.values()) or sum(self.weights.values()) <= 0:
-            raise FloatdampInputError("--weights", self.weights, "heave=W,pitch=W with W >= 0, "
-                                      "not both 0")
+        w = list(self.weights.values())
+        if not all(math.isfinite(v) and v >= 0 for v in w) or max(w) <= 0:
+            raise FloatdampInputError("--weights", self.weights, "heave=W,pitch=W with finite "
+                                      "W >= 0, not both 0")
+        # J uses the weights relative to the largest: the same J, no overflow at 1e308
+        self._w = {k: v / max(w) for k, v in self.weights.items()}
+        for s in self.states:
+            if not s.hs > 0:
+                raise FloatdampInputError(
+                    s.label if s.source else "--hs", s.hs, "> 0 m: a calm sea has no motion "
+                    "for a damper to reduce (the objective is a fraction of the baseline's)")
         self.options = dict(options or {})
         self.table = as_table(hydro)
         self.platform = platform
         self.max_stroke = max_stroke
         self.evaluations = 0
+        self.budget = budget
+        self.exhausted = False
+        self.progress = progress
+        self.best = math.inf
+        self._t0 = self._last = time.monotonic()
         self.linearise_at(None)
 
     def linearise_at(self, params) -> None:
@@ -176,33 +232,45 @@ class SeaObjective:
                    if k.endswith("_max_m"))
 
     def value(self, stds: list[dict]) -> float:
-        wsum = sum(self.weights.values())
+        wsum = sum(self._w.values())
         J = 0.0
         for st, base, case in zip(stds, self.baseline, self.cases):
             term = sum(w * st[f"{dof}_{'m' if dof == 'heave' else 'deg'}"]
                        / base[f"{dof}_{'m' if dof == 'heave' else 'deg'}"]
-                       for dof, w in self.weights.items() if w > 0)
+                       for dof, w in self._w.items() if w > 0)
             J += case.state.probability * term / wsum
         return J
 
     def __call__(self, params) -> float:
+        if self.budget is not None and self.evaluations >= self.budget:
+            self.exhausted = True
+            return math.inf
         self.evaluations += 1
         try:
             stds = self.evaluate(params)
         except (FloatdampInputError, np.linalg.LinAlgError):
             return math.inf
-        if not self.feasible(stds):
-            return math.inf  # extreme barrier
-        return self.value(stds)
+        J = self.value(stds) if self.feasible(stds) else math.inf  # extreme barrier
+        self.best = min(self.best, J)
+        now = time.monotonic()
+        if self.progress is not None and now - self._last >= PROGRESS_SECONDS:
+            self._last = now
+            self.progress(f"floatdamp: sea search: {self.evaluations} evaluations"
+                          + (f" of at most {self.budget}" if self.budget else "")
+                          + f", best objective {self.best:.6g}, {now - self._t0:.0f} s")
+        return J
 
 
 def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model="oc4",
-                 options=None, hydro=None, max_stroke=None, start=None) -> dict:
-    """Pattern-search optimum of :class:`SeaObjective`; returns a JSON-able dict."""
+                 options=None, hydro=None, max_stroke=None, start=None,
+                 budget: int | None = MAX_EVALUATIONS, progress=None) -> dict:
+    """Pattern-search optimum of :class:`SeaObjective` within ``budget`` evaluations
+    (``progress``: see SeaObjective); returns a JSON-able dict."""
     from harness.optimize import den_hartog_start, on_bounds, search, search_bounds
 
     opts = dict(model_options(model), **(options or {}))
-    obj = SeaObjective(config, mass_ratio, states, weights, opts, hydro, max_stroke)
+    obj = SeaObjective(config, mass_ratio, states, weights, opts, hydro, max_stroke,
+                       budget=budget, progress=progress)
     names = TUNABLES[config]
     box = search_bounds(mass_ratio)
     if start is None:
@@ -226,12 +294,13 @@ def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model=
             prev = obj(best)
             best2, f2, _ = search(obj, names, best, box)
             best, fbest = (best2, f2) if f2 <= prev else (best, prev)
-            if abs(prev - fbest) <= DRAG_OUTER_TOL * abs(fbest):
+            if abs(prev - fbest) <= DRAG_OUTER_TOL * abs(fbest) or obj.exhausted:
                 break
     stds = obj.evaluate(best)
     return {"config": config, "mass_ratio": mass_ratio, "objective": fbest,
             "parameters": best, "evaluations": obj.evaluations, "on_bound": on_bounds(best, box),
             "bounds": {n: list(box[n]) for n in names}, "weights": obj.weights,
+            "budget_exhausted": obj.exhausted, "max_evaluations": budget,
             "max_stroke_m": max_stroke, "drag_relinearisations": outer,
             "sea_states": [dict(hs=c.state.hs, tp=c.state.tp, gamma=c.state.gamma,
                                 probability=c.state.probability, std=st, baseline_std=b)
@@ -240,13 +309,17 @@ def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model=
 
 def pareto_front(config: str, mass_ratio: float, state: SeaState, n: int = 9, **kw) -> list[dict]:
     """Optima of ``w heave + (1 - w) pitch`` for ``n`` weights from 0 to 1: each row the
-    weight, the parameters and the heave (m) and pitch (deg) standard deviations."""
+    weight, the parameters (keys with units, ``k_N_per_m`` ...) and the heave (m) and pitch
+    (deg) standard deviations."""
+    from harness.study import PARAMETER_KEYS
+
     rows, start = [], None
     for w in np.linspace(0.0, 1.0, n):
         res = optimize_sea(config, mass_ratio, [state], weights={"heave": w, "pitch": 1 - w},
                            start=start, **kw)
         st = res["sea_states"][0]["std"]
-        rows.append({"weight_heave": float(w), **{f"{k}": v for k, v in res["parameters"].items()},
+        rows.append({"weight_heave": float(w),
+                     **{PARAMETER_KEYS[k]: v for k, v in res["parameters"].items()},
                      "heave_std_m": st["heave_m"], "pitch_std_deg": st["pitch_deg"]})
         start = res["parameters"]
     return rows

@@ -69,6 +69,24 @@ MODAL_ERROR = 1e-8
 MODAL_TRUST = 1e6
 
 
+def kd_max(model: SemisubModel) -> float:
+    """Largest accepted TID series spring (N/m) of ``model``, see :data:`KD_RIGID`."""
+    if model.config != "tid" or model.mass_ratio == 0:
+        return np.inf
+    return KD_RIGID * model.p[model.eom.PARAMETERS.index("m_damper")]
+
+
+def check_kd(model: SemisubModel, kd=None) -> None:
+    """Refuse a series spring ``kd`` (default: the model's) above :func:`kd_max`."""
+    kd = model.damper.get("kd") if kd is None else kd
+    if kd is not None and kd > kd_max(model):
+        m_d = model.p[model.eom.PARAMETERS.index("m_damper")]
+        raise FloatdampInputError(
+            "kd (tid)", kd, f"[0, {kd_max(model):.3g}] N/m with a damper mass of "
+            f"{m_d:.4g} kg: a stiffer series spring is a rigid link (its limit is "
+            "reached to 1e-7 there) that the linear model cannot resolve")
+
+
 class FreeDecayRMS:
     """The protocol's RMS as a fast function of the damper parameters.
 
@@ -146,20 +164,12 @@ class FreeDecayRMS:
 
     def kd_max(self) -> float:
         """Largest accepted TID series spring (N/m), see :data:`KD_RIGID`."""
-        t = self.template
-        if t.config != "tid" or t.mass_ratio == 0:
-            return np.inf
-        return KD_RIGID * t.p[self._index_m]
+        return kd_max(self.template)
 
     def __call__(self, params: dict | None = None) -> float:
         self.evaluations += 1
         kd = (params or {}).get("kd", self.template.damper.get("kd"))
-        if kd is not None and kd > self.kd_max():
-            m_d = self.template.p[self._index_m]
-            raise FloatdampInputError(
-                "kd (tid)", kd, f"[0, {self.kd_max():.3g}] N/m with a damper mass of "
-                f"{m_d:.4g} kg: a stiffer series spring is a rigid link (its limit is "
-                "reached to 1e-7 there) that the linear model cannot resolve")
+        check_kd(self.template, kd)
         M, C, K = self.matrices(params)
         ix = np.ix_(self._keep, self._keep)
 

@@ -7,9 +7,13 @@ catenary stiffness) is driven by the wave excitation ``X(omega)`` of the hydrody
 stiffness solve :meth:`LinearSystem.receptance` (the damper coordinates eliminated in closed
 form; :class:`LinearResponse`, through the eigen-decomposition of ``A``, is the independent
 check); a signal ``y = c x`` has the variance ``int |c x(omega)|^2 S(omega) d omega``
-(trapezoid rule on an equal grid over the JONSWAP band of
-:mod:`floatdamp.hydrodynamics.waves`, refined until every standard deviation changes by less
-than ``grid_tol``).
+(trapezoid rule over the JONSWAP band of :mod:`floatdamp.hydrodynamics.waves` on the grid of
+:func:`frequency_grid`: an equal grid, the data's frequencies, and around every pole of the
+model points equally spaced in ``u = asinh((omega - omega_d) / sigma)``: spacings of a fixed
+fraction of the distance to the pole (never more than ``sigma`` near it), so the trapezoid
+rule is as accurate on a peak of half-width ``sigma`` as on a broad one; an equal grid alone
+needs spacings below ``sigma``, 2.4e-7 rad/s for the paper model's pitch. The grid is doubled
+until every standard deviation changes by less than ``grid_tol``).
 
 Viscous drag enters by stochastic equivalent linearisation, strip by strip and direction by
 direction (:meth:`MorisonDrag.rest_elements`, as RAFT and other frequency-domain
@@ -31,6 +35,7 @@ from ..errors import FloatdampInputError
 from ..hydrodynamics.hydro import as_table
 from ..hydrodynamics.waves import BAND, JONSWAP_GAMMA, Sea, jonswap, wavenumber
 from ..platform import OC4, Platform
+from .exact import check_kd
 from .model import SemisubModel
 
 SQRT_8_PI = math.sqrt(8.0 / math.pi)
@@ -137,83 +142,183 @@ def _wave_velocity(sea_omega, k, depth, x, z):
     return ch * ph, 1j * sh * ph
 
 
+#: The frequency grid (:func:`frequency_grid`) at level 1: equal points over the band, and
+#: points per unit of ``u`` around each pole (spacing 1/16 of the distance to it). Levels
+#: double both until the standard deviations converge.
+GRID_POINTS = 200
+POLE_POINTS = 16
+#: The finest level tried (level 1 doubled 8 times): about 51,000 equal points, far beyond
+#: what any damped pole needs, so a sea state refused there has an undamped resonance.
+MAX_GRID_LEVEL = 256
+
+
+#: The eigenvalues' round-off (machine epsilon times the largest, times this safety) must
+#: stay below ``POLE_FLOOR`` times the band's lowest frequency: a very stiff, heavily damped
+#: or nearly massless damper puts a fast mode beside the platform's slow ones, whose
+#: half-widths (2.4e-7 rad/s for the paper model's pitch) would be lost to round-off.
+POLE_RESOLUTION = 1e3
+POLE_FLOOR = 1e-6
+
+
+def model_poles(model: SemisubModel, band=None) -> np.ndarray:
+    """Eigenvalues (1/s) of the linear model's state matrix (Cummins memory included).
+    With ``band``: refused (FloatdampInputError, field ``"damper values"``) when one is not
+    finite or the fastest one's round-off would blur the band (:data:`POLE_FLOOR`)."""
+    A = model.linear().state_space()[0]
+    lam = np.linalg.eigvals(A) if np.all(np.isfinite(A)) else np.array([np.nan])
+    if band is not None:
+        fast = float(np.max(np.abs(lam)))
+        floor = POLE_RESOLUTION * np.finfo(float).eps * fast
+        if not math.isfinite(fast) or floor > POLE_FLOOR * band[0]:
+            raise FloatdampInputError(
+                "damper values", dict(model.damper), "values whose fastest mode "
+                f"({fast:.3g} rad/s) leaves the platform's resonances in the sea band "
+                "resolvable in double precision (a stiffer or more damped damper is rigid: "
+                "its limit is reached well before)")
+    return lam
+
+
+def frequency_grid(band, poles=(), nodes=(), level: int = 1):
+    """Frequencies (n,) rad/s and their trapezoid weights (n,) over ``band`` = (lo, hi).
+
+    The union of :data:`GRID_POINTS` ``* level`` equal intervals, the ``nodes`` inside the
+    band (the data's frequencies, where the interpolated excitation has its kinks) and, for
+    every pole ``-sigma + i omega_d`` (``omega_d >= 0``, ``sigma > 0``), the points
+    ``omega_d + sigma sinh(u)`` equally spaced in ``u`` over the band, :data:`POLE_POINTS`
+    ``* level`` per unit: a peak of half-width ``sigma`` is resolved whatever ``sigma``, a
+    heavily damped or far pole adds only a few points."""
+    lo, hi = float(band[0]), float(band[1])
+    parts = [np.linspace(lo, hi, GRID_POINTS * level + 1)]
+    nodes = np.asarray(nodes, float)
+    parts.append(nodes[(nodes > lo) & (nodes < hi)])
+    for lam in np.asarray(poles, complex):
+        sigma, wd = -lam.real, lam.imag
+        if wd < 0 or not (sigma > 0 and math.isfinite(sigma) and math.isfinite(wd)):
+            continue  # the conjugate, a rigid-body zero
+        sigma = max(sigma, 1e-13 * hi)  # below it, more points would only resolve round-off
+        a, b = math.asinh((lo - wd) / sigma), math.asinh((hi - wd) / sigma)
+        m = int(math.ceil(POLE_POINTS * level * (b - a)))
+        if m >= 2:
+            parts.append(wd + sigma * np.sinh(np.linspace(a, b, m + 1)))
+    w = np.unique(np.clip(np.concatenate(parts), lo, hi))
+    w = w[np.concatenate([[True], np.diff(w) > 1e-13 * w[1:]])]
+    dw = np.diff(w)
+    quad = np.zeros(len(w))
+    quad[:-1] += 0.5 * dw
+    quad[1:] += 0.5 * dw
+    return w, quad
+
+
+def sea_band(tp: float, table) -> tuple[float, float]:
+    """The JONSWAP band of :data:`BAND` around the peak frequency, cut to the data (rad/s)."""
+    lo, hi = table.frequency_range
+    wp = 2.0 * math.pi / tp
+    return max(BAND[0] * wp, lo), min(BAND[1] * wp, hi)
+
+
+class GridNotConverged(FloatdampInputError):
+    """The response of a sea state does not converge on the finest frequency grid."""
+
+
 def sea_response(config: str = "baseline", *, hs: float, tp: float,
                  gamma: float = JONSWAP_GAMMA, hydro=None, platform: Platform = OC4,
                  grid_tol: float = 1e-3, drag_tol: float = 1e-4, max_iter: int = 100,
-                 n_start: int = 400, **options) -> dict:
+                 level: int = 1, **options) -> dict:
     """Standard deviations of the platform in a JONSWAP sea (linearised model).
 
     Args:
         config: ``"baseline"``, ``"tmd"`` or ``"tid"``.
         hs, tp, gamma: the sea (m, s, -), checked as the FMUs check it.
+        level: the first grid level (:func:`frequency_grid`), doubled until converged.
         options: :class:`SemisubModel` options (mass_ratio, k, c, b, kd, radiation, drag,
             mooring, ballast_compensation, omega); MoorDyn enters by its catenary stiffness.
     Returns:
-        dict: ``std`` (``surge_m``, ``heave_m``, ``pitch_deg``, ``nacelle_acceleration_m_s2``,
-        ``stroke_2_m`` .. with dampers), ``band_rad_s``, ``grid_points``, ``drag_iterations``
-        (0 without drag), ``equivalent_damping`` (3, 3) about the CG (N s/m ...),
-        ``element_coefficients`` the linear coefficient of every drag element
-        (``MorisonDrag.rest_elements`` rows, N s/m).
+        dict: ``std`` (``surge_m`` at the CG, ``heave_m``, ``pitch_deg``,
+        ``nacelle_acceleration_m_s2``, ``stroke_2_m`` .. with dampers), ``band_rad_s``,
+        ``grid_points``, ``grid_level``, ``drag_iterations`` (0 without drag),
+        ``equivalent_damping`` (3, 3) about the CG (N s/m ...), ``element_coefficients``
+        the linear coefficient of every drag element (``MorisonDrag.rest_elements`` rows,
+        N s/m).
+    Raises:
+        GridNotConverged (a FloatdampInputError naming the sea state) when the grid of
+        :data:`MAX_GRID_LEVEL` does not converge (an undamped resonance in the band).
     """
     table = as_table(hydro)
     lo, hi = table.frequency_range
     Sea(2, hs, tp, gamma, omega_range=(lo, hi), depth=platform.water_depth, g=platform.g)
-    wp = 2.0 * math.pi / tp
-    band = (max(BAND[0] * wp, lo), min(BAND[1] * wp, hi))
+    band = sea_band(tp, table)
     drag = bool(options.pop("drag", False))
     options.pop("linearized", None)
-    n = n_start
     last = None
-    for _ in range(6):
-        res = _solve(config, hs, tp, gamma, table, platform, band, n, drag, drag_tol,
+    while True:
+        res = _solve(config, hs, tp, gamma, table, platform, band, level, drag, drag_tol,
                      max_iter, options)
         std = res["std"]
-        if last is not None and all(abs(std[k] - last[k]) <= grid_tol * max(abs(last[k]), 1e-300)
+        if last is not None and all(abs(std[k] - last[k]) <= grid_tol * abs(std[k])
                                     for k in std):
             return res
+        if not all(math.isfinite(v) for v in std.values()) or 2 * level > MAX_GRID_LEVEL:
+            raise GridNotConverged(
+                "sea state", f"Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}",
+                f"a sea whose response converges on {res['grid_points']} frequencies (a "
+                "resonance in its band without damping: add damping or move Tp)")
         last = std
-        n *= 2
-    raise FloatdampInputError("grid_tol", grid_tol, "a tolerance the frequency grid reaches "
-                              f"within {n // 2} points")
+        level *= 2
 
 
-def _solve(config, hs, tp, gamma, table, platform, band, n, drag, drag_tol, max_iter, options):
-    w = np.linspace(band[0], band[1], n)
-    S = jonswap(w, hs, tp, gamma)
-    quad = np.full(n, w[1] - w[0])
-    quad[[0, -1]] *= 0.5  # trapezoid weights
-    X = table.excitation(w, platform)  # (n, 3) per metre of amplitude about the CG
+def _solve(config, hs, tp, gamma, table, platform, band, level, drag, drag_tol, max_iter,
+           options):
+    """The response on the grid of ``level`` (with drag: on the grid of the model without
+    drag to a fixed point, then on the grid of both models' poles to a fixed point)."""
+    model = SemisubModel(config, linearized=True, hydro=table, platform=platform, **options)
+    check_kd(model)  # the decay's bound: a stiffer series spring is lost to round-off
+    poles = model_poles(model, band)
+    w, quad = frequency_grid(band, poles, table.omega, level)
     B_eq = np.zeros((3, 3))
-    F_drag = np.zeros((n, 3), complex)
+    F_drag = np.zeros((len(w), 3), complex)
     iterations = 0
     c = np.zeros(0)
     if drag:
-        el = DragElements(w, platform)
-        weight = (S * quad)[:, None]
-        sigma = np.sqrt((np.abs(el.u_wave) ** 2 * weight).sum(axis=0))
-        for iterations in range(1, max_iter + 1):
-            B_eq, F_drag = el.linear(SQRT_8_PI * sigma * el.k)
-            model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
-                                 extra_damping=B_eq, **options)
-            q = model.linear().receptance(w, X + F_drag)
-            rel = el.u_wave - (1j * w[:, None] * q[:, :3]) @ el.g.T
-            new = np.sqrt((np.abs(rel) ** 2 * weight).sum(axis=0))
-            change = np.max(np.abs(new - sigma) / np.maximum(new, 1e-12 * new.max()))
-            sigma = new
-            if change < drag_tol:
-                break
-        else:
-            raise FloatdampInputError("drag_tol", drag_tol, f"a tolerance the equivalent "
-                                      f"linearisation reaches within {max_iter} iterations")
+        sigma = None
+        for grid_pass in range(2):
+            el = DragElements(w, platform)
+            X = table.excitation(w, platform)
+            weight = (jonswap(w, hs, tp, gamma) * quad)[:, None]
+            if sigma is None:  # the water's own velocity: the body at rest
+                sigma = np.sqrt((np.abs(el.u_wave) ** 2 * weight).sum(axis=0))
+            for it in range(1, max_iter + 1):
+                iterations += 1
+                B_eq, F_drag = el.linear(SQRT_8_PI * sigma * el.k)
+                model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
+                                     extra_damping=B_eq, **options)
+                q = model.linear().receptance(w, X + F_drag)
+                rel = el.u_wave - (1j * w[:, None] * q[:, :3]) @ el.g.T
+                new = np.sqrt((np.abs(rel) ** 2 * weight).sum(axis=0))
+                # a calm sea (hs = 0): no flow, no drag, converged at once
+                scale = np.maximum(new, 1e-12 * new.max()) if new.max() > 0 else 1.0
+                change = np.max(np.abs(new - sigma) / scale)
+                sigma = new
+                if change < drag_tol:
+                    break
+            else:
+                raise FloatdampInputError(
+                    "sea state", f"Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}",
+                    f"a sea whose equivalent drag linearisation converges within {max_iter} "
+                    f"iterations (relative change {change:.2g} > {drag_tol:g})")
+            if grid_pass == 0:
+                w, quad = frequency_grid(band, np.concatenate([poles, model_poles(model)]),
+                                         table.omega, level)
         c = SQRT_8_PI * sigma * el.k
         B_eq, F_drag = el.linear(c)
-    model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
-                         extra_damping=B_eq if drag else None, **options)
+        model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
+                             extra_damping=B_eq, **options)
+    X = table.excitation(w, platform)
+    S = jonswap(w, hs, tp, gamma)
     names, power = response_power(model, w, X + F_drag)
     var = power.T @ (S * quad)
     return {"config": config, "hs_m": hs, "tp_s": tp, "gamma": gamma,
             "std": {nm: float(math.sqrt(v)) for nm, v in zip(names, var)},
-            "band_rad_s": [float(band[0]), float(band[1])], "grid_points": int(n),
-            "drag_iterations": int(iterations),
+            "band_rad_s": [float(band[0]), float(band[1])], "grid_points": int(len(w)),
+            "grid_level": int(level), "drag_iterations": int(iterations),
             "equivalent_damping": B_eq.tolist(),
             "element_coefficients": c.tolist()}
