@@ -284,13 +284,17 @@ def record_build(folder, paths, *, auto: bool, hydro=None) -> None:
     which dataset, in the folder's manifest."""
     import floatdamp
 
+    from harness import files
+
     folder = Path(folder)
-    fmus = read_manifest(folder)
-    for p in paths:
-        p = Path(p)
-        fmus[p.name] = {"auto": bool(auto), "hydro": hydro_label(hydro),
-                        "floatdamp": floatdamp.__version__, "sha256": _sha256(p)}
-    (folder / MANIFEST).write_text(json.dumps({"fmus": fmus}, indent=2, sort_keys=True) + "\n")
+    with files.folder_lock(folder):  # read-modify-write: one process at a time
+        fmus = read_manifest(folder)
+        for p in paths:
+            p = Path(p)
+            fmus[p.name] = {"auto": bool(auto), "hydro": hydro_label(hydro),
+                            "floatdamp": floatdamp.__version__, "sha256": _sha256(p)}
+        files.write_text(folder / MANIFEST,
+                         json.dumps({"fmus": fmus}, indent=2, sort_keys=True) + "\n")
 
 
 def _origin(entry: dict | None) -> str:

@@ -14,6 +14,7 @@ import numpy as np
 
 from floatdamp.dynamics.model import NONLINEAR_MOORINGS
 from floatdamp.platform import OC4
+from harness import files as _files
 from harness.study import PARAMETER_KEYS, TESTS, parameters_of
 from harness.design_metrics import free_stroke
 
@@ -135,7 +136,8 @@ def make_figures(rows, out: Path, hydro=None) -> list[str]:
     files = []
 
     def save(fig, name):
-        fig.savefig(out / name, dpi=120, bbox_inches="tight")
+        with _files.atomic_path(out / name) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
         plt.close(fig)
         files.append(name)
 
@@ -347,7 +349,7 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
                      f"{_fmt(e['tid_mass_ratio'], '.4f')} | {_fmt(e['mass_saved_kg'])} | "
                      f"{'yes' if e['extrapolated'] else 'no'} |")
     lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figs]
-    with open(out / "equal_performance.csv", "w") as fh:
+    with _files.atomic_path(out / "equal_performance.csv") as tmp, open(tmp, "w") as fh:
         fh.write("test,tmd_mass_ratio,reduction_pct,tid_mass_ratio,mass_saved_kg,"
                  "extrapolated\n")
         for e in table:
@@ -355,5 +357,5 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
                      f"{e['tid_mass_ratio']!r},{e['mass_saved_kg']!r},"
                      f"{str(e['extrapolated']).lower()}\n")
     path = out / "report.md"
-    path.write_text("\n".join(lines) + "\n")
+    _files.write_text(path, "\n".join(lines) + "\n")
     return path

@@ -219,12 +219,13 @@ def sort_rows(rows):
 
 def rewrite_sorted(path: Path) -> list[dict]:
     """Rewrite ``study.csv`` in canonical order (atomic replace); returns the rows."""
+    from harness.files import atomic_path
+
     rows = sort_rows(read_rows(path))
-    tmp = path.with_suffix(".csv.tmp")
-    tmp.unlink(missing_ok=True)
-    for r in rows:
-        append_row(tmp, r)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.unlink()  # append_row writes the header into a new file
+        for r in rows:
+            append_row(tmp, r)
     return rows
 
 
@@ -584,4 +585,7 @@ def write_netcdf(rows, path: Path) -> None:
                     backend=", ".join(backends),
                     hydro=", ".join(sorted({r["hydro"] for r in rows})),
                     protocol="free decay 250 s, dt 0.01 s, heave 1 m / pitch 5 deg")
-    ds.to_netcdf(path)
+    from harness.files import atomic_path
+
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp)
