@@ -275,8 +275,15 @@ def moordyn_header() -> tuple[str, ...]:
     OC4 lines with the wheel's library (one MoorDyn system, about 0.3 s)."""
     import numpy as np
 
-    from floatdamp.hydrodynamics.mooring import OC4_MOORING, MoorDynMooring
+    import re
 
+    from floatdamp.hydrodynamics.mooring import MOORDYN_GRID_TOL, OC4_MOORING, MoorDynMooring
+
+    # one grid tolerance for the Python core and the native FMUs (moordyn_grid_step)
+    tol = re.search(r"#define FDMD_GRID_TOL (\S+)", (NATIVE_DIR / "moordyn_runtime.h").read_text())
+    if tol is None or float(tol.group(1)) != MOORDYN_GRID_TOL:
+        raise RuntimeError(f"moordyn_runtime.h: FDMD_GRID_TOL differs from MOORDYN_GRID_TOL = "
+                           f"{MOORDYN_GRID_TOL!r} of floatdamp.hydrodynamics.mooring")
     lines = OC4_MOORING
     with MoorDynMooring(OC4) as m:
         words = np.frombuffer(m.get_state(), dtype=np.uint64)

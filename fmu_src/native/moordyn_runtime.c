@@ -1,6 +1,7 @@
 /*
- * MoorDyn's C library at run time: loading, a silenced console, atomic steps and
- * validated states. See moordyn_runtime.h for what and why.
+ * MoorDyn's C library at run time: loading, MoorDyn's console output captured, steps on
+ * MoorDyn's own time grid, atomic steps and validated states. See moordyn_runtime.h for
+ * what and why.
  *
  * MoorDyn 2.7 C API used (source/MoorDyn2.h of FloatingArrayDesign/MoorDyn v2.7;
  * BSD-3-Clause). Return codes: 0 (MOORDYN_SUCCESS) or a negative error.
@@ -16,7 +17,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <pthread.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -25,6 +28,8 @@
 #endif
 
 #define MOORDYN_NO_OUTPUT 4096 /* MoorDyn2.h: MOORDYN_NO_OUTPUT verbosity/log level */
+#define MOORDYN_WRN_LEVEL 2    /* MoorDyn2.h: warnings and errors */
+#define LOG_NAME "moordyn.log"
 
 typedef void *MDSystem;
 typedef void *MDLine;
@@ -39,6 +44,8 @@ struct FdMoorDyn {
     MDSystem (*Create)(const char *);
     int (*SetVerbosity)(MDSystem, int);
     int (*SetLogLevel)(MDSystem, int);
+    int (*SetLogFile)(MDSystem, const char *);
+    int (*GetDt)(MDSystem, double *);
     int (*NCoupledDOF)(MDSystem, unsigned int *);
     int (*Init)(MDSystem, const double *, const double *);
     int (*Step)(MDSystem, const double *, const double *, double *, double *, double *);
@@ -60,6 +67,9 @@ struct FdMoorDyn {
     int nlog;
     int can_undo;
     unsigned long generation;
+    double dtm;             /* MoorDyn's internal step of the system (0: unknown) */
+    double grid_k, grid_dt; /* the last step put on that grid: k steps, handed as grid_dt */
+    char messages[1024];    /* what MoorDyn printed while the last system was built */
 };
 
 /* ------------------------------------------------------------------ helpers */
@@ -168,13 +178,24 @@ static void remove_directory(char *dir)
     dir[0] = '\0';
 }
 
-/* The console silenced: fds 1 and 2 to an anonymous temporary file (created in TMPDIR
- * and unlinked at once), stdio flushed on both sides; its text can be read back. */
+/* MoorDyn_Create prints MoorDyn's banner to C++ cout (and its errors to cerr) before a
+ * verbosity can be set; everything after it runs with the console verbosity off and
+ * MoorDyn's log file in the private directory. Only that one call has the console sent to
+ * an anonymous temporary file (fds 1 and 2; created in TMPDIR and unlinked at once), for
+ * the milliseconds of reading the input. Those sections are serialised in the whole
+ * process, across every FMU binary and the Python core (which takes the same lock), so
+ * that one never saves the descriptors another one has redirected (which lost the host's
+ * stdout and stderr for good): an flock on the process's own executable, which every
+ * module of the process opens under the same name and no other code locks; a mutex of
+ * this binary where /proc is missing. Their text goes to the FMU's messages. */
 typedef struct {
     int saved[2];
     int fd;
+    int lock_fd;
     int active;
 } Quiet;
+
+static pthread_mutex_t quiet_mutex = PTHREAD_MUTEX_INITIALIZER;
 
 static void quiet_begin(const FdMoorDyn *m, Quiet *q)
 {
@@ -182,11 +203,17 @@ static void quiet_begin(const FdMoorDyn *m, Quiet *q)
     int i;
     q->active = 0;
     q->fd = -1;
+    pthread_mutex_lock(&quiet_mutex);
+    q->lock_fd = open("/proc/self/exe", O_RDONLY | O_CLOEXEC);
+    if (q->lock_fd >= 0) {
+        while (flock(q->lock_fd, LOCK_EX) != 0 && errno == EINTR) {
+        }
+    }
     fflush(NULL);
     if (snprintf(path, sizeof path, "%s/floatdamp-moordyn-XXXXXX", m->tmp) >= (int)sizeof path ||
         (q->fd = mkstemp(path)) < 0) {
         q->fd = -1;
-        return; /* cannot silence: MoorDyn may print (never fatal) */
+        return; /* cannot capture: MoorDyn may print its banner (never fatal) */
     }
     unlink(path);
     for (i = 0; i < 2; i++) {
@@ -199,64 +226,67 @@ static void quiet_begin(const FdMoorDyn *m, Quiet *q)
 static void quiet_end(Quiet *q)
 {
     int i;
-    if (!q->active) {
-        return;
-    }
-    fflush(NULL);
-    for (i = 0; i < 2; i++) {
-        if (q->saved[i] >= 0) {
-            dup2(q->saved[i], i + 1);
-            close(q->saved[i]);
-        } else {
-            close(i + 1);
+    if (q->active) {
+        fflush(NULL);
+        for (i = 0; i < 2; i++) {
+            if (q->saved[i] >= 0) {
+                dup2(q->saved[i], i + 1);
+                close(q->saved[i]);
+            } else {
+                close(i + 1);
+            }
         }
+        q->active = 0;
     }
-    q->active = 0;
+    if (q->lock_fd >= 0) {
+        close(q->lock_fd); /* releases the flock */
+    }
+    pthread_mutex_unlock(&quiet_mutex);
 }
 
-/* The last part of what MoorDyn printed while silenced, on one line; closes the file. */
-static void quiet_text(Quiet *q, char *out, size_t len)
+/* The last part of a file's text (at most len - 1 bytes) on one line, appended to out. */
+static void append_text(int fd, char *out, size_t len)
 {
     off_t size;
     ssize_t n;
-    size_t i;
-    out[0] = '\0';
-    if (q->fd < 0) {
+    size_t i, used = strlen(out), room;
+    if (fd < 0 || used + 2 >= len) {
         return;
     }
-    size = lseek(q->fd, 0, SEEK_END);
-    if (len > 1 && size > 0) {
-        lseek(q->fd, size > (off_t)(len - 1) ? size - (off_t)(len - 1) : 0, SEEK_SET);
-        n = read(q->fd, out, len - 1);
-        out[n > 0 ? n : 0] = '\0';
-        for (i = 0; out[i] != '\0'; i++) {
-            if (out[i] == '\n' || out[i] == '\r' || out[i] == '\t') {
-                out[i] = ' ';
-            }
+    room = len - used - 2;
+    size = lseek(fd, 0, SEEK_END);
+    if (size <= 0) {
+        return;
+    }
+    if (used > 0) {
+        out[used++] = ' ';
+    }
+    lseek(fd, size > (off_t)room ? size - (off_t)room : 0, SEEK_SET);
+    n = read(fd, out + used, room);
+    out[used + (n > 0 ? (size_t)n : 0)] = '\0';
+    for (i = used; out[i] != '\0'; i++) {
+        if (out[i] == '\n' || out[i] == '\r' || out[i] == '\t') {
+            out[i] = ' ';
         }
     }
-    close(q->fd);
-    q->fd = -1;
 }
 
-static void quiet_done(Quiet *q)
+/* What MoorDyn printed while captured, appended to out; closes the file. */
+static void quiet_text(Quiet *q, char *out, size_t len)
 {
-    quiet_end(q);
+    append_text(q->fd, out, len);
     if (q->fd >= 0) {
         close(q->fd);
         q->fd = -1;
     }
 }
 
+/* The console verbosity is off since creation: closing prints nothing. */
 static void close_system(FdMoorDyn *m, MDSystem sys)
 {
-    Quiet q;
-    if (sys == NULL) {
-        return;
+    if (sys != NULL) {
+        m->Close(sys);
     }
-    quiet_begin(m, &q);
-    m->Close(sys);
-    quiet_done(&q);
 }
 
 static int all_finite(const double *x, size_t n)
@@ -347,6 +377,8 @@ FdMoorDyn *fdmd_open(const FdMoorDynConfig *cfg, char *why, size_t len)
     LOAD(Create, "MoorDyn_Create");
     LOAD(SetVerbosity, "MoorDyn_SetVerbosity");
     LOAD(SetLogLevel, "MoorDyn_SetLogLevel");
+    LOAD(SetLogFile, "MoorDyn_SetLogFile");
+    LOAD(GetDt, "MoorDyn_GetDt");
     LOAD(NCoupledDOF, "MoorDyn_NCoupledDOF");
     LOAD(Init, "MoorDyn_Init");
     LOAD(Step, "MoorDyn_Step");
@@ -405,6 +437,11 @@ void fdmd_close(FdMoorDyn *m)
     free(m);
 }
 
+const char *fdmd_messages(const FdMoorDyn *m)
+{
+    return m != NULL ? m->messages : "";
+}
+
 int fdmd_ready(const FdMoorDyn *m)
 {
     return m != NULL && m->sys != NULL;
@@ -418,13 +455,13 @@ unsigned long fdmd_generation(const FdMoorDyn *m)
 int fdmd_build(FdMoorDyn *m, const double *x, const double *xd, double *f, char *why,
                size_t len)
 {
-    char text[320], dir[PATH_MAX], input[PATH_MAX];
+    char text[sizeof m->messages], dir[PATH_MAX], input[PATH_MAX], logfile[PATH_MAX];
     Quiet q;
     MDSystem sys = NULL;
     unsigned int ndof = 0;
     size_t size = 0;
     int rc = 0;
-    double t = 0.0, dt = 0.0;
+    double t = 0.0, dt = 0.0, dtm = 0.0;
     /* MoorDyn reads its input in MoorDyn_Create and opens its .out file next to it in
      * MoorDyn_Init (header only: disableOutput): a private directory for those calls only,
      * removed right after (the open .out lives on unlinked), so nothing is left behind even
@@ -440,20 +477,36 @@ int fdmd_build(FdMoorDyn *m, const double *x, const double *xd, double *f, char 
         snprintf(why, len, "the MoorDyn input could not be written to %s", m->tmp);
         return -1;
     }
+    text[0] = '\0';
     quiet_begin(m, &q);
-    sys = m->Create(input);
+    sys = m->Create(input); /* the banner, or why it failed */
     if (sys != NULL) {
         m->SetVerbosity(sys, MOORDYN_NO_OUTPUT);
         m->SetLogLevel(sys, MOORDYN_NO_OUTPUT);
+    }
+    quiet_end(&q);
+    quiet_text(&q, text, sizeof text);
+    if (sys != NULL) {
+        /* Init's warnings and errors go to MoorDyn's log file in the private directory */
+        int logged = snprintf(logfile, sizeof logfile, "%s/%s", dir, LOG_NAME) <
+                         (int)sizeof logfile &&
+                     m->SetLogFile(sys, logfile) == 0 &&
+                     m->SetLogLevel(sys, MOORDYN_WRN_LEVEL) == 0;
         if (m->NCoupledDOF(sys, &ndof) != 0 || ndof != m->cfg.n_dof) {
             rc = -100;
         } else {
             rc = m->Init(sys, x, xd);
         }
+        if (logged) {
+            int fd = open(logfile, O_RDONLY | O_CLOEXEC);
+            m->SetLogLevel(sys, MOORDYN_NO_OUTPUT);
+            if (fd >= 0) {
+                append_text(fd, text, sizeof text);
+                close(fd);
+            }
+        }
     }
-    quiet_end(&q);
     remove_directory(dir);
-    quiet_text(&q, text, sizeof text);
     if (sys == NULL || rc != 0) {
         if (sys != NULL) {
             close_system(m, sys);
@@ -492,10 +545,16 @@ int fdmd_build(FdMoorDyn *m, const double *x, const double *xd, double *f, char 
         }
         return -1;
     }
+    if (m->GetDt(sys, &dtm) != 0 || !(dtm > 0.0) || !isfinite(dtm)) {
+        dtm = 0.0; /* unknown: steps are handed to MoorDyn as they come */
+    }
     if (m->sys != NULL) {
         close_system(m, m->sys);
     }
     m->sys = sys;
+    m->dtm = dtm;
+    m->grid_k = 0.0;
+    memcpy(m->messages, text, sizeof m->messages);
     m->generation++;
     m->have_ckpt = 0;
     m->nlog = 0;
@@ -504,6 +563,65 @@ int fdmd_build(FdMoorDyn *m, const double *x, const double *xd, double *f, char 
 }
 
 /* ------------------------------------------------------------------ stepping */
+/* MoorDyn's internal steps for a step dt: steps of min(dtM, what is left) until nothing is
+ * left (MoorDyn::Step, source/MoorDyn2.cpp of v2.7); counted up to most + 1. */
+static unsigned long internal_steps(double dt, double dtm, unsigned long most)
+{
+    unsigned long n = 0;
+    while (dt > 0.0 && n <= most) {
+        dt -= dtm < dt ? dtm : dt;
+        n++;
+    }
+    return n;
+}
+
+/* The step handed to MoorDyn. A dt one rounding unit above k dtM makes MoorDyn take k steps
+ * and one more of about 1e-18 s, which moves the lines differently (measured: heave 1e-4 m
+ * apart within 50 s between 0.01 s and the next double above it): a dt within FDMD_GRID_TOL
+ * (relative) of k dtM is handed over as the largest double <= k dtM that MoorDyn splits
+ * into exactly k steps, so every host's way of computing 0.01 s gives the same lines. Other
+ * steps are handed over as they are. */
+static double grid_step(FdMoorDyn *m, double dt)
+{
+    double k, lo, hi, mid;
+    unsigned long n;
+    if (!(m->dtm > 0.0)) {
+        return dt;
+    }
+    k = floor(dt / m->dtm + 0.5);
+    if (!(k >= 1.0) || k > 1e7 || !(fabs(dt - k * m->dtm) <= FDMD_GRID_TOL * dt)) {
+        return dt;
+    }
+    if (k == m->grid_k) {
+        return m->grid_dt;
+    }
+    /* the rounding of k - 1 subtractions can leave a little more than dtM for the last one:
+     * bisection between k dtM (1 - 1e-12) (k steps, the last about dtM) and k dtM (MoorDyn's
+     * count grows with the step) for the largest double split into k steps */
+    n = (unsigned long)k;
+    hi = k * m->dtm;
+    if (internal_steps(hi, m->dtm, n) > n) {
+        lo = hi * (1.0 - 1e-12);
+        while (nextafter(lo, hi) < hi) {
+            mid = lo + 0.5 * (hi - lo);
+            if (internal_steps(mid, m->dtm, n) <= n) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi = lo;
+    }
+    m->grid_k = k;
+    m->grid_dt = hi;
+    return hi;
+}
+
+double fdmd_grid_step(FdMoorDyn *m, double dt)
+{
+    return m != NULL ? grid_step(m, dt) : dt;
+}
+
 static int raw_step(FdMoorDyn *m, const LogEntry *e, double *f)
 {
     double t = e->t, dt = e->dt;
@@ -518,14 +636,11 @@ static int raw_step(FdMoorDyn *m, const LogEntry *e, double *f)
 static int restore(FdMoorDyn *m, int keep)
 {
     double f[FDMD_MAX_DOF];
-    Quiet q;
     int i, rc;
     if (!m->have_ckpt || m->sys == NULL) {
         return -1;
     }
-    quiet_begin(m, &q);
-    rc = m->Deserialize(m->sys, m->ckpt);
-    quiet_done(&q);
+    rc = m->Deserialize(m->sys, m->ckpt); /* silent: console verbosity off */
     for (i = 0; rc == 0 && i < keep; i++) {
         rc = raw_step(m, &m->log[i], f);
     }
@@ -562,7 +677,7 @@ int fdmd_step(FdMoorDyn *m, const double *x, const double *xd, double t, double 
     memcpy(e->x, x, sizeof(double) * m->cfg.n_dof);
     memcpy(e->xd, xd, sizeof(double) * m->cfg.n_dof);
     e->t = t;
-    e->dt = dt;
+    e->dt = grid_step(m, dt);
     m->nlog++;
     rc = raw_step(m, e, f);
     if (rc != 0) {
@@ -607,15 +722,12 @@ int fdmd_save(FdMoorDyn *m, uint64_t *out, char *why, size_t len)
 
 int fdmd_load(FdMoorDyn *m, const uint64_t *in, char *why, size_t len)
 {
-    Quiet q;
     int rc;
     if (m->sys == NULL) {
         snprintf(why, len, "%s", "the MoorDyn system is not initialised");
         return -1;
     }
-    quiet_begin(m, &q);
-    rc = m->Deserialize(m->sys, in);
-    quiet_done(&q);
+    rc = m->Deserialize(m->sys, in); /* silent: console verbosity off */
     if (rc != 0) {
         snprintf(why, len, "MoorDyn_Deserialize failed (%d)", rc);
         close_system(m, m->sys); /* its state is unknown now */

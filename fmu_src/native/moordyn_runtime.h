@@ -12,10 +12,17 @@
  *     opens its header-only .out file next to it in MoorDyn_Init; the directory is removed
  *     right after (the open .out lives on unlinked), so nothing is left on disk even by a
  *     host that exits without fmi2FreeInstance;
- *   - the console silenced during creation, initialisation, restore and close: MoorDyn
- *     prints its banner to stdout before its verbosity can be set, so file descriptors 1
- *     and 2 go to an anonymous temporary file for those calls (process-wide for a few
- *     milliseconds; its text goes into error messages);
+ *   - MoorDyn's messages kept off the host's console: MoorDyn prints its banner to C++
+ *     cout in MoorDyn_Create, before its verbosity can be set, so for that call alone
+ *     (milliseconds: it reads a few kB) file descriptors 1 and 2 go to an anonymous
+ *     temporary file, in sections serialised across the whole process (every FMU binary
+ *     and the Python core take one flock), so the host's descriptors are always restored;
+ *     afterwards MoorDyn's console verbosity is off and Init's warnings go to MoorDyn's
+ *     log file in the private directory. The text is kept for the FMU's logger
+ *     (fdmd_messages) and goes into error messages;
+ *   - steps on MoorDyn's own grid: a step within FDMD_GRID_TOL of k internal steps dtM is
+ *     handed to MoorDyn as exactly k of them (fdmd_grid_step), so that a host's 0.01 s one
+ *     rounding unit off gives the same answer as 0.01 s;
  *   - atomic steps: fdmd_step either succeeds or leaves the lines as they were, and
  *     fdmd_undo takes back the last successful step (when the platform's own step fails
  *     after the lines moved). MoorDyn can only save its state by serialising it (0.3 ms,
@@ -44,6 +51,9 @@
 
 /* Steps between two checkpoints (the undo replays at most this many MoorDyn steps). */
 #define FDMD_LOG 128
+/* Relative distance of a step from k MoorDyn internal steps within which it is taken as
+ * exactly k of them (floatdamp.hydrodynamics.mooring.MOORDYN_GRID_TOL, checked at build). */
+#define FDMD_GRID_TOL 1e-9
 /* Largest number of coupled degrees of freedom supported (three coupled points = 9). */
 #define FDMD_MAX_DOF 18
 
@@ -69,6 +79,11 @@ FDMD_HIDDEN void fdmd_close(FdMoorDyn *m);
  * 0, or -1 with why (the previous system, if any, is kept). */
 FDMD_HIDDEN int fdmd_build(FdMoorDyn *m, const double *x, const double *xd, double *f,
                            char *why, size_t len);
+/* What MoorDyn printed while the current system was built (its banner, Init's warnings),
+ * on one line, for the FMU's logger ("" before the first build). */
+FDMD_HIDDEN const char *fdmd_messages(const FdMoorDyn *m);
+/* The step fdmd_step hands MoorDyn for a step dt (see FDMD_GRID_TOL). */
+FDMD_HIDDEN double fdmd_grid_step(FdMoorDyn *m, double dt);
 /* 1 if a system exists. */
 FDMD_HIDDEN int fdmd_ready(const FdMoorDyn *m);
 /* Changes whenever the system is replaced or closed (its state then is not the old one). */

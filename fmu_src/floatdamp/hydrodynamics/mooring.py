@@ -96,6 +96,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
@@ -773,40 +774,116 @@ def moordyn_shared_library() -> Path:
     raise FileNotFoundError("the moordyn wheel's shared library was not found")
 
 
+#: relative distance of a step from k MoorDyn internal steps within which it is handed to
+#: MoorDyn as exactly k of them (:func:`moordyn_grid_step`; FDMD_GRID_TOL of the native FMUs)
+MOORDYN_GRID_TOL = 1e-9
+
+
+def _internal_steps(dt: float, dtm: float, most: int) -> int:
+    """MoorDyn's internal steps for a step ``dt``: steps of ``min(dtM, what is left)`` until
+    nothing is left (``MoorDyn::Step``, source/MoorDyn2.cpp of v2.7); counted to most + 1."""
+    n = 0
+    while dt > 0.0 and n <= most:
+        dt -= dtm if dtm < dt else dt
+        n += 1
+    return n
+
+
+@functools.lru_cache(maxsize=64)
+def _grid_multiple(k: int, dtm: float) -> float:
+    """The largest double <= ``k dtm`` that MoorDyn splits into exactly ``k`` steps: the
+    rounding of k - 1 subtractions can leave a little more than ``dtm`` for the last one.
+    Bisection between ``k dtm (1 - 1e-12)`` (k steps: the last one is about ``dtm``) and
+    ``k dtm`` (MoorDyn's count grows with the step)."""
+    hi = k * dtm
+    if _internal_steps(hi, dtm, k) <= k:
+        return hi
+    lo = hi * (1.0 - 1e-12)
+    while math.nextafter(lo, hi) < hi:
+        mid = lo + 0.5 * (hi - lo)
+        if _internal_steps(mid, dtm, k) <= k:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def moordyn_grid_step(dt: float, dtm: float) -> float:
+    """The step to hand MoorDyn for a coupling step ``dt`` with internal step ``dtm``.
+
+    A ``dt`` one rounding unit above ``k dtm`` makes MoorDyn take ``k`` steps and one more
+    of about 1e-18 s, which moves the lines differently (measured: heave 1e-4 m apart
+    within 50 s between 0.01 s and the next double above it, so OMSimulator and fmpy
+    differed). A ``dt`` within :data:`MOORDYN_GRID_TOL` (relative) of ``k dtm`` is handed
+    over as exactly ``k`` internal steps; any other ``dt`` as it is. The native FMUs do the
+    same (moordyn_runtime.c, grid_step)."""
+    if not dtm > 0.0:
+        return dt
+    k = math.floor(dt / dtm + 0.5)
+    if k < 1 or k > 10_000_000 or not abs(dt - k * dtm) <= MOORDYN_GRID_TOL * dt:
+        return dt
+    return _grid_multiple(int(k), float(dtm))
+
+
+_CONSOLE_MUTEX = threading.Lock()
+
+
+@contextlib.contextmanager
+def _console_lock():
+    """The lock of every section that redirects the process's stdout/stderr: this core's
+    threads (a mutex), and every other core copy and native FMU in the process (an flock on
+    the process's own executable, which moordyn_runtime.c takes too; a section saving the
+    descriptors another one has redirected lost the host's console for good)."""
+    with _CONSOLE_MUTEX:
+        try:
+            fd = os.open("/proc/self/exe", os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
+        except OSError:  # no /proc (not Linux): this core's threads only
+            yield
+            return
+        try:
+            import fcntl
+
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            os.close(fd)  # releases the flock
+
+
 @contextlib.contextmanager
 def _quiet_stdio():
     """Send the process' stdout/stderr (file descriptors 1 and 2) to a temporary file.
 
-    MoorDyn's constructor prints its banner to C++ ``cout`` before its verbosity can be set;
-    the C stdio buffers are flushed before the descriptors are restored, so nothing leaks
-    later. Yields a callable returning the captured text once the block has ended (for
-    error messages). The redirection is process-wide for the few milliseconds of
-    ``MoorDyn_Create``/``MoorDyn_Init``: another thread printing then loses its output."""
+    For ``MoorDyn_Create`` only: MoorDyn prints its banner to C++ ``cout`` before its
+    verbosity can be set (afterwards its console output is off). Reading the input takes
+    milliseconds; the section is serialised by :func:`_console_lock`. The C stdio buffers
+    are flushed before the descriptors are restored, so nothing leaks later. Yields a
+    callable returning the captured text once the block has ended."""
     try:
         libc = ctypes.CDLL(None)
         flush = lambda: libc.fflush(None)  # noqa: E731
     except (OSError, AttributeError):  # pragma: no cover - non-POSIX
         flush = lambda: None  # noqa: E731
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(Exception):
-            stream.flush()
-    flush()
-    saved = [os.dup(1), os.dup(2)]
-    sink = tempfile.TemporaryFile(mode="w+b")
     captured = []
-    try:
-        os.dup2(sink.fileno(), 1)
-        os.dup2(sink.fileno(), 2)
-        yield lambda: "".join(captured)
-    finally:
+    with _console_lock():
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
         flush()
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        for fd in saved:
-            os.close(fd)
-        sink.seek(0)
-        captured.append(sink.read().decode(errors="replace"))
-        sink.close()
+        saved = [os.dup(1), os.dup(2)]
+        sink = tempfile.TemporaryFile(mode="w+b")
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            yield lambda: "".join(captured)
+        finally:
+            flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            sink.seek(0)
+            captured.append(sink.read().decode(errors="replace"))
+            sink.close()
 
 
 def _restore_none_ref():
@@ -874,18 +951,36 @@ class MoorDynMooring:
         self._checkpoint = None
         r, v, lever = fairlead_kinematics(q, qd, self._offsets, self.platform.zG)
         system, err = None, None
-        with _quiet_stdio() as captured:
+        with _quiet_stdio() as captured:  # the banner: MoorDyn_Create only
             try:
                 system = moordyn.Create(str(self._input))
                 moordyn.SetVerbosity(system, moordyn.LEVEL_NONE)
                 moordyn.SetLogLevel(system, moordyn.LEVEL_NONE)
+            except RuntimeError as exc:
+                err = exc
+        text = captured()
+        if system is not None and err is None:
+            # Init's warnings and errors into MoorDyn's log file, off the console
+            log = self._dir / "moordyn.log"
+            try:
+                moordyn.SetLogFile(system, str(log))
+                moordyn.SetLogLevel(system, moordyn.LEVEL_WRN)
                 err = moordyn.Init(system, r.ravel().tolist(), v.ravel().tolist())
             except RuntimeError as exc:
                 err = exc
-        if err != 0:  # MoorDyn's own messages (silenced above) explain why
+            with contextlib.suppress(Exception):
+                moordyn.SetLogLevel(system, moordyn.LEVEL_NONE)
+            with contextlib.suppress(OSError):
+                text += log.read_text(errors="replace")
+                log.unlink()  # MoorDyn's stream to it stays open, silent from now on
+        elif err is None:
+            err = "MoorDyn_Create failed"
+        #: what MoorDyn printed while building the lines (banner, Init's warnings)
+        self.messages = " ".join(text.split())
+        if err != 0:  # MoorDyn's own messages explain why
             if system is not None:
                 _close_system(system)
-            raise RuntimeError(f"MoorDyn could not build the mooring ({err}): {captured()}")
+            raise RuntimeError(f"MoorDyn could not build the mooring ({err}): {self.messages}")
         self._system = system
         self._finalizer = weakref.finalize(self, _close_system, system)
         f = np.asarray(moordyn.Step(system, r.ravel().tolist(), v.ravel().tolist(), 0.0, 0.0),
@@ -936,7 +1031,8 @@ class MoorDynMooring:
         minus :meth:`static_load` (3,) (N, N, N m).
 
         ``t`` is informational (the lines are autonomous without waves); MoorDyn keeps its
-        own clock and sub-steps ``dt`` with :attr:`dt_internal`.
+        own clock and sub-steps ``dt`` with :attr:`dt_internal`, ``dt`` put on that grid
+        first (:func:`moordyn_grid_step`).
         """
         import moordyn
 
@@ -949,12 +1045,15 @@ class MoorDynMooring:
         why = check_mooring_domain(r, v, dt, self._anchors, 2.0 * self.lines.unstretched_length)
         if why is not None:  # MoorDyn could hang or return garbage there
             raise RuntimeError(f"mooring domain at t = {t} s: {why}")
+        # MoorDyn's internal step is the input's dtM (repr, read back exactly: MoorDyn's
+        # GetDt in the moordyn 2.7 Python wrapper returns None)
+        dt_md = moordyn_grid_step(dt, self.dt_internal)
         try:
-            f = moordyn.Step(system, r, v, t, dt)
+            f = moordyn.Step(system, r, v, t, dt_md)
         except RuntimeError as exc:
             raise RuntimeError(f"MoorDyn_Step failed at t = {t} s: {exc}") from exc
         if self._checkpoint is not None:
-            self._replay.append((r, v, t, dt))
+            self._replay.append((r, v, t, dt_md))
         # The forces at t + dt act where MoorDyn moved the fairleads, r + v dt; the CG moved
         # by v_G dt, so each lever grew by (omega x lever) dt = (thd lz, -thd lx) dt.
         w = qd[2] * dt
