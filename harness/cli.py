@@ -131,9 +131,9 @@ def validate(args) -> None:
         if config == "baseline":
             _refuse("--mass-ratio", mu, "no --mass-ratio with --config baseline (it has no "
                     "damper)")
-        # a damper without mass cannot be tuned: optimize needs mu > 0
+        # a damper without mass cannot be tuned: optimize and design need mu > 0
         check_range("--mass-ratio", mu, MASS_RATIO_RANGE[0], MASS_RATIO_RANGE[1],
-                    lo_open=cmd == "optimize")
+                    lo_open=cmd in ("optimize", "design"))
     mus = getattr(args, "mass_ratios", None)
     if mus is not None:
         if not mus:
@@ -254,22 +254,115 @@ def cmd_modes(args) -> int:
     return 0
 
 
+#: Why --omega is refused with Cummins radiation (decay, sea).
+NO_OMEGA_CUMMINS = ("no --omega with Cummins radiation (--model oc4 or --radiation cummins: "
+                    "the added mass at infinite frequency and the radiation memory replace the "
+                    "coefficients at one frequency)")
+
+
+def _cummins(args) -> bool:
+    return _model_options(args).get("radiation") == "cummins"
+
+
+def _sea_flags_text(hs, tp, gamma) -> str:
+    return f"--hs {hs:g} --tp {tp:g} --gamma {gamma:g}"
+
+
+def _named_sea_error(exc, sea_flags: str, args=None):
+    """A spectral error named as the user typed it: the sea state by its flags (or scatter
+    row), the damper values by theirs."""
+    from floatdamp.errors import FloatdampInputError
+
+    if exc.field == "sea state":
+        return FloatdampInputError(sea_flags, exc.value, exc.allowed)
+    if exc.field == "damper values" and args is not None:
+        typed = [n for n in ("k", "c", "b", "kd") if getattr(args, n, None) is not None]
+        if not typed:
+            return FloatdampInputError("the default damper values", exc.value, exc.allowed)
+        return FloatdampInputError("/".join(f"--{n}" for n in typed),
+                                   "/".join(f"{getattr(args, n):g}" for n in typed)
+                                   if len(typed) > 1 else getattr(args, typed[0]),
+                                   exc.allowed)
+    return exc
+
+
+def _check_out_file(flag: str, value) -> Path:
+    """A file path to write later: its folder exists and it is not a folder (refused before
+    any work)."""
+    path = Path(value)
+    if path.is_dir() or not path.parent.is_dir():
+        _refuse(flag, value, "a file path in an existing folder")
+    return path
+
+
+def _write_atomic_csv(flag: str, path: Path, columns: dict) -> None:
+    """Columns of equal length as CSV, written to a unique temporary name and renamed."""
+    import os
+    import tempfile
+
+    data = np.column_stack(list(columns.values()))
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            np.savetxt(fh, data, delimiter=",", header=",".join(columns), comments="",
+                       fmt="%.10g")
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        _refuse(flag, str(path), f"a writable file path ({exc.strerror or exc})")
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def cmd_sea(args) -> int:
-    from floatdamp.dynamics.spectral import sea_response
+    from floatdamp.dynamics.model import DEFAULT_OMEGA, DEFAULT_PARAMETERS, TUNABLES
+    from floatdamp.dynamics.spectral import (OUTPUT_POINTS, response_amplitude_operators,
+                                             sea_response)
+    from floatdamp.errors import FloatdampInputError
 
     kwargs = _model_kwargs(args)
+    cummins = _cummins(args)
     if args.omega is not None:
+        if cummins:
+            _refuse("--omega", args.omega, NO_OMEGA_CUMMINS)
         kwargs["omega"] = args.omega
-    _check_sea_flags(args.hs, args.tp, args.gamma, args.hydro)
-    res = sea_response(args.config, hs=args.hs, tp=args.tp, gamma=args.gamma, **kwargs)
-    res["model"] = args.model
+    _check_sea_flags(args.hs, args.tp, args.gamma, args.hydro, calm_ok=True)
+    rao = _check_out_file("--rao", args.rao) if args.rao else None
+    try:
+        res = sea_response(args.config, hs=args.hs, tp=args.tp, gamma=args.gamma,
+                           **dict(kwargs))
+        table = response_amplitude_operators(args.config, res, **dict(kwargs)) if rao else None
+    except FloatdampInputError as exc:
+        raise _named_sea_error(exc, _sea_flags_text(args.hs, args.tp, args.gamma),
+                               args) from None
+    params = {n: kwargs.get(n, DEFAULT_PARAMETERS[n]) for n in TUNABLES[args.config]}
+    omega = None if cummins else kwargs.get("omega", DEFAULT_OMEGA)
+    res.update(model=args.model, mass_ratio=kwargs.get("mass_ratio"),
+               parameters=_unit_keys(params), omega_rad_s=omega,
+               points={k: v for k, v in OUTPUT_POINTS.items() if k in res["std"]},
+               rao_csv=str(rao) if rao else None)
+    if rao:
+        _write_atomic_csv("--rao", rao, table)
+        res["rao_frequencies"] = len(table["omega_rad_s"])
     std = res["std"]
+    coeffs = ("Cummins radiation" if cummins else
+              f"coefficients at omega = {omega:.4f} rad/s")
     lines = [f"{args.config} in a JONSWAP sea Hs {args.hs:g} m, Tp {args.tp:g} s, gamma "
-             f"{args.gamma:g} ({args.model} model, linearised; {res['grid_points']} frequencies "
-             f"over {res['band_rad_s'][0]:.3f}-{res['band_rad_s'][1]:.3f} rad/s"
+             f"{args.gamma:g} ({args.model} model, linearised, {coeffs}; {res['grid_points']} "
+             f"frequencies over {res['band_rad_s'][0]:.3f}-{res['band_rad_s'][1]:.3f} rad/s"
              + (f", drag linearised in {res['drag_iterations']} iterations" if
-                res["drag_iterations"] else "") + "): standard deviations"]
-    lines += [f"  {k:28s} {v:.6g}" for k, v in std.items()]
+                res["drag_iterations"] else "") + ")"]
+    if params:
+        lines.append(f"  dampers: mu = {res['mass_ratio']:g}, " + ", ".join(
+            f"{k} = {v:g} {DAMPER_UNITS[k]}" for k, v in params.items()))
+    lines.append("  standard deviations:")
+    lines += [f"  {k:28s} {v:.6g}" + (f"  ({OUTPUT_POINTS[k]})" if k in OUTPUT_POINTS
+                                       and k.startswith("surge") else "")
+              for k, v in std.items()]
+    if rao:
+        lines.append(f"  RAOs (per metre of wave amplitude, CG and still-water point) at "
+                     f"{res['rao_frequencies']} frequencies: {rao}")
     _emit(res, args.json, lines)
     return 0
 
@@ -348,7 +441,10 @@ def cmd_decay(args) -> int:
 
     kw = _model_kwargs(args)
     mu = kw.get("mass_ratio")
-    omega = _omega_for(args, args.test)
+    cummins = _cummins(args)
+    if cummins and args.omega is not None:
+        _refuse("--omega", args.omega, NO_OMEGA_CUMMINS)
+    omega = _omega_for(args, args.test)  # with Cummins unused by the model, passed along
     params = {n: kw.get(n, DEFAULT_PARAMETERS[n]) for n in TUNABLES[args.config]}
     SemisubModel(args.config, mass_ratio=mu, omega=omega, hydro=args.hydro, **params)
     backend = _backend(args, (args.config,))
@@ -383,12 +479,14 @@ def cmd_decay(args) -> int:
         _write_decay_csv(args.csv, traj, args.config != "baseline")
     res = {"config": args.config, "test": args.test, "backend": backend.name,
            "model": args.model, "options": {k: v for k, v in options.items()},
-           "mass_ratio": mu, "omega_rad_s": omega, "parameters": _unit_keys(params),
+           "mass_ratio": mu, "omega_rad_s": None if cummins else omega,
+           "parameters": _unit_keys(params),
            "rms": rms_units(args.test, rms), "rms_unit": unit,
            "period_s": _json_number(period), "damping_ratio": _json_number(zeta),
            "hydro": _hydro_name(args.hydro)}
+    coeffs = "Cummins radiation" if cummins else f"omega = {omega:.4f} rad/s"
     _emit(res, args.json, [f"{args.config} {args.test} decay ({backend.name} backend, "
-                           f"omega = {omega:.4f} rad/s): RMS = {res['rms']:.6g} {unit}"])
+                           f"{coeffs}): RMS = {res['rms']:.6g} {unit}"])
     return 0
 
 
@@ -432,11 +530,15 @@ def _weights(text) -> dict:
 
 
 def _sea_result_lines(res) -> list[str]:
+    """Text of an optimize_sea result (raw parameter names, before :func:`_sea_json`)."""
     lines = [f"{res['config']} mu = {res['mass_ratio']:g}: sea objective {res['objective']:.6g} "
              f"(1 = baseline; {res['evaluations']} evaluations, weights "
              f"{res['weights']})",
              "  " + ", ".join(f"{k} = {v:.6g} {DAMPER_UNITS[k]}"
                               for k, v in res["parameters"].items())]
+    if res.get("budget_exhausted"):
+        lines.append(f"  the search stopped at its budget of {res['max_evaluations']} "
+                     "evaluations: the optimum may be a little better")
     for s in res["sea_states"]:
         st, b = s["std"], s["baseline_std"]
         strokes = [v for k, v in st.items() if k.endswith("_max_m")]
@@ -450,12 +552,42 @@ def _sea_result_lines(res) -> list[str]:
     return lines
 
 
-def _check_sea_flags(hs, tp, gamma, hydro):
+def _sea_json(res) -> dict:
+    """An optimize_sea result with unit-carrying keys, as decay and sea name them:
+    ``parameters``/``bounds`` ``k_N_per_m`` ..., ``sea_states[]`` ``hs_m``, ``tp_s``."""
+    from harness.study import PARAMETER_KEYS
+
+    out = dict(res)
+    out["parameters"] = _unit_keys(res["parameters"])
+    out["bounds"] = {PARAMETER_KEYS[n]: v for n, v in res["bounds"].items()}
+    out["sea_states"] = [{("hs_m" if k == "hs" else "tp_s" if k == "tp" else k): v
+                          for k, v in s.items()} for s in res["sea_states"]]
+    return out
+
+
+def _progress(args):
+    return None if getattr(args, "quiet", False) else (lambda m: print(m, file=sys.stderr))
+
+
+def _check_sea_flags(hs, tp, gamma, hydro, calm_ok=False, where=None):
+    """The sea of --hs/--tp/--gamma (or of the scatter row ``where``, its columns named) as
+    the FMUs check it; a calm sea only where it has an answer (``sea``), not for an
+    objective that is a fraction of the calm baseline's motion."""
+    from floatdamp.errors import FloatdampInputError
     from harness.ssp import check_sea
 
     if hs is None or tp is None:
         _refuse("--hs" if hs is None else "--tp", None, "a value with --objective sea / --pareto")
-    check_sea(hs, tp, gamma, hydro=hydro)
+    try:
+        check_sea(hs, tp, gamma, hydro=hydro)
+    except FloatdampInputError as exc:
+        if where is None:
+            raise
+        raise FloatdampInputError(f"{where} {exc.field.lstrip('-')}", exc.value,
+                                  exc.allowed) from None
+    if not calm_ok and not hs > 0:
+        _refuse(f"{where} hs" if where else "--hs", hs, "> 0 m: a calm sea has no motion for "
+                "a damper to reduce (the objective is a fraction of the baseline's)")
 
 
 def _cmd_optimize_sea(args) -> int:
@@ -473,13 +605,14 @@ def _cmd_optimize_sea(args) -> int:
         from floatdamp.errors import check_range
 
         check_range("--max-stroke", args.max_stroke, 0.0, math.inf, lo_open=True)
-    res = optimize_sea(args.config, args.mass_ratio, [SeaState(args.hs, args.tp, args.gamma)],
+    flags = _sea_flags_text(args.hs, args.tp, args.gamma)
+    res = optimize_sea(args.config, args.mass_ratio,
+                       [SeaState(args.hs, args.tp, args.gamma, source=flags)],
                        weights=_weights(args.weights), model=args.model,
                        options={k: v for k, v in _model_options(args).items()},
-                       hydro=args.hydro, max_stroke=args.max_stroke)
+                       hydro=args.hydro, max_stroke=args.max_stroke, progress=_progress(args))
     res["model"] = args.model
-    res["parameters_si"] = res["parameters"]
-    _emit(res, args.json, _sea_result_lines(res))
+    _emit(_sea_json(res), args.json, _sea_result_lines(res))
     return 0
 
 
@@ -499,13 +632,24 @@ def cmd_design(args) -> int:
         _check_sea_flags(args.hs, args.tp, 3.3, args.hydro)
         if not 2 <= args.points <= 50:
             _refuse("--points", args.points, "an integer in [2, 50]")
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        rows = pareto_front(args.config, args.mass_ratio, SeaState(args.hs, args.tp),
+        out = Path(args.out or "design")
+        flags = _sea_flags_text(args.hs, args.tp, 3.3)
+        rows = pareto_front(args.config, args.mass_ratio, SeaState(args.hs, args.tp,
+                                                                   source=flags),
                             n=args.points, model=args.model, options=_model_options(args),
-                            hydro=args.hydro, max_stroke=args.max_stroke)
+                            hydro=args.hydro, max_stroke=args.max_stroke,
+                            progress=_progress(args))
+        created = not out.exists()
+        out.mkdir(parents=True, exist_ok=True)  # after the work: a refused run leaves none
         csv_path, png = out / f"pareto_{args.config}.csv", out / f"pareto_{args.config}.png"
-        _write_pareto(rows, csv_path, png, args)
+        try:
+            _write_pareto(rows, csv_path, png, args)
+        except BaseException:
+            if created:
+                import shutil
+
+                shutil.rmtree(out, ignore_errors=True)
+            raise
         res = {"config": args.config, "mass_ratio": args.mass_ratio, "front": rows,
                "csv": str(csv_path), "figure": str(png)}
         _emit(res, args.json, [f"{len(rows)} optima on the front: {csv_path}, {png}"] + [
@@ -518,15 +662,47 @@ def cmd_design(args) -> int:
         if getattr(args, flag) is not None:
             _refuse(f"--{flag}", getattr(args, flag), "no value with --scatter (the file "
                     "gives the sea states)")
+    out = Path(args.out) if args.out else None
     states = read_scatter(args.scatter)
     for st in states:
-        _check_sea_flags(st.hs, st.tp, st.gamma, args.hydro)
+        _check_sea_flags(st.hs, st.tp, st.gamma, args.hydro, where=st.source)
     res = optimize_sea(args.config, args.mass_ratio, states, weights=weights, model=args.model,
                        options=_model_options(args), hydro=args.hydro,
-                       max_stroke=args.max_stroke)
+                       max_stroke=args.max_stroke, progress=_progress(args))
     res["model"] = args.model
-    _emit(res, args.json, _sea_result_lines(res))
+    lines = _sea_result_lines(res)
+    res = _sea_json(res)
+    if out is not None:  # the result, as --json prints it, into DIR
+        path = out / f"design_{args.config}.json"
+        res["result_json"] = str(path)
+        _write_atomic_text("--out", out, path, json.dumps(res, indent=2, allow_nan=False))
+        lines.append(f"  written to {path}")
+    _emit(res, args.json, lines)
     return 0
+
+
+def _write_atomic_text(flag: str, folder: Path, path: Path, text: str) -> None:
+    """``text`` into ``path`` (``folder`` created if missing, removed again if the write
+    fails), by a unique temporary name and a rename."""
+    import os
+    import tempfile
+
+    created = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text + "\n")
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+    except OSError as exc:
+        if created:
+            import shutil
+
+            shutil.rmtree(folder, ignore_errors=True)
+        _refuse(flag, str(folder), f"a writable folder ({exc.strerror or exc})")
 
 
 def _write_pareto(rows, csv_path, png, args):
@@ -863,6 +1039,12 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--hs", type=float, required=True, help="significant wave height (m)")
     se.add_argument("--tp", type=float, required=True, help="peak period (s)")
     se.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement, [1, 7]")
+    se.add_argument("--rao", metavar="FILE",
+                    help="also write the response amplitude operators as CSV: per frequency "
+                         "(omega_rad_s, period_s) the surge, heave (m per m of wave amplitude) "
+                         "and pitch (deg per m) magnitude and phase (deg, lead over the wave "
+                         "elevation at x = 0), at the CG (_cg_) and at the still-water "
+                         "reference point (_swl_); with drag at this sea's linearisation")
     se.set_defaults(func=cmd_sea)
 
     op = command("optimize", "optimal damper parameters by pattern search",
@@ -909,14 +1091,18 @@ def build_parser() -> argparse.ArgumentParser:
                  parents=("damped", "mass_ratio_required", "model", "hydro", "sea_design",
                           "json", "quiet"))
     dg.add_argument("--scatter", metavar="FILE",
-                    help="CSV of sea states: columns hs, tp, probability (gamma optional)")
+                    help="CSV of sea states: columns hs (m, > 0), tp (s), probability "
+                         "(gamma optional)")
     dg.add_argument("--pareto", action="store_true",
                     help="instead: the front of heave std vs pitch std for one sea (--hs, --tp), "
                          "written to --out as pareto_<config>.csv and pareto_<config>.png")
     dg.add_argument("--hs", type=float, help="significant wave height (m), with --pareto")
     dg.add_argument("--tp", type=float, help="peak period (s), with --pareto")
     dg.add_argument("--points", type=int, default=9, help="weights on the front (with --pareto)")
-    dg.add_argument("--out", default="design", metavar="DIR", help="output folder (--pareto)")
+    dg.add_argument("--out", metavar="DIR",
+                    help="output folder: --pareto writes pareto_<config>.csv and .png there "
+                         "(default: design); --scatter writes design_<config>.json, the result "
+                         "as --json prints it (default: none written)")
     dg.set_defaults(func=cmd_design)
 
     ca = command("calibrate", "the coefficient frequency that reproduces the reference "

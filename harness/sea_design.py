@@ -43,7 +43,7 @@ DRAG_OUTER_TOL = 1e-3
 #: Evaluations of one sea optimisation, all searches together (the TID's two phases take
 #: up to 10,000; each drag relinearisation repeats them): beyond it the search stops at its
 #: best point and the result says so (``budget_exhausted``).
-MAX_EVALUATIONS = 30000
+MAX_EVALUATIONS = 20000
 #: Seconds between progress lines of a search.
 PROGRESS_SECONDS = 10.0
 
@@ -78,7 +78,8 @@ def read_scatter(path) -> list[SeaState]:
     for i, r in enumerate(rows, 2):
         try:
             st = SeaState(float(r["hs"]), float(r["tp"]),
-                          float(r.get("gamma") or JONSWAP_GAMMA), float(r["probability"]))
+                          float(r.get("gamma") or JONSWAP_GAMMA), float(r["probability"]),
+                          source=f"--scatter {path}:{i}")
         except ValueError:
             raise FloatdampInputError("--scatter", f"{path}:{i}", "numbers in hs, tp, "
                                       "probability") from None
@@ -87,7 +88,7 @@ def read_scatter(path) -> list[SeaState]:
     total = sum(s.probability for s in states)
     if not total > 0:
         raise FloatdampInputError("--scatter", str(path), "probabilities with a positive sum")
-    return [SeaState(s.hs, s.tp, s.gamma, s.probability / total) for s in states]
+    return [SeaState(s.hs, s.tp, s.gamma, s.probability / total, s.source) for s in states]
 
 
 #: Points of the fixed grid on which a sea state's drag excitation is tabulated (and
@@ -97,8 +98,8 @@ DRAG_LOAD_POINTS = 4001
 
 class _SeaCase:
     """One sea state's fixed data: band, grid level, drag linearisation. Every model gets
-    its own grid (:func:`frequency_grid` around its poles, at the level the sea's baseline
-    converged at): a damper's poles move with its values, and a grid fixed for one model
+    its own grid (:func:`frequency_grid` around its poles, at the last level before the one
+    the sea's baseline converged at): a damper's poles move with its values, and a grid fixed for one model
     misses another's resonances."""
 
     def __init__(self, state: SeaState, table, options, platform, drag_at=None):
@@ -113,7 +114,8 @@ class _SeaCase:
             raise FloatdampInputError(state.label, exc.value, exc.allowed) from None
         self.table, self.platform = table, platform
         self.band = tuple(res["band_rad_s"])
-        self.level = res["grid_level"]
+        # the level below the converged one: it agreed with it to grid_tol (half the cost)
+        self.level = max(1, res["grid_level"] // 2)
         self.B_eq = np.array(res["equivalent_damping"])
         self.drag_load = None
         if res["drag_iterations"]:  # the converged linearisation's drag excitation

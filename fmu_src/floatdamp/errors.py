@@ -24,6 +24,21 @@ def _as_float(field: str, value) -> float:
     return v
 
 
+def bound_text(x: float, side: str, digits: int = 4) -> str:
+    """``x`` to ``digits`` significant digits rounded towards the allowed side (``"upper"``
+    bound: down, ``"lower"``: up), so that the printed limit is itself accepted."""
+    if not math.isfinite(x) or x == 0:
+        return f"{x:g}"
+    q = 10.0 ** (math.floor(math.log10(abs(x))) - digits + 1)
+    n = math.floor(x / q) if side == "upper" else math.ceil(x / q)
+    while True:
+        text = f"{n * q:.{digits + 1}g}"
+        v = float(text)
+        if (v <= x) if side == "upper" else (v >= x):
+            return f"{v:.{digits + 1}g}"
+        n += -1 if side == "upper" else 1
+
+
 def check_range(field: str, value, lo: float = -math.inf, hi: float = math.inf,
                 lo_open: bool = False, hi_open: bool = False) -> float:
     """Return ``value`` as float if it lies in the interval, else raise FloatdampInputError."""

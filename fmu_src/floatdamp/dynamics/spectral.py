@@ -39,7 +39,12 @@ from .exact import check_kd
 from .model import SemisubModel
 
 SQRT_8_PI = math.sqrt(8.0 / math.pi)
-STD_KEYS = ("surge_m", "heave_m", "pitch_deg", "nacelle_acceleration_m_s2")
+STD_KEYS = ("surge_m", "surge_swl_m", "heave_m", "pitch_deg", "nacelle_acceleration_m_s2")
+#: Where each motion output is taken: surge differs between the CG and the still-water
+#: reference point (x = 0, z = 0) by the pitch times their height apart, -zG.
+OUTPUT_POINTS = {"surge_m": "CG", "surge_swl_m": "still-water reference point (0, 0)",
+                 "heave_m": "CG (the same at the still-water point on the centreline)",
+                 "pitch_deg": "rigid body"}
 
 
 class LinearResponse:
@@ -66,8 +71,9 @@ def _outputs(model: SemisubModel):
     n_act = len(model.active)
     names, rows = [], []
     e = np.eye(n_act)
-    names += ["surge_m", "heave_m", "pitch_deg"]
-    rows += [e[0], e[1], e[2] * 180.0 / math.pi]
+    names += ["surge_m", "surge_swl_m", "heave_m", "pitch_deg"]
+    # the still-water point sits -zG above the CG: x = x_CG + (0 - zG) theta
+    rows += [e[0], e[0] - model.platform.zG * e[2], e[1], e[2] * 180.0 / math.pi]
     lever = model.platform.hub_lever
     names.append("nacelle_acceleration_m_s2")  # -omega^2 applied by the caller
     rows.append(e[0] + lever * e[2])
@@ -322,3 +328,39 @@ def _solve(config, hs, tp, gamma, table, platform, band, level, drag, drag_tol, 
             "grid_level": int(level), "drag_iterations": int(iterations),
             "equivalent_damping": B_eq.tolist(),
             "element_coefficients": c.tolist()}
+
+
+#: Columns of :func:`response_amplitude_operators` per point: (name, unit, row of q).
+RAO_POINTS = ("cg", "swl")
+
+
+def response_amplitude_operators(config: str, res: dict, *, hydro=None,
+                                 platform: Platform = OC4, **options) -> dict:
+    """Response amplitude operators of the model of a :func:`sea_response` result ``res``
+    (with drag: at its equivalent linearisation, damping and drag excitation), per metre of
+    wave amplitude over the data's frequencies (the level-1 :func:`frequency_grid` of the
+    model's poles): ``{column: array}`` with the frequency (rad/s) and the period (s), then
+    for the CG (``cg``) and the still-water reference point (``swl``) the surge, heave (m/m)
+    and pitch (deg/m) magnitudes and phases (deg, lead over the elevation ``cos(omega t)``
+    at x = 0)."""
+    table = as_table(hydro)
+    drag = bool(options.pop("drag", False))
+    options.pop("linearized", None)
+    B_eq = np.array(res["equivalent_damping"]) if drag else None
+    model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
+                         extra_damping=B_eq, **options)
+    band = table.frequency_range
+    w, _ = frequency_grid(band, model_poles(model, band), table.omega, 1)
+    load = table.excitation(w, platform)
+    c = np.asarray(res["element_coefficients"], float)
+    if drag and c.size:
+        load = load + DragElements(w, platform).linear(c)[1]
+    q = model.linear().receptance(w, load)[:, :3]
+    out = {"omega_rad_s": w, "period_s": 2.0 * math.pi / w}
+    for point in RAO_POINTS:
+        surge = q[:, 0] - (platform.zG * q[:, 2] if point == "swl" else 0.0)
+        for name, unit, z in (("surge", "m_per_m", surge), ("heave", "m_per_m", q[:, 1]),
+                              ("pitch", "deg_per_m", q[:, 2] * (180.0 / math.pi))):
+            out[f"{name}_{point}_{unit}"] = np.abs(z)
+            out[f"{name}_{point}_phase_deg"] = np.degrees(np.angle(z))
+    return out
