@@ -102,7 +102,7 @@ def test_without_drag_it_is_the_exact_linear_response(table):
     """The integral converges on the grid it reports."""
     res = sea_response("tid", hs=HS, tp=TP, mass_ratio=0.03, **OC4_LINEAR)
     assert res["drag_iterations"] == 0 and res["equivalent_damping"] == [[0.0] * 3] * 3
-    finer = sea_response("tid", hs=HS, tp=TP, mass_ratio=0.03, n_start=2 * res["grid_points"],
+    finer = sea_response("tid", hs=HS, tp=TP, mass_ratio=0.03, level=4 * res["grid_level"],
                          **OC4_LINEAR)
     for k, v in res["std"].items():
         assert finer["std"][k] == pytest.approx(v, rel=2e-3)
@@ -136,8 +136,9 @@ def test_sea_command_prints_the_stds_and_refuses_a_bad_sea():
     proc = cli("--config", "tmd", "--model", "oc4", "--hs", "3", "--tp", "8", "--json")
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout)
-    assert set(res["std"]) == {"surge_m", "heave_m", "pitch_deg", "nacelle_acceleration_m_s2",
-                               "stroke_2_m", "stroke_3_m", "stroke_4_m"}
+    assert set(res["std"]) == {"surge_m", "surge_swl_m", "heave_m", "pitch_deg",
+                               "nacelle_acceleration_m_s2", "stroke_2_m", "stroke_3_m",
+                               "stroke_4_m"}
     assert res["drag_iterations"] >= 1 and all(v > 0 for v in res["std"].values())
     bad = cli("--config", "baseline", "--hs", "4", "--tp", "2")
     assert bad.returncode == 2 and "--hs = 4.0 is not allowed" in bad.stderr
