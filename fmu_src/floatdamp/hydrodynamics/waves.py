@@ -192,9 +192,8 @@ class Sea:
                     f"{MAX_VARIANCE_OUTSIDE:.0%} of its variance outside the hydrodynamic "
                     f"data, {lo:g}-{hi:g} rad/s)")
         if self.model == 1 and self.height > 0.0:
-            return (f"[{bound_text(2 * math.pi / hi, 'lower')}, "
-                    f"{bound_text(2 * math.pi / lo, 'upper')}] s for regular waves (2 pi / T "
-                    f"inside the hydrodynamic data, {lo:g}-{hi:g} rad/s)")
+            return (f"[{2 * math.pi / hi:.4g}, {2 * math.pi / lo:.4g}] s for regular waves "
+                    f"(2 pi / T inside the hydrodynamic data, {lo:g}-{hi:g} rad/s)")
         return "(0, 1e4] s"
 
     @staticmethod
