@@ -604,6 +604,9 @@ static double grid_step(FdMoorDyn *m, double dt)
         lo = hi * (1.0 - 1e-12);
         while (nextafter(lo, hi) < hi) {
             mid = lo + 0.5 * (hi - lo);
+            if (!(mid > lo && mid < hi)) {
+                mid = nextafter(lo, hi);
+            }
             if (internal_steps(mid, m->dtm, n) <= n) {
                 lo = mid;
             } else {

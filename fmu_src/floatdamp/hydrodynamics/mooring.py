@@ -801,6 +801,8 @@ def _grid_multiple(k: int, dtm: float) -> float:
     lo = hi * (1.0 - 1e-12)
     while math.nextafter(lo, hi) < hi:
         mid = lo + 0.5 * (hi - lo)
+        if not lo < mid < hi:
+            mid = math.nextafter(lo, hi)
         if _internal_steps(mid, dtm, k) <= k:
             lo = mid
         else:
