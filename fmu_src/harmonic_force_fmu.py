@@ -6,7 +6,8 @@ in N (connected to ``M_pitch`` the same numbers are N.m).
 
 Like the Semisub FMUs it never lets an exception reach pythonfmu (which would turn it into
 ``fmi2Fatal``): a non-finite parameter is refused (old value kept) and logged at
-``fmi2Error``, which the FMU's guard library returns as ``fmi2Error``.
+``fmi2Error``, which the FMU's guard library returns as ``fmi2Error``. A communication step
+longer than :data:`MAX_STEP` is refused.
 """
 import math
 from xml.etree.ElementTree import Element, SubElement
@@ -26,6 +27,10 @@ class _UnitReal(Real):
         node[0].set("unit", self.unit)
         return node
 
+
+#: Longest communication step, s (refused beyond, at once): the platform FMUs' bound
+#: (floatdamp.engine.cosim.MAX_STEP; this FMU bundles no core to import it from).
+MAX_STEP = 100.0
 
 _PARAMETERS = (("amplitude", "N", 1.0e6, "load amplitude"),
                ("omega", "rad/s", 0.36, "angular frequency"),
@@ -96,6 +101,10 @@ class HarmonicForce(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         try:
+            if not 0.0 < step_size <= MAX_STEP:
+                self.log(f"communication step size = {step_size!r} s is not allowed: expected "
+                         f"> 0 and at most {MAX_STEP:g} s", Fmi2Status.error)
+                return False
             t_old = self._t
             self._t = current_time + step_size
             if self._update():
@@ -105,3 +114,4 @@ class HarmonicForce(Fmi2Slave):
         except Exception as exc:
             self.log(repr(exc).replace("%", "%%"), Fmi2Status.error)
             return False
+

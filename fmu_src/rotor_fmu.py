@@ -5,8 +5,11 @@ name and a private, uniquely named copy of the aero core (``CORE_PACKAGE`` line 
 bundles ROSCO's ``libdiscon.so`` (with the runtime libraries it links against), ``DISCON.IN``
 and ``Cp_Ct_Cq.NREL5MW.txt`` under ``resources/rosco/``. Physics: ``floatdamp.aero.rotor``.
 
-ROSCO's standard output (banner, warnings) is captured by the core and logged through the FMI
-logger, so the host's standard output stays clean.
+ROSCO's standard output is captured by the core and logged through the FMI logger, so the
+host's standard output stays clean: its banner (and its notes on the shipped DISCON.IN's empty
+notch-filter arrays) as an informational message, its other warnings at status warning.
+numpy's floating-point warnings go to the FMI logger too. A communication step longer than
+``rotor.MAX_STEP`` is refused at once.
 
 Error handling as in ``semisub_fmu.py``: pythonfmu turns any Python exception into
 ``fmi2Fatal``, so no method lets one escape. Bad values are refused in the setter (the old
@@ -23,6 +26,7 @@ from pythonfmu.enums import Fmi2Status
 CORE_PACKAGE = "floatdamp"  # turbine_build: replaced by the FMU's private core copy
 
 rotor = importlib.import_module(CORE_PACKAGE + ".aero.rotor")
+fp_warnings_logged = importlib.import_module(CORE_PACKAGE + ".aero").fp_warnings_logged
 core_version = importlib.import_module(CORE_PACKAGE).__version__
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
@@ -106,9 +110,13 @@ class Rotor5MW(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._start = start_time
 
+    def _fp(self, what):
+        return fp_warnings_logged(lambda text: self.log(_safe(text), Fmi2Status.warning), what)
+
     def exit_initialization_mode(self):
         try:
-            msg = self._files_error or self.engine.initialize(self._start or 0.0)
+            with self._fp("exitInitializationMode"):
+                msg = self._files_error or self.engine.initialize(self._start or 0.0)
         except Exception as exc:  # never let an exception reach pythonfmu (it turns fatal)
             msg = f"initialisation failed: {exc!r}"
         self._log_rosco()
@@ -116,17 +124,17 @@ class Rotor5MW(Fmi2Slave):
             self.log(_safe(msg), Fmi2Status.error)
 
     def _log_rosco(self):
-        """Pass on what ROSCO printed (banner, warnings) as FMU log messages."""
+        """Pass on what ROSCO printed: its banner as information, its warnings as warnings."""
         try:
-            for text in self.engine.messages():
-                warn = "warning" in text.lower() or "error" in text.lower()
+            for warn, text in self.engine.messages():
                 self.log(_safe("ROSCO: " + text), Fmi2Status.warning if warn else Fmi2Status.ok)
         except Exception:
             pass
 
     def do_step(self, current_time, step_size):
         try:
-            msg = self.engine.step(current_time, step_size)
+            with self._fp("doStep"):
+                msg = self.engine.step(current_time, step_size)
         except Exception as exc:
             msg = f"doStep failed: {exc!r}"
         if self.engine.controller is not None and self.engine.controller.messages:

@@ -19,7 +19,9 @@ A refused value keeps the old one and blocks ``exitInitializationMode`` and ``do
 valid value is set (as the native FMUs). Outputs keep their last valid values, never NaN: a
 step or tunable change that would make an output non-finite is rolled back and refused. A
 nonlinear communication step does at most :data:`MAX_EVALUATIONS` right-hand-side
-evaluations, so one ``doStep`` has bounded work.
+evaluations and no step is longer than ``cosim.MAX_STEP`` (refused at once), so one
+``doStep`` has bounded work. numpy's floating-point warnings go to the FMI logger (status
+warning), never to the host's standard error.
 """
 import importlib
 import json
@@ -40,6 +42,7 @@ cosim = importlib.import_module(CORE_PACKAGE + ".engine.cosim")
 for _sub in ("hydrodynamics.drag", "hydrodynamics.mooring", "hydrodynamics.radiation"):
     importlib.import_module(f"{CORE_PACKAGE}.{_sub}")
 StepFailure = importlib.import_module(CORE_PACKAGE + ".mechanics.integrate").StepFailure
+fp_warnings_logged = importlib.import_module(CORE_PACKAGE + ".aero").fp_warnings_logged
 core_version = importlib.import_module(CORE_PACKAGE).__version__
 
 #: right-hand-side evaluations allowed in one nonlinear communication step (7 per
@@ -151,8 +154,16 @@ class SemisubSlave(Fmi2Slave):
     def _error(self, msg):
         self.log(_safe_message(msg), Fmi2Status.error)
 
+    def _fp(self, what):
+        return fp_warnings_logged(lambda text: self.log(_safe_message(text), Fmi2Status.warning),
+                                  what)
+
     # ---------------------------------------------------------------- values
     def _set(self, name, value):
+        with self._fp(f"setting {name}"):
+            self._set_checked(name, value)
+
+    def _set_checked(self, name, value):
         try:
             e = self.engine
             var = e.variables[name]
@@ -226,6 +237,10 @@ class SemisubSlave(Fmi2Slave):
         self._start = float(start_time)
 
     def exit_initialization_mode(self):
+        with self._fp("exitInitializationMode"):
+            self._exit_initialization_mode()
+
+    def _exit_initialization_mode(self):
         try:
             msg = self.engine.initialize(self._start)
             if msg is None and not _finite(self.engine.outputs):
@@ -240,10 +255,11 @@ class SemisubSlave(Fmi2Slave):
     def do_step(self, current_time, step_size):
         try:
             e = self.engine
-            if e.model is None or not e.nonlinear:
-                msg = e.step(current_time, step_size)  # the linear path checks its outputs
-            else:
-                msg = self._bounded_nonlinear_step(current_time, step_size)
+            with self._fp("doStep"):
+                if e.model is None or not e.nonlinear:
+                    msg = e.step(current_time, step_size)  # the linear path checks its outputs
+                else:
+                    msg = self._bounded_nonlinear_step(current_time, step_size)
         except Exception as exc:
             msg = f"doStep failed: {exc!r}"
         if msg is not None:
@@ -294,6 +310,10 @@ class SemisubSlave(Fmi2Slave):
             return {"invalid": f"getFMUstate failed: {exc!r}"}
 
     def _set_fmu_state(self, state):
+        with self._fp("setFMUstate"):
+            self._restore(state)
+
+    def _restore(self, state):
         try:
             msg = self._check_state(state)
             if msg is None:

@@ -8,7 +8,9 @@ Python that runs the FMU when ``turbulence_intensity`` > 0).
 Error handling as in ``semisub_fmu.py``: pythonfmu turns any Python exception into
 ``fmi2Fatal``, so no method lets one escape. Bad values are refused in the setter (the old
 value is kept) and logged at ``fmi2Error`` naming the variable and its range; initialisation
-then fails and ``doStep`` returns ``fmi2Discard`` with a logged error.
+then fails and ``doStep`` returns ``fmi2Discard`` with a logged error. A communication step
+longer than ``wind.MAX_STEP`` is refused at once; numpy's floating-point warnings go to the
+FMI logger.
 """
 import importlib
 from xml.etree.ElementTree import Element, SubElement
@@ -19,6 +21,7 @@ from pythonfmu.enums import Fmi2Status
 CORE_PACKAGE = "floatdamp"  # turbine_build: replaced by the FMU's private core copy
 
 wind = importlib.import_module(CORE_PACKAGE + ".aero.wind")
+fp_warnings_logged = importlib.import_module(CORE_PACKAGE + ".aero").fp_warnings_logged
 core_version = importlib.import_module(CORE_PACKAGE).__version__
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
@@ -88,9 +91,13 @@ class Wind(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._start = start_time
 
+    def _fp(self, what):
+        return fp_warnings_logged(lambda text: self.log(_safe(text), Fmi2Status.warning), what)
+
     def exit_initialization_mode(self):
         try:
-            msg = self.engine.initialize(self._start or 0.0)
+            with self._fp("exitInitializationMode"):
+                msg = self.engine.initialize(self._start or 0.0)
         except Exception as exc:  # never let an exception reach pythonfmu (it turns fatal)
             msg = f"initialisation failed: {exc!r}"
         if msg is not None:
@@ -98,7 +105,8 @@ class Wind(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         try:
-            msg = self.engine.step(current_time, step_size)
+            with self._fp("doStep"):
+                msg = self.engine.step(current_time, step_size)
         except Exception as exc:
             msg = f"doStep failed: {exc!r}"
         if msg is not None:

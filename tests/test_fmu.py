@@ -341,13 +341,21 @@ def test_failed_initialisation_is_an_error(runners):
 def test_huge_nonlinear_step_is_refused_quickly(runners):
     import time
 
+    from floatdamp.engine.cosim import MAX_STEP
+
     r = runners["tmd"]
     s = _initialised(r, {"z1_0": 1.0, "nonlinear": True})
     t0 = time.perf_counter()
-    assert "right-hand-side evaluations" in _refused(r, s.doStep, 0.0, 1.0e6)
-    assert time.perf_counter() - t0 < 15.0
+    assert f"at most {MAX_STEP:g} s" in _refused(r, s.doStep, 0.0, 1.0e6)  # beyond the bound
+    assert time.perf_counter() - t0 < 0.5
     s.doStep(0.0, 0.01)  # the rejected step left no trace
     assert s.getReal([r.vr["heave"]])[0] == pytest.approx(1.0, abs=1e-3)
+    r.reset()
+    # within the bound, a stiff damper exhausts the evaluation budget instead
+    s = _initialised(r, {"z1_0": 1.0, "nonlinear": True, "k": 1e9})
+    t0 = time.perf_counter()
+    assert "right-hand-side evaluations" in _refused(r, s.doStep, 0.0, MAX_STEP)
+    assert time.perf_counter() - t0 < 15.0
     r.reset()
 
 

@@ -13,7 +13,14 @@ categories. The invariants, checked after every call:
   logging on or off;
 * after an OK call that changes the state, every Real variable reads OK and finite;
 * no crash, no hang (each batch of sessions is a subprocess with a timeout; the worker
-  names the session it starts, so a crash points at its seed).
+  names the session it starts, so a crash points at its seed); a huge finite step (1e4 s to
+  1.7e308 s, beyond every FMU's stated bound) is refused within a second;
+* nothing on the host's standard error from numpy (its warnings go to the FMI logger);
+* native FMUs: a call with a freed instance, and a second fmi2FreeInstance, return fmi2Error
+  or do nothing (no crash, no fmi2OK).
+
+The platform FMUs (native and Python) and the turbine FMUs (Python Rotor5MW and Wind, each
+1,000 sessions; no native turbine FMU exists) are fuzzed by the same session generator.
 
 About 40 % of the sessions that initialise normally switch on parts of the ``oc4`` model
 first (any subset of Cummins radiation, Morison drag, MoorDyn mooring, ballast
@@ -77,6 +84,7 @@ class Binding:
         self.resources = (root / "resources").as_uri().encode()
         self.lib = CDLL(str(root / "binaries" / "linux64" / f"{self.name}.so"))
         self.vars = self.md.modelVariables
+        self.python = (root / "binaries" / "linux64" / f"{self.name}_pythonfmu.so").exists()
         self.vr = {v.name: v for v in self.vars}
         self.by_type = {t: [v for v in self.vars if v.type == t]
                         for t in ("Real", "Integer", "Boolean", "String")}
@@ -163,8 +171,10 @@ def _step_size(rng, huge_allowed, hostility):
         return rng.choice((1e-13, 1e-15, 1e-300, 5e-324))
     if r < 0.9:
         return rng.choice((0.0, -0.01, math.nan, math.inf, -math.inf))
-    if r < 0.97 or not huge_allowed:
+    if r < 0.94:
         return 10.0 ** rng.uniform(-6, 0.5)
+    if r < 0.97 or not huge_allowed:  # huge finite steps, beyond every FMU's bound
+        return rng.choice((1e4, 1e6, 1e300, 1.7e308, 10.0 ** rng.uniform(3, 308)))
     return rng.choice((30.0, 1e6))
 
 
@@ -277,6 +287,25 @@ class Session:
                 self._free(p)
         b.free_instance(self.c)
         b.messages.clear()
+        if not b.python and rng.random() < 0.3:
+            self.op_freed()
+
+    def op_freed(self):
+        """Calls with the instance just freed: refused (no logger is left to tell), never OK."""
+        from ctypes import c_double, c_uint
+
+        b = self.b
+        real = b.by_type["Real"][0].valueReference
+        for what, call in (("doStep", lambda: b.do_step(self.c, self.t, 0.01, 1)),
+                           ("getReal", lambda: b.get["Real"](self.c, (c_uint * 1)(real), 1,
+                                                             (c_double * 1)())),
+                           ("terminate", lambda: b.terminate(self.c))):
+            st = call()
+            self.calls += 1
+            if st != ERROR:
+                self.problems.append(f"{what} on a freed instance: status {st}")
+        b.free_instance(self.c)  # a second free does nothing
+        b.messages.clear()
 
     def _cbs(self):
         from ctypes import byref
@@ -317,7 +346,7 @@ class Session:
         st = self.check(f"doStep({t!r}, {dt!r})", self.b.do_step(self.c, t, dt, 1),
                         changed=True)
         took = time.perf_counter() - t0
-        if took > 10.0:
+        if took > 10.0 or (dt >= 1e3 and took > 1.0):  # a huge step is refused at once
             self.problems.append(f"doStep({t!r}, {dt!r}) took {took:.1f} s")
         if st == OK:
             self.t = t + dt
@@ -556,6 +585,7 @@ def _run_batches(fmus, sessions, env=None, timeout=150):
         total["problems"] += res["problems"]
         total["slowest_s"] = max(total["slowest_s"], res["slowest_s"])
         assert "runtime error" not in err and "AddressSanitizer" not in err, err[-3000:]
+        assert "RuntimeWarning" not in err, err[-3000:]  # numpy's warnings: the FMI logger
     return total
 
 
@@ -577,6 +607,23 @@ def test_python_fmus_survive_random_sessions(fmu_dir):
     # the same session generator and number of sessions as the native FMUs
     fmus = sorted(fmu_dir.glob("Semisub*.fmu"))
     _assert_clean(_run_batches(fmus, SESSIONS), SESSIONS)
+
+
+TURBINE_SESSIONS = 1000  # per turbine FMU
+
+
+@pytest.fixture(scope="module")
+def turbine_fmus(tmp_path_factory):
+    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+
+    out = tmp_path_factory.mktemp("turbine_fmus")
+    return [build_rotor_fmu(out), build_wind_fmu(out)]
+
+
+def test_turbine_fmus_survive_random_sessions(turbine_fmus):
+    # Rotor5MW (ROSCO in a private library copy per instance) and Wind, alternately
+    _assert_clean(_run_batches(turbine_fmus, 2 * TURBINE_SESSIONS, timeout=400),
+                  2 * TURBINE_SESSIONS)
 
 
 def _sanitizer_runtime():

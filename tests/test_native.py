@@ -468,11 +468,17 @@ def test_tiny_steps_are_legal_in_the_nonlinear_path(tmd, dt):
 def test_huge_nonlinear_step_is_refused_quickly(tmd):
     import time
 
+    from floatdamp.engine.cosim import MAX_STEP
+
     s = _start(tmd, {"z1_0": 1.0, "nonlinear": True})
     t0 = time.perf_counter()
-    assert "sub-steps" in refused(tmd, s.doStep, 0.0, 1e6)
-    assert time.perf_counter() - t0 < 5.0
+    assert f"at most {MAX_STEP:g} s" in refused(tmd, s.doStep, 0.0, 1e6)  # beyond the bound
+    assert time.perf_counter() - t0 < 0.5
     s.doStep(0.0, 0.01)
+    s = _start(tmd, {"z1_0": 1.0, "nonlinear": True, "k": 1e11})  # stiff: the sub-step cap
+    t0 = time.perf_counter()
+    assert "sub-steps" in refused(tmd, s.doStep, 0.0, MAX_STEP)
+    assert time.perf_counter() - t0 < 5.0
 
 
 def test_errors_are_logged_with_logging_off(tmd):

@@ -53,8 +53,11 @@
  * value, step or state that would make the model singular or any output non-finite is
  * refused and the instance keeps its previous state (MoorDyn's lines included). Every
  * non-OK status comes with a log message, delivered even with loggingOn = false (fmi2Error
- * and fmi2Discard are not debug output). The FMU never calls exit() and keeps no global
- * mutable state; it prints nothing (MoorDyn's console is silenced while it is created).
+ * and fmi2Discard are not debug output). The FMU never calls exit(); its only global mutable
+ * state is the list of live instances (so that a freed instance pointer is refused, not
+ * used); it prints nothing (MoorDyn's console is silenced while it is created). No
+ * communication step is longer than MAX_STEP (refused at once), so one doStep has bounded
+ * work.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -76,6 +79,9 @@
 #define NAUG (NY + NU)
 #define N_CACHE 4
 #define MAX_SUBSTEPS 100000
+#ifndef MAX_STEP /* floatdamp.engine.cosim.MAX_STEP, s: harness/native.py writes it to model.h */
+#define MAX_STEP 100.0
+#endif
 #define MD_NDOF (3 * MD_NLINES)
 
 #ifndef M_PI /* not in strict C99's math.h */
@@ -2440,10 +2446,81 @@ static void free_snapshot(Snapshot *snap)
     free(snap);
 }
 
+/* ------------------------------------------------------------------ live instances */
+/* Every instance handed out by fmi2Instantiate and not yet freed: a call with any other
+ * pointer (freed, made up, NULL) returns fmi2Error without touching it, and a second
+ * fmi2FreeInstance does nothing. Such a call cannot be logged: the logger was the freed
+ * instance's. A freed address that malloc hands out again for a new instance is that new
+ * instance (it cannot be told apart). Hosts may instantiate and free from several threads:
+ * a spin lock (GCC's atomic builtins; C99 has no threads) guards the list. */
+static void **live = NULL;
+static size_t n_live = 0, cap_live = 0;
+static volatile int live_busy = 0;
+
+static void live_lock(void)
+{
+    while (__sync_lock_test_and_set(&live_busy, 1)) {
+    }
+}
+
+static void live_unlock(void)
+{
+    __sync_lock_release(&live_busy);
+}
+
+/* 0 on success, -1 out of memory. */
+static int live_add(void *c)
+{
+    int rc = 0;
+    live_lock();
+    if (n_live == cap_live) {
+        size_t cap = cap_live ? 2 * cap_live : 16;
+        void **grown = (void **)realloc(live, cap * sizeof *grown);
+        if (grown == NULL) {
+            rc = -1;
+        } else {
+            live = grown;
+            cap_live = cap;
+        }
+    }
+    if (rc == 0) {
+        live[n_live++] = c;
+    }
+    live_unlock();
+    return rc;
+}
+
+/* 1 if c is a live instance; with remove, it is no longer one afterwards. */
+static int live_find(const void *c, int remove)
+{
+    size_t i;
+    int found = 0;
+    if (c == NULL) {
+        return 0;
+    }
+    live_lock();
+    for (i = n_live; i-- > 0;) {
+        if (live[i] == c) {
+            found = 1;
+            if (remove) {
+                live[i] = live[--n_live];
+            }
+            break;
+        }
+    }
+    if (remove && n_live == 0) { /* the last one gone: nothing left behind */
+        free(live);
+        live = NULL;
+        cap_live = 0;
+    }
+    live_unlock();
+    return found;
+}
+
 /* ------------------------------------------------------------------ FMI functions */
 #define CHECK_COMPONENT(c)                                                                     \
     do {                                                                                       \
-        if ((c) == NULL) {                                                                     \
+        if (!live_find((c), 0)) {                                                              \
             return fmi2Error;                                                                  \
         }                                                                                      \
     } while (0)
@@ -2594,6 +2671,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->logging_on = loggingOn ? 1 : 0;
     c->categories = CAT_ALL;
     set_defaults(&c->s);
+    if (live_add(c) != 0) {
+        sea_free(c->sea);
+        free(c->resource_dir);
+        free(c);
+        if (functions->logger != NULL) {
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "%s", "fmi2Instantiate: out of memory");
+        }
+        return NULL;
+    }
     return c;
 }
 
@@ -2601,7 +2688,7 @@ void fmi2FreeInstance(fmi2Component comp)
 {
     Component *c = (Component *)comp;
     Snapshot *it, *next;
-    if (c == NULL) {
+    if (!live_find(c, 1)) { /* NULL, made up or already freed: nothing to free */
         return;
     }
     for (it = c->snapshots; it != NULL; it = next) { /* states the host did not free */
@@ -2881,6 +2968,10 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     if (!(dt > 0.0) || !isfinite(dt) || !isfinite(t + dt)) {
         return fail(c, "doStep: communication step size = %g s is not allowed: expected a "
                     "finite value > 0 s", dt);
+    }
+    if (dt > MAX_STEP) {
+        return fail(c, "doStep: communication step size = %g s is not allowed: expected at most "
+                    "%g s", dt, MAX_STEP);
     }
     n_sub = wave_substeps(s->sea, dt);
     if (n_sub == 0) {

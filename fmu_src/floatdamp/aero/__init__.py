@@ -14,12 +14,35 @@ that the rotor sees is ``wind_speed - hub_velocity``.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 import math
 
 from ..errors import FloatdampInputError, check_range
 
 INF = math.inf
+
+
+@contextmanager
+def fp_warnings_logged(log, what: str):
+    """Send numpy's floating-point warnings (divide, overflow, invalid) raised inside the block
+    to ``log(text)``, once per kind, instead of Python's warnings, which print on the host's
+    standard error. Used by every Python FMU (the turbine FMUs bundle only this subpackage)."""
+    import numpy as np
+
+    seen = []
+
+    def note(kind, flag):
+        if kind not in seen:
+            seen.append(kind)
+
+    try:
+        with np.errstate(divide="call", over="call", invalid="call", call=note):
+            yield
+    finally:
+        if seen:
+            log(f"numpy reported floating-point {' and '.join(seen)} in {what} (the results "
+                "are checked: a non-finite one is refused)")
 
 
 @dataclass(frozen=True)

@@ -68,6 +68,7 @@ import ctypes
 import math
 import os
 from pathlib import Path
+import re
 import shutil
 import tempfile
 import uuid
@@ -308,6 +309,43 @@ class Rotor:
         return q * ct, torque, torque * omega, tsr
 
 
+# --------------------------------------------------------------------------- ROSCO's output
+#: DISCON.IN arrays and the entry giving their length. With a length of 0 (the shipped NREL
+#: 5 MW file: F_NumNotchFilts = 0, no notch filter) the file still holds one placeholder
+#: value, and ROSCO says "ROSCO Warning: Did not find correct size F_NotchFreqs in input
+#: file. Using default value of [0.0]" at every start: a note, not a problem.
+ARRAY_LENGTHS = {"F_NotchFreqs": "F_NumNotchFilts", "F_NotchBetaNum": "F_NumNotchFilts",
+                 "F_NotchBetaDen": "F_NumNotchFilts"}
+_SIZE_NOTE = re.compile(r"Did not find correct size (\w+) in input file")
+
+
+def empty_arrays(discon: "DisconFile") -> frozenset:
+    """The arrays of ARRAY_LENGTHS that ``discon`` declares with length 0."""
+    out = set()
+    for name, length in ARRAY_LENGTHS.items():
+        try:
+            if discon.float(length) == 0:
+                out.add(name)
+        except (KeyError, ValueError, IndexError):
+            pass
+    return frozenset(out)
+
+
+def rosco_notices(lines, empty=frozenset()) -> list[tuple[bool, str]]:
+    """ROSCO's printed lines as (warning?, text) messages: each line that says "warning" or
+    "error" is one warning, except the size notes of arrays declared empty (``empty``);
+    the rest (its banner: version, credits) and those notes are one informational message."""
+    info, out = [], []
+    for line in lines:
+        note = _SIZE_NOTE.search(line)
+        low = line.lower()
+        if ("warning" in low or "error" in low) and not (note and note.group(1) in empty):
+            out.append((True, line))
+        else:
+            info.append(line)
+    return ([(False, "\n".join(info))] if info else []) + out
+
+
 # --------------------------------------------------------------------------- ROSCO via ctypes
 _RUNTIME_LOADED = {}
 
@@ -334,7 +372,8 @@ class DisconController:
         self.msg = ctypes.create_string_buffer(self.MSG_SIZE)
         self.calls = 0
         self.finished = False
-        self.messages: list[str] = []   # what ROSCO printed, for the caller's log
+        self.messages: list[tuple[bool, str]] = []  # (warning?, text) ROSCO printed, to log
+        self.empty_arrays = empty_arrays(discon)
         self._handle = None
         self._stdout = tempfile.TemporaryFile()  # ROSCO's standard output lands here
         self._tmp = Path(tempfile.mkdtemp(prefix="floatdamp_rosco_"))
@@ -447,9 +486,8 @@ class DisconController:
             self._stdout.seek(0)
             self._stdout.truncate()
             lines = [ln.strip() for ln in text.splitlines()]
-            text = "\n".join(ln for ln in lines if ln.strip("-* "))
-            if text:
-                self.messages.append(text)
+            self.messages += rosco_notices([ln for ln in lines if ln.strip("-* ")],
+                                           self.empty_arrays)
 
     def close(self) -> None:
         """Last call (status -1) if it was started, then unload the private library copy."""
@@ -566,6 +604,10 @@ ROTOR_VARIABLES = (
     Variable("aero_power", "output", "Real", "W", 0.0, "aerodynamic (rotor shaft) power"),
 )
 
+#: Longest communication step of Rotor5MW, s: at most 10,000 ROSCO calls (about 1.3 s here)
+#: at the shortest controller_dt, 800 at the default; longer steps are refused at once.
+MAX_STEP = 10.0
+
 #: Cut-in and cut-out of the NREL 5 MW (Jonkman et al. 2009 Table 1-1): the FMU runs outside
 #: them too (no start-up or shut-down logic), but the tables are only meaningful within.
 CUT_IN, CUT_OUT = 3.0, 25.0
@@ -679,8 +721,9 @@ class RotorStepper:
         msg = self.store.first_error()
         if msg is not None:
             return msg
-        if not (step_size > 0.0 and math.isfinite(step_size)):
-            return f"step size {step_size!r} is not allowed: expected a finite value > 0"
+        if not (0.0 < step_size <= MAX_STEP):
+            return (f"communication step size = {step_size!r} s is not allowed: expected > 0 "
+                    f"and at most {MAX_STEP:g} s")
         val = self.store.values
         v_rel = val["wind_speed"] - val["hub_velocity"]
         self._acc = (val["hub_velocity"] - self._v_prev) / step_size
@@ -719,8 +762,9 @@ class RotorStepper:
         out["generator_power"] = GENERATOR_EFFICIENCY * self.q_gen * GEARBOX_RATIO * self.omega
         out["aero_power"] = p_aero
 
-    def messages(self) -> list[str]:
-        """What ROSCO printed since the last call (banner, warnings); cleared on reading."""
+    def messages(self) -> list[tuple[bool, str]]:
+        """What ROSCO printed since the last call, as (warning?, text) (see rosco_notices);
+        cleared on reading."""
         if self.controller is None:
             out, self._closing_messages = self._closing_messages, []
             return out

@@ -131,6 +131,12 @@ WIND_VARIABLES = (
 )
 
 
+#: Longest communication step of the Wind FMU, s (refused beyond, at once). Its work does not
+#: grow with the step; the bound is the platform FMUs' (floatdamp.engine.cosim.MAX_STEP), so
+#: that no FMU of a turbine system takes a step that no host needs.
+MAX_STEP = 100.0
+
+
 class WindStepper:
     """The Wind co-simulation engine behind the FMU: ``set``, ``initialize(t0)``, ``step``."""
 
@@ -174,5 +180,11 @@ class WindStepper:
     def step(self, current_time: float, step_size: float) -> str | None:
         if self.field is None:
             return "Wind is not initialised (or failed to initialise)"
-        self.wind_speed = self.field.speed(current_time + step_size)
+        if not (0.0 < step_size <= MAX_STEP):
+            return (f"communication step size = {step_size!r} s is not allowed: expected > 0 "
+                    f"and at most {MAX_STEP:g} s")
+        t = current_time + step_size
+        if not math.isfinite(t):
+            return f"the communication point {t!r} s is not finite"
+        self.wind_speed = self.field.speed(t)
         return None

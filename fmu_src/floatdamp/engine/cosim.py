@@ -43,6 +43,11 @@ from ..dynamics.model import MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODEL
 
 #: Longest (sub-)step over which the wave excitation is held, s.
 WAVE_SUBSTEP = 0.05
+#: Longest communication step of the platform FMUs (Python and native), s. Longer steps are
+#: refused at once: in waves a step is split into sub-steps of WAVE_SUBSTEP (2000 at the
+#: bound: 1-3 s with drag here), and nothing is coupled over a step this long anyway
+#: (the platform's natural periods are 17 to 110 s).
+MAX_STEP = 100.0
 _N_WAVE = 3  # wave load slots (about the CG) after the inputs in the linear path's vector
 _NU = len(INPUTS) + _N_WAVE
 
@@ -313,6 +318,9 @@ class PlatformStepper:
             return "doStep before initialisation"
         if not (step_size > 0 and math.isfinite(step_size)):
             return f"communication step size = {step_size!r} is not allowed: expected > 0 s"
+        if step_size > MAX_STEP:
+            return (f"communication step size = {step_size!r} s is not allowed: expected at "
+                    f"most {MAX_STEP:g} s")
         n_sub = self._substeps(step_size)
         h_sub = step_size / n_sub
         inputs = self._inputs()

@@ -17,6 +17,8 @@ ALL = ("baseline", "tmd", "tid")
 DAMPED = ("tmd", "tid")
 INF = math.inf
 
+#: Smallest mass_ratio the damped FMUs accept (see the mass_ratio row of TABLE).
+MASS_RATIO_FMU_MIN = 1e-4
 #: FMU model names per configuration.
 MODEL_NAMES = {"baseline": "SemisubBaseline", "tmd": "SemisubTMD", "tid": "SemisubTID"}
 
@@ -65,8 +67,13 @@ def _platform(name, unit, description, configs=ALL, positive=True, field=None):
 
 TABLE: tuple[Variable, ...] = (
     # -- damper parameters
+    # Below MASS_RATIO_FMU_MIN the dampers (1e-4 m1 = 1.4 t in all) change the response by
+    # a few 1e-4 of it (a heave decay: 2.6e-4), while their modes, with springs set in N/m,
+    # stiffen without bound (1e-300 overflowed the Python FMU's step, not the native one's):
+    # both kinds refuse it; the baseline is the answer there.
     Variable("mass_ratio", "parameter", "fixed", "Real", "1", DEFAULT_PARAMETERS["mass_ratio"],
-             "total damper mass / platform mass m1", DAMPED, *MASS_RATIO_RANGE),
+             "total damper mass / platform mass m1", DAMPED, MASS_RATIO_FMU_MIN,
+             MASS_RATIO_RANGE[1]),
     Variable("k", "parameter", "tunable", "Real", "N/m", DEFAULT_PARAMETERS["k"],
              "damper spring from column top to mass (each column)", DAMPED, 0.0),
     # The FMUs' matrix-exponential step keeps 1e-7 accuracy up to c = 1e12 N s/m and down
