@@ -549,11 +549,11 @@ class _Slave:
         for name, (kind, value) in self.values.items():
             vr = [self.vr(name)]
             if kind == "Real":
-                self.fmu.setReal(vr, [float(value)])
+                self.call(f"setting {name}", self.fmu.setReal, vr, [float(value)])
             elif kind == "Integer":
-                self.fmu.setInteger(vr, [int(value)])
+                self.call(f"setting {name}", self.fmu.setInteger, vr, [int(value)])
             else:
-                self.fmu.setBoolean(vr, [bool(value)])
+                self.call(f"setting {name}", self.fmu.setBoolean, vr, [bool(value)])
 
     def apply_inputs(self):
         if self.pending:

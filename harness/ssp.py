@@ -197,7 +197,13 @@ class SystemSpec:
             if tp is None:
                 raise FloatdampInputError("--tp", None, f"a peak period in [{tp_lo:.3g}, "
                                           f"{tp_hi:.3g}] s with --hs > 0")
-            tp = check_range("--tp", tp, tp_lo, tp_hi)
+            tp = check_range("--tp", tp)
+            if not tp_lo <= tp <= tp_hi:
+                from floatdamp.hydrodynamics.waves import MAX_VARIANCE_OUTSIDE
+
+                raise FloatdampInputError("--tp", tp, f"[{tp_lo:.3g}, {tp_hi:.3g}] s for a "
+                                          f"JONSWAP sea (at most {MAX_VARIANCE_OUTSIDE:.0%} of "
+                                          "its variance outside the hydrodynamic data)")
         elif tp is not None:  # a peak period of still water would be silently ignored
             raise FloatdampInputError("--tp", tp, "no value with --hs 0 (still water)")
         wave_seed = _integer("--wave-seed", self.wave_seed, 0, 2 ** 31 - 1)

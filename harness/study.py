@@ -376,6 +376,7 @@ def check_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S,
                     field: str = "scheduler") -> str:
     """Fail fast on an unreachable Dask scheduler: a TCP connection within ``timeout`` s
     (protocols other than tcp/tls are left to Dask)."""
+    import asyncio
     import socket
     from urllib.parse import urlsplit
 
@@ -395,7 +396,33 @@ def check_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S,
                   else (exc.strerror or type(exc).__name__).lower())
         raise FloatdampInputError(field, address,
                                   f"a reachable Dask scheduler ({reason})") from None
+    # a port that accepts but never speaks Dask would hang distributed.Client for ever
+    # (tls needs the cluster's security settings: left to Dask)
+    if parts.scheme != "tcp":
+        return address
+    try:
+        reply = asyncio.run(asyncio.wait_for(_dask_identity(address, timeout), timeout))
+    except Exception as exc:  # noqa: BLE001 - timed out, closed, or another protocol
+        reason = (f"no Dask answer within {timeout:g} s" if isinstance(exc, TimeoutError)
+                  else " ".join(str(exc).split())[:120] or type(exc).__name__)
+        raise FloatdampInputError(field, address,
+                                  f"a running Dask scheduler ({reason})") from None
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        raise FloatdampInputError(field, address, "a running Dask scheduler (it answers, "
+                                  "but not as one)")
     return address
+
+
+async def _dask_identity(address: str, timeout: float):
+    """The scheduler's reply to Dask's ``identity`` request."""
+    from distributed.comm import connect
+
+    comm = await connect(address, timeout=timeout)
+    try:
+        await comm.write({"op": "identity", "reply": True})
+        return await comm.read()
+    finally:
+        await comm.close()
 
 
 def _executor(workers: int, scheduler: str | None, field: str = "scheduler"):

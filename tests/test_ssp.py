@@ -29,7 +29,12 @@ STEP = 0.025
 @pytest.fixture(scope="session")
 def turbine_fmus(tmp_path_factory):
     """Wind.fmu and Rotor5MW.fmu, built once per session."""
-    pytest.importorskip("rosco")
+    from floatdamp.aero.rotor import installed_rosco_files
+
+    try:
+        installed_rosco_files()
+    except FileNotFoundError as exc:  # names `floatdamp install-rosco`
+        pytest.skip(str(exc))
     from harness.turbine_build import build_rotor_fmu, build_wind_fmu
 
     out = tmp_path_factory.mktemp("turbine")
@@ -78,11 +83,11 @@ def test_archive_validates_against_the_ssp_1_0_schema(tmp_path, turbine_fmus, fm
         "mean_wind_speed": 10.0, "turbulence_intensity": 0.1}
     assert values["wind_seed"] == ("Integer", "7", None)
     assert values["mooring_model"] == ("Integer", "1", None)  # paper model: linear mooring
-    # the OSP structure sits beside the archive and references FMUs that exist
-    assert files.osp == files.ssp.parent / "OspSystemStructure.xml"
+    # the OSP structure sits in the system's folder beside the archive, with its FMUs
+    assert files.osp == files.fmu_dir / "OspSystemStructure.xml"  # the system's own folder
     for name in ("Wind.fmu", "Rotor5MW.fmu", "SemisubTID.fmu"):
         assert (files.fmu_dir / name).is_file()
-        assert f'source="{files.fmu_dir.name}/{name}"' in files.osp.read_text()
+        assert f'source="{name}"' in files.osp.read_text()
     # the same system gives the same bytes
     again = ssp.write_system(spec, tmp_path / "b" / "FloatingTurbine_tid.ssp",
                              fmus=_fmus(turbine_fmus, fmu_dir, "tid"))
@@ -241,7 +246,7 @@ def test_system_command_writes_a_system_that_libcosim_runs(tmp_path):
                 "--out", out)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert ssp.check_ssp(out) == []
-    osp = out.parent / "OspSystemStructure.xml"
+    osp = out.parent / out.stem / "OspSystemStructure.xml"
     res = _cosim(osp, 10, 5)
     assert set(res["statistics"]) >= {"surge", "heave", "pitch", "hub_velocity", "thrust",
                                       "rotor_speed", "blade_pitch", "generator_power",
@@ -254,17 +259,17 @@ def test_system_command_writes_a_system_that_libcosim_runs(tmp_path):
 SYSTEM_BAD = [
     (["--config", "tmd", "--wind", "0"], "--wind", "[0.5, 50]"),
     (["--config", "tmd", "--ti", "0.9"], "--ti", "[0, 0.5]"),
-    (["--config", "tmd", "--mass-ratio", "0.7"], "--mass-ratio", "[0, 0.5]"),
-    (["--config", "tid", "--b", "0"], "--b", "(0, inf)"),
+    (["--config", "tmd", "--mass-ratio", "0.7"], "--mass-ratio", ", 0.5]"),
+    (["--config", "tid", "--b", "0"], "--b", "[0.0001, inf)"),
     (["--config", "tmd", "--k", "-1"], "--k", "[0, inf)"),
     (["--config", "baseline", "--c", "1e4"], "--c", "no value"),
     (["--config", "tmd", "--kd", "1e4"], "--kd", "no value"),
     (["--config", "tmd", "--wind-seed", "1.5"], None, "invalid int"),
     (["--config", "tmd", "--hs", "-1"], "--hs", "[0, 30]"),
-    (["--config", "tmd", "--hs", "2", "--tp", "0.5"], "--tp", "[1, 40]"),
+    (["--config", "tmd", "--hs", "2", "--tp", "0.5"], "--tp", "[7.14, 99.9] s"),
     (["--config", "tmd", "--hs", "2"], "--tp", "with --hs > 0"),
     (["--config", "tmd", "--hs", "0.5", "--tp", "3"], "--tp", "s for a JONSWAP sea"),
-    (["--config", "tmd", "--hs", "8", "--tp", "6"], "--hs", "1/15"),
+    (["--config", "tmd", "--hs", "8", "--tp", "8"], "--hs", "1/15"),
     (["--config", "tmd", "--out", "x.zip"], "--out", ".ssp"),
     (["--config", "tmd", "--model", "exact"], None, "invalid choice"),
 ]
@@ -294,7 +299,7 @@ COSIM_BAD = [
     (["--stop-time", "60", "--step", "0.025", "--transient", "60"], "--transient", "[0, 60)"),
     (["--stop-time", "60.01", "--step", "0.025", "--transient", "1"], "--stop-time",
      "whole number of steps"),
-    (["--stop-time", "60", "--step", "0", "--transient", "1"], "--step", "(0, 10]"),
+    (["--stop-time", "60", "--step", "0", "--transient", "1"], "--step", "(0, 0.05]"),
     (["--stop-time", "-5", "--step", "0.025", "--transient", "1"], "--stop-time", "(0,"),
     (["--stop-time", "60", "--step", "0.025", "--transient", "-1"], "--transient", "[0, 60)"),
 ]
