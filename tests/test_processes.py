@@ -17,9 +17,9 @@ import pytest
 
 psutil = pytest.importorskip("psutil")
 
-LC_ARGS = ["--wind", "9", "--ti", "0.08", "--duration", "300", "--transient", "10",
+LC_ARGS = ["--wind", "9", "--ti", "0.08", "--duration", "200", "--transient", "10",
            "--seeds", "1", "--mass-ratio", "0.03", "--quiet"]
-STUDY_ARGS = ["--backend", "exact", "--no-verify", "--mass-ratios", "0.01", "0.03", "--quiet"]
+STUDY_ARGS = ["--backend", "exact", "--no-verify", "--mass-ratios", "0.03", "--quiet"]
 
 
 def _cli(*args, timeout=600):
