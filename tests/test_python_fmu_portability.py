@@ -219,3 +219,46 @@ def test_freed_instance_is_refused_and_freeing_it_again_does_nothing(built, tmp_
     result = proc.stdout.split("R ")[1].strip()
     assert result.endswith("{3} {0} {True}"), result
     assert result.startswith("[3, 3, 0, True]"), result
+
+
+_BROKEN = textwrap.dedent('''
+    import sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(sys.argv[1])
+    for i in range(3):  # a host retrying, each time from a fresh unpacked copy
+        unzip = extract(sys.argv[1], unzipdir=f"{sys.argv[2]}/copy{i}")
+        s = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier="Sine",
+                      instanceName=f"retry{i}")
+        try:
+            s.instantiate(loggingOn=True)  # fmpy prints the FMU's messages
+            print("INSTANTIATED")
+        except Exception:
+            print("REFUSED", flush=True)
+    print("ALIVE")
+''')
+
+
+def test_retrying_an_fmu_whose_slave_class_is_missing_never_crashes(built, tmp_path):
+    """A Python FMU whose script has no slave class (pythonfmu: fatal "[ctor] findClass")
+    is refused on each of three attempts in one process and the process goes on; before,
+    the third attempt crashed it (pythonfmu releases Python references once too often on
+    that path)."""
+    import zipfile
+
+    raw, _, _ = built
+    broken_raw = tmp_path / "raw" / "Sine.fmu"
+    broken_raw.parent.mkdir()
+    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(broken_raw, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            dst.writestr(item, b"x = 1\n" if item.filename == "resources/sine_slave.py" else data)
+    fmu = guard_fmu(broken_raw, tmp_path / "Sine.fmu")
+    proc = subprocess.run([sys.executable, "-c", _BROKEN, str(fmu), str(tmp_path / "unzip")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.splitlines()
+    assert [ln for ln in lines if ln in ("REFUSED", "INSTANTIATED", "ALIVE")] == \
+        ["REFUSED"] * 3 + ["ALIVE"]
+    assert sum("findClass" in ln for ln in lines) == 1
+    assert sum("an earlier fmi2Instantiate of a Python FMU failed" in ln for ln in lines) == 2

@@ -27,6 +27,10 @@
  *     like stale FMU-state pointers. Freed instances stay allocated in a quarantine of the
  *     last GUARD_QUARANTINE so that their address cannot come back as a new instance; the
  *     host's callbacks of a freed instance are never called again;
+ *   - after an fmi2Instantiate that failed fatally in pythonfmu's own constructor (which
+ *     leaves its Python references unbalanced: the third such attempt crashed the host),
+ *     later ones in the process, of any copy of any pythonfmu FMU, are refused with a
+ *     message;
  *   - the wrapper destroys its interpreter handle twice at exit (a static shared_ptr reset
  *     again by its library destructor), which corrupts the heap, and finalises Python from
  *     that destructor: the guard opens the wrapper with RTLD_NODELETE, releases the handle
@@ -265,6 +269,7 @@ typedef struct G {
     double time;  /* end of the last successful step, or the start time */
     int dead;     /* the wrapper failed fatally: never call it again */
     int worst;    /* worst status the slave logged during the current call */
+    int ctor_failed; /* pythonfmu reported a fatal failure of its own constructor */
     GState *states;
 } G;
 
@@ -275,6 +280,40 @@ static pthread_mutex_t registry_lock = PTHREAD_MUTEX_INITIALIZER;
 static G *live_instances;
 static G *quarantine[GUARD_QUARANTINE]; /* freed instances, oldest overwritten first */
 static size_t quarantine_next;
+/* pythonfmu's wrapper after a fatal failure of its own constructor (the slave's module
+ * imported, its class not found: "[ctor] findClass") leaves Python references released
+ * once too often: the third attempt in a process crashed the host (measured, with or
+ * without this guard), also through another unpacked copy of the FMU (one interpreter
+ * serves them all). An exception in the slave's __init__ does not. The mark is kept in
+ * this binary and in the interpreter itself (sys.FAILED_MARK), so every copy sees it. */
+#define FAILED_MARK "_floatdamp_pythonfmu_instantiate_failed"
+static int wrapper_broken;
+
+typedef int gil_ensure_t(void);
+typedef void gil_release_t(int);
+typedef void *sys_get_t(const char *);
+typedef int sys_set_t(const char *, void *);
+
+/* Read (set = 0) or set (set = 1) the mark in the interpreter; 1 if it is set. */
+static int interpreter_mark(int set)
+{
+    gil_ensure_t *ensure = (gil_ensure_t *)dlsym(RTLD_DEFAULT, "PyGILState_Ensure");
+    gil_release_t *release = (gil_release_t *)dlsym(RTLD_DEFAULT, "PyGILState_Release");
+    sys_get_t *get = (sys_get_t *)dlsym(RTLD_DEFAULT, "PySys_GetObject");
+    sys_set_t *put = (sys_set_t *)dlsym(RTLD_DEFAULT, "PySys_SetObject");
+    void *true_object = dlsym(RTLD_DEFAULT, "_Py_TrueStruct");
+    int gil, marked;
+    if (ensure == NULL || release == NULL || get == NULL || put == NULL || true_object == NULL) {
+        return 0;
+    }
+    gil = ensure();
+    if (set) {
+        put(FAILED_MARK, true_object);
+    }
+    marked = get(FAILED_MARK) != NULL;
+    release(gil);
+    return marked;
+}
 
 static void register_instance(G *g)
 {
@@ -387,6 +426,9 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
     }
     if ((int)status > g->worst && (int)status <= (int)fmi2Fatal) {
         g->worst = (int)status;
+    }
+    if (status == fmi2Fatal && message != NULL && strstr(message, "[ctor]") != NULL) {
+        g->ctor_failed = 1; /* before the slave's __init__: importing it, finding its class */
     }
     if (g->host.logger == NULL || (!always_delivered(status) && !g->logging_on)) {
         return;
@@ -547,6 +589,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     const char *name = instanceName != NULL ? instanceName : GUARD_IDENTIFIER;
     char folder[4096], plain[4096 + 8], msg[1024];
     struct stat st;
+    int broken;
     G *g;
     if (functions == NULL) {
         return NULL;
@@ -594,8 +637,25 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     snprintf(g->name, sizeof g->name, "%s", name);
     g->logging_on = loggingOn ? 1 : 0;
     g->phase = PHASE_INSTANTIATED;
+    pthread_mutex_lock(&registry_lock);
+    broken = wrapper_broken;
+    pthread_mutex_unlock(&registry_lock);
+    if (broken || interpreter_mark(0)) {
+        host_error(functions, name, "an earlier fmi2Instantiate of a Python FMU failed "
+                   "fatally inside pythonfmu, which cannot create another instance in this "
+                   "process (it crashed the host): see that call's messages, fix the cause and "
+                   "start a new process");
+        free(g);
+        return NULL;
+    }
     g->inner = F.instantiate(name, fmuType, fmuGUID, plain, &g->inner_cb, visible, fmi2True);
     if (g->inner == NULL) {
+        if (g->ctor_failed) {
+            pthread_mutex_lock(&registry_lock);
+            wrapper_broken = 1;
+            pthread_mutex_unlock(&registry_lock);
+            interpreter_mark(1);
+        }
         host_error(functions, name, "the Python slave could not be created (see the messages "
                                     "above)");
         free(g);
