@@ -72,6 +72,19 @@ def test_native_fmu_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_m
     assert np.max(np.abs(a - b)) < 1e-12
 
 
+def test_python_fmu_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_ms(tmp_path):
+    """The Python platform FMU (its private copy of the core) over 20 s through fmpy."""
+    from harness.build import build_fmu
+    from harness.fmu_runner import FMURunner
+
+    with FMURunner(build_fmu("baseline", tmp_path)) as r:
+        p = {"z1_0": 1.0, "mooring_model": 2}
+        a = r.run(p, 2000, 0.01, outputs=("heave", "pitch"))
+        b = r.run(p, 2000, DT_ULP, outputs=("heave", "pitch"))
+    assert np.max(np.abs(a[:, 0])) > 0.1
+    assert np.max(np.abs(a - b)) < 1e-12
+
+
 # ---------------------------------------------------------------- 5a: the host's console
 _THREADS = textwrap.dedent('''
     import os, sys, threading, time
