@@ -201,6 +201,8 @@ def frequency_grid(band, poles=(), nodes=(), level: int = 1):
         sigma, wd = -lam.real, lam.imag
         if wd < 0 or not (sigma > 0 and math.isfinite(sigma) and math.isfinite(wd)):
             continue  # the conjugate, a rigid-body zero
+        if sigma >= POLE_POINTS * (hi - lo) / GRID_POINTS:
+            continue  # the equal grid is already as fine as this pole's finest spacing
         sigma = max(sigma, 1e-13 * hi)  # below it, more points would only resolve round-off
         a, b = math.asinh((lo - wd) / sigma), math.asinh((hi - wd) / sigma)
         m = int(math.ceil(POLE_POINTS * level * (b - a)))
