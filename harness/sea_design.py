@@ -16,6 +16,11 @@ zero-crossing period ``T_z = 2 pi sqrt(m0 / m2)`` (narrow-band Gaussian peaks), 
 it. Pattern search handles it by the extreme barrier (an infeasible point costs +inf), so
 every point the search accepts is feasible.
 
+Each evaluation integrates on a frequency grid built around its own model's poles
+(:func:`floatdamp.dynamics.spectral.frequency_grid`); a search stops after
+:data:`MAX_EVALUATIONS` evaluations (all phases and relinearisations together) at its best
+point, and reports progress every :data:`PROGRESS_SECONDS` when asked.
+
 Drag (``oc4``): its equivalent linearisation is computed for the baseline and held fixed
 during a search; the search is then repeated with the drag linearised at the optimum's own
 response, until the objective changes by less than :data:`DRAG_OUTER_TOL` (relative).
@@ -99,8 +104,8 @@ DRAG_LOAD_POINTS = 4001
 class _SeaCase:
     """One sea state's fixed data: band, grid level, drag linearisation. Every model gets
     its own grid (:func:`frequency_grid` around its poles, at the last level before the one
-    the sea's baseline converged at): a damper's poles move with its values, and a grid fixed for one model
-    misses another's resonances."""
+    the sea's baseline converged at): a damper's poles move with its values, and a grid
+    fixed for one model misses another's resonances."""
 
     def __init__(self, state: SeaState, table, options, platform, drag_at=None):
         self.state = state
