@@ -603,10 +603,19 @@ def _check_sea_flags(hs, tp, gamma, hydro, calm_ok=False, where=None):
     try:
         check_sea(hs, tp, gamma, hydro=hydro)
     except FloatdampInputError as exc:
-        if where is None:
-            raise
-        raise FloatdampInputError(f"{where} {exc.field.lstrip('-')}", exc.value,
-                                  exc.allowed) from None
+        # the limit that applies, exact (the FMU's own text rounds it, or says "> 0 s" for
+        # a period beyond 1e4 s)
+        from floatdamp.hydrodynamics.hydro import as_table
+        from floatdamp.hydrodynamics.waves import JONSWAP_GAMMA, Sea
+
+        field = {"--hs": "wave_height", "--tp": "wave_period"}.get(exc.field)
+        g = JONSWAP_GAMMA if gamma is None else gamma
+        exact = None
+        if field and isinstance(hs, (int, float)) and math.isfinite(hs) and 1 <= g <= 7:
+            exact = Sea.jonswap_limits_text(field, hs, tp, g, as_table(hydro).frequency_range)
+        allowed = exact or exc.allowed
+        flag = f"{where} {exc.field.lstrip('-')}" if where else exc.field
+        raise FloatdampInputError(flag, exc.value, allowed) from None
     if not calm_ok and not hs > 0:
         _refuse(f"{where} hs" if where else "--hs", hs, "> 0 m: a calm sea has no motion for "
                 "a damper to reduce (the objective is a fraction of the baseline's)")

@@ -154,47 +154,33 @@ class Sea:
                                       "0 (still water), 1 (regular) or 2 (JONSWAP)")
         self.model = int(model)
         self.height = self._finite("wave_height", height, 0.0, 30.0, "[0, 30] m")
+        self.period = self._finite("wave_period", period, 1e-9, 1e4, "> 0 s")
         self.gamma = self._finite("wave_gamma", gamma, *GAMMA_RANGE,
                                   f"[{GAMMA_RANGE[0]:g}, {GAMMA_RANGE[1]:g}]")
         self.seed = int(seed)
         self.depth, self.g = float(depth), float(g)
         lo, hi = (float(v) for v in omega_range)
         self.omega_range = (lo, hi)
-        # the limit that applies to this sea, not the generic one: a 1e6 s JONSWAP period is
-        # refused with the JONSWAP range of the data
-        self.period = self._finite("wave_period", period, 1e-9, 1e4,
-                                   self._period_allowed(lo, hi))
         self.d_omega = 0.0
         empty = np.zeros(0)
         w = a = phi = empty
         if self.model == 1 and self.height > 0.0:
             w0 = 2.0 * math.pi / self.period
             if not lo <= w0 <= hi:
-                raise FloatdampInputError("wave_period", period, self._period_allowed(lo, hi))
+                raise FloatdampInputError(
+                    "wave_period", period, f"[{2 * math.pi / hi:.4g}, {2 * math.pi / lo:.4g}] s "
+                    f"for regular waves (2 pi / T inside the hydrodynamic data, "
+                    f"{lo:g}-{hi:g} rad/s)")
             lam = 2.0 * math.pi / wavenumber(w0, self.depth, self.g)[0]
             if self.height / lam >= MAX_STEEPNESS_REGULAR:
                 raise FloatdampInputError(
-                    "wave_height", height, f"below "
-                    f"{bound_text(MAX_STEEPNESS_REGULAR * lam, 'upper')} m for "
+                    "wave_height", height, f"below {MAX_STEEPNESS_REGULAR * lam:.3g} m for "
                     f"T = {self.period:g} s (H / wavelength < 1/7: the wave breaks)")
             w, a, phi = np.array([w0]), np.array([0.5 * self.height]), np.zeros(1)
         elif self.model == 2 and self.height > 0.0:
             w, a, phi = self._jonswap(lo, hi)
         self.omega, self.amplitude, self.phase = w, a, phi
         self.k = wavenumber(w, self.depth, self.g) if w.size else empty
-
-    def _period_allowed(self, lo, hi) -> str:
-        """The allowed periods of this sea on the data ``lo``-``hi`` rad/s, as a message."""
-        if self.model == 2 and self.height > 0.0:
-            t_min, t_max = self.jonswap_period_range(self.gamma, (lo, hi))
-            return (f"[{bound_text(t_min, 'lower')}, {bound_text(t_max, 'upper')}] s for a "
-                    f"JONSWAP sea with gamma = {self.gamma:g} (at most "
-                    f"{MAX_VARIANCE_OUTSIDE:.0%} of its variance outside the hydrodynamic "
-                    f"data, {lo:g}-{hi:g} rad/s)")
-        if self.model == 1 and self.height > 0.0:
-            return (f"[{2 * math.pi / hi:.4g}, {2 * math.pi / lo:.4g}] s for regular waves "
-                    f"(2 pi / T inside the hydrodynamic data, {lo:g}-{hi:g} rad/s)")
-        return "(0, 1e4] s"
 
     @staticmethod
     def _finite(name, value, lo, hi, allowed):
@@ -210,15 +196,18 @@ class Sea:
         hs, tp, gamma = self.height, self.period, self.gamma
         steep = 2.0 * math.pi * hs / (self.g * tp ** 2)
         if steep > MAX_STEEPNESS_JONSWAP:
-            limit = MAX_STEEPNESS_JONSWAP * self.g * tp ** 2 / (2 * math.pi)
             raise FloatdampInputError(
-                "wave_height", hs, f"at most {bound_text(limit, 'upper')} m "
+                "wave_height", hs, f"at most {MAX_STEEPNESS_JONSWAP * self.g * tp ** 2 / (2 * math.pi):.3g} m "
                 f"for Tp = {tp:g} s (steepness 2 pi Hs / (g Tp^2) <= 1/15, DNV-RP-C205)")
         wp = 2.0 * math.pi / tp
         w_lo, w_hi = max(BAND[0] * wp, lo), min(BAND[1] * wp, hi)
         inside = jonswap_variance_fraction(w_lo, w_hi, tp, gamma) if w_hi > w_lo else 0.0
         if inside < 1.0 - MAX_VARIANCE_OUTSIDE:
-            raise FloatdampInputError("wave_period", tp, self._period_allowed(lo, hi))
+            t_min, t_max = self.jonswap_period_range(gamma, (lo, hi))
+            raise FloatdampInputError(
+                "wave_period", tp, f"[{t_min:.3g}, {t_max:.3g}] s for a JONSWAP sea with "
+                f"gamma = {gamma:g} (at most {MAX_VARIANCE_OUTSIDE:.0%} of its variance outside "
+                f"the hydrodynamic data, {lo:g}-{hi:g} rad/s)")
         n = N_COMPONENTS
         dw = (w_hi - w_lo) / n
         u = splitmix64_uniform(self.seed, 2 * n)
@@ -246,6 +235,28 @@ class Sea:
         t_min = brentq(excess, 2.0 * math.pi / hi * 0.2, t_mid) if excess(t_mid) > 0 else t_mid
         t_max = brentq(excess, t_mid, 2.0 * math.pi / lo * 5.0) if excess(t_mid) > 0 else t_mid
         return t_min, t_max
+
+    @staticmethod
+    def jonswap_limits_text(field: str, height: float, period: float, gamma: float,
+                            omega_range, g: float = 9.80665) -> str | None:
+        """The allowed values of a refused JONSWAP ``wave_height`` or ``wave_period`` with
+        their limits exact to 4 digits rounded inwards (the printed limit is accepted), for
+        the command line; the FMU messages (the same in the native FMU's C) keep their
+        rounding. None when the field is another one."""
+        lo, hi = omega_range
+        if field == "wave_period" and height == 0:
+            return "(0, 10000] s"
+        if field == "wave_period" and height > 0:
+            t_min, t_max = Sea.jonswap_period_range(gamma, (lo, hi))
+            return (f"[{bound_text(t_min, 'lower')}, {bound_text(t_max, 'upper')}] s for a "
+                    f"JONSWAP sea with gamma = {gamma:g} (at most {MAX_VARIANCE_OUTSIDE:.0%} "
+                    f"of its variance outside the hydrodynamic data, {lo:g}-{hi:g} rad/s)")
+        if field == "wave_height" and math.isfinite(period) and period > 0:
+            limit = MAX_STEEPNESS_JONSWAP * g * period ** 2 / (2 * math.pi)
+            return (f"at most {bound_text(min(limit, 30.0), 'upper')} m for Tp = {period:g} s "
+                    + ("(steepness 2 pi Hs / (g Tp^2) <= 1/15, DNV-RP-C205)" if limit < 30
+                       else "(the FMUs' range [0, 30] m)"))
+        return None
 
     @property
     def still(self) -> bool:
