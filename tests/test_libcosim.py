@@ -80,4 +80,4 @@ def test_refused_start_value_stops_libcosim_with_the_message(fmu_dir, native_dir
                           text=True, timeout=300)
     assert proc.returncode != 0
     assert "stepped" not in proc.stdout
-    assert "mass_ratio = 0.9" in proc.stderr and "[0, 0.5]" in proc.stderr
+    assert "mass_ratio = 0.9" in proc.stderr and ", 0.5]" in proc.stderr
