@@ -37,7 +37,8 @@ import numpy as np
 
 from floatdamp.dynamics.model import SemisubModel, TUNABLES, model_options
 from floatdamp.dynamics.spectral import (DragElements, frequency_grid, model_poles,
-                                         response_power, sea_response)
+                                         pole_nodes, response_power, sea_response,
+                                         trapezoid_weights)
 from floatdamp.errors import FloatdampInputError, check_range
 from floatdamp.hydrodynamics.hydro import as_table
 from floatdamp.hydrodynamics.waves import JONSWAP_GAMMA, jonswap
@@ -129,24 +130,45 @@ class _SeaCase:
                 (table.omega > self.band[0]) & (table.omega < self.band[1])])
             self.drag_load = (wd, DragElements(wd, platform).linear(c)[1])
         self.drag = bool(options.get("drag"))
+        self._fixed = None  # (poles, frequencies, load) of the first model: see power()
 
-    def grid(self, model):
-        """(frequencies, spectrum times quadrature weights, load amplitudes) for ``model``."""
-        w, quad = frequency_grid(self.band, model_poles(model), self.table.omega, self.level)
+    def _load(self, w):
         load = self.table.excitation(w, self.platform)
         if self.drag_load is not None:
             wd, F = self.drag_load
             load = load + np.column_stack([np.interp(w, wd, F[:, i].real)
                                            + 1j * np.interp(w, wd, F[:, i].imag)
                                            for i in range(3)])
+        return load
+
+    def power(self, model):
+        """(frequencies, spectrum times quadrature weights, output names, |y|^2) of
+        ``model``. The first model (the baseline) fixes a grid; later ones add the points
+        of their own poles that differ from its poles (the damper's and the platform modes
+        it moves): the fixed part is the same array every time, so the radiation memory's
+        kernel on it comes from its cache."""
+        lam = model_poles(model)
+        if self._fixed is None:
+            w = frequency_grid(self.band, lam, self.table.omega, self.level)[0]
+            self._fixed = (lam, w, self._load(w))
+        lam0, w0, load0 = self._fixed
+        # a pole within a tenth of its half-width of a baseline pole is resolved already
+        near = np.abs(lam[:, None] - lam0[None, :]) <= 0.1 * np.abs(lam0.real)[None, :]
+        extra = np.setdiff1d(pole_nodes(self.band, lam[~near.any(axis=1)], self.level), w0)
+        names, p0 = response_power(model, w0, load0)
+        w, pw = w0, p0
+        if extra.size:
+            _, p1 = response_power(model, extra, self._load(extra))
+            w = np.concatenate([w0, extra])
+            order = np.argsort(w, kind="stable")
+            w, pw = w[order], np.concatenate([p0, p1])[order]
         st = self.state
-        return w, jonswap(w, st.hs, st.tp, st.gamma) * quad, load
+        return w, jonswap(w, st.hs, st.tp, st.gamma) * trapezoid_weights(w), names, pw
 
 
 def _stds(model: SemisubModel, case: _SeaCase) -> dict:
     """Standard deviations and 3-hour most probable maximum strokes of one model in one sea."""
-    w, weight, load = case.grid(model)
-    names, power = response_power(model, w, load)
+    w, weight, names, power = case.power(model)
     m0 = power.T @ weight
     out = {nm: float(math.sqrt(v)) for nm, v in zip(names, m0)}
     for i, nm in enumerate(names):

@@ -191,12 +191,19 @@ def frequency_grid(band, poles=(), nodes=(), level: int = 1):
     band (the data's frequencies, where the interpolated excitation has its kinks) and, for
     every pole ``-sigma + i omega_d`` (``omega_d >= 0``, ``sigma > 0``), the points
     ``omega_d + sigma sinh(u)`` equally spaced in ``u`` over the band, :data:`POLE_POINTS`
-    ``* level`` per unit: a peak of half-width ``sigma`` is resolved whatever ``sigma``, a
-    heavily damped or far pole adds only a few points."""
+    ``* level`` per unit (:func:`pole_nodes`): a peak of half-width ``sigma`` is resolved
+    whatever ``sigma``, a heavily damped or far pole adds only a few points."""
     lo, hi = float(band[0]), float(band[1])
-    parts = [np.linspace(lo, hi, GRID_POINTS * level + 1)]
     nodes = np.asarray(nodes, float)
-    parts.append(nodes[(nodes > lo) & (nodes < hi)])
+    w = merge_nodes(np.linspace(lo, hi, GRID_POINTS * level + 1),
+                    nodes[(nodes > lo) & (nodes < hi)], pole_nodes(band, poles, level))
+    return w, trapezoid_weights(w)
+
+
+def pole_nodes(band, poles, level: int = 1) -> np.ndarray:
+    """The points :func:`frequency_grid` places around ``poles`` (unsorted)."""
+    lo, hi = float(band[0]), float(band[1])
+    parts = [np.zeros(0)]
     for lam in np.asarray(poles, complex):
         sigma, wd = -lam.real, lam.imag
         if wd < 0 or not (sigma > 0 and math.isfinite(sigma) and math.isfinite(wd)):
@@ -207,14 +214,23 @@ def frequency_grid(band, poles=(), nodes=(), level: int = 1):
         a, b = math.asinh((lo - wd) / sigma), math.asinh((hi - wd) / sigma)
         m = int(math.ceil(POLE_POINTS * level * (b - a)))
         if m >= 2:
-            parts.append(wd + sigma * np.sinh(np.linspace(a, b, m + 1)))
-    w = np.unique(np.clip(np.concatenate(parts), lo, hi))
-    w = w[np.concatenate([[True], np.diff(w) > 1e-13 * w[1:]])]
+            parts.append(np.clip(wd + sigma * np.sinh(np.linspace(a, b, m + 1)), lo, hi))
+    return np.concatenate(parts)
+
+
+def merge_nodes(*parts) -> np.ndarray:
+    """Sorted union of frequency arrays, points closer than 1e-13 relative merged."""
+    w = np.unique(np.concatenate(parts))
+    return w[np.concatenate([[True], np.diff(w) > 1e-13 * w[1:]])] if w.size else w
+
+
+def trapezoid_weights(w) -> np.ndarray:
+    """Trapezoid-rule weights of the sorted nodes ``w``."""
     dw = np.diff(w)
     quad = np.zeros(len(w))
     quad[:-1] += 0.5 * dw
     quad[1:] += 0.5 * dw
-    return w, quad
+    return quad
 
 
 def sea_band(tp: float, table) -> tuple[float, float]:
