@@ -190,7 +190,8 @@ class SystemSpec:
         ti = check_range("--ti", self.ti, wv["turbulence_intensity"].min,
                          wv["turbulence_intensity"].max)
         seed = _integer("--wind-seed", self.wind_seed, wv["wind_seed"].min, wv["wind_seed"].max)
-        hs = check_range("--hs", self.hs, *HS_RANGE)
+        sea = {v.name: v for v in variables_for(self.config)}  # the platform FMU's ranges
+        hs = check_range("--hs", self.hs, sea["wave_height"].min, sea["wave_height"].max)
         tp = self.tp
         tp_lo, tp_hi = tp_range()
         if hs > 0.0:
@@ -206,7 +207,8 @@ class SystemSpec:
                                           "its variance outside the hydrodynamic data)")
         elif tp is not None:  # a peak period of still water would be silently ignored
             raise FloatdampInputError("--tp", tp, "no value with --hs 0 (still water)")
-        wave_seed = _integer("--wave-seed", self.wave_seed, 0, 2 ** 31 - 1)
+        wave_seed = _integer("--wave-seed", self.wave_seed, int(sea["wave_seed"].min),
+                             int(sea["wave_seed"].max))
         if hs > 0.0:
             check_sea(hs, tp, seed=wave_seed)
         return replace(self, mooring=mooring, wind=wind, ti=ti, wind_seed=seed, hs=hs, tp=tp,
@@ -225,10 +227,6 @@ class SystemSpec:
         kw = {n: getattr(self, n) for n in ("mass_ratio", "k", "c", "b", "kd")
               if getattr(self, n) is not None}
         return SemisubModel(self.config, **kw, **opts)
-
-
-#: Significant wave height range (m) of the platform FMU (its ``wave_height``).
-HS_RANGE = (0.0, 30.0)
 
 
 def tp_range(gamma: float | None = None, hydro=None) -> tuple[float, float]:
