@@ -259,3 +259,20 @@ def test_modes_label_missing_drag_and_name_the_pitch_coupled_mode(capsys):
     assert "WITHOUT drag damping" in out.splitlines()[0] and "pitch-damper" in out
     code, out, err = cli(["modes", "--config", "tid", "--json"], capsys)  # paper: no drag
     assert json.loads(out)["drag_included"] is None
+
+
+def test_a_sea_state_the_grid_cannot_resolve_is_refused_by_the_users_flags(monkeypatch,
+                                                                         capsys, tmp_path):
+    """With no refinement allowed (the finest level = the first) the convergence check
+    cannot pass: the refusal names the sea as typed, never an internal setting."""
+    import floatdamp.dynamics.spectral as spectral
+
+    monkeypatch.setattr(spectral, "MAX_GRID_LEVEL", 1)
+    code, out, err = cli(["sea", "--config", "baseline", "--hs", "2", "--tp", "12"], capsys)
+    assert_refused(code, err, "--hs 2 --tp 12 --gamma 3.3 = ")
+    assert "grid_tol" not in err
+    path = tmp_path / "scatter.csv"
+    path.write_text("hs,tp,probability\n2,10,1\n")
+    code, out, err = cli(["design", "--config", "tmd", "--mass-ratio", "0.05", "--scatter",
+                          str(path)], capsys)
+    assert_refused(code, err, f"--scatter {path}:2 = ")
