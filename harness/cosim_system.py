@@ -158,7 +158,7 @@ def load_system(path) -> System:
 
 
 def _load_ssp(path: Path) -> System:
-    work = tempfile.TemporaryDirectory(prefix="floatdamp_cosim_")
+    work = tempfile.TemporaryDirectory(prefix=_tmp_prefix())
     root_dir = Path(work.name)
     try:
         with zipfile.ZipFile(path) as z:
@@ -320,7 +320,8 @@ def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
                progress) -> Result:
     from harness.procs import child_kwargs
 
-    with tempfile.TemporaryDirectory(prefix="floatdamp_cosim_") as tmp:
+    _sweep_stale()
+    with tempfile.TemporaryDirectory(prefix=_tmp_prefix()) as tmp:
         out = Path(tmp) / "result.npz"
         kw = child_kwargs(dict(os.environ, TMPDIR=tmp))
         with open(Path(tmp) / "stderr.txt", "w+") as err:
@@ -349,6 +350,34 @@ def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
             names = [str(x) for x in z["names"]]
             return Result(z["time"], {nm: z["data"][:, j] for j, nm in enumerate(names)},
                           engine, float(z["wall"]))
+
+
+_TMP_PREFIX = "floatdamp_cosim_"
+
+
+def _tmp_prefix() -> str:
+    """Temporary folders carry the pid of their process (:func:`_sweep_stale`)."""
+    return f"{_TMP_PREFIX}{os.getpid()}_"
+
+
+def _sweep_stale() -> None:
+    """Remove the temporary folders of cosim processes that no longer exist (killed with
+    SIGKILL, they could not remove their own; each folder is named after its pid)."""
+    import re
+    import shutil
+
+    pattern = re.compile(re.escape(_TMP_PREFIX) + r"(\d+)_")
+    for entry in Path(tempfile.gettempdir()).glob(_TMP_PREFIX + "*"):
+        m = pattern.match(entry.name)
+        if not m or not entry.is_dir():
+            continue
+        try:
+            os.kill(int(m.group(1)), 0)
+            continue  # alive (or a pid in use again): not ours to touch
+        except ProcessLookupError:
+            shutil.rmtree(entry, ignore_errors=True)
+        except (PermissionError, OverflowError):
+            continue
 
 
 #: Line prefix of the engine child's own error report on stderr.

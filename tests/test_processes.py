@@ -6,11 +6,13 @@ completes with the results of an uninterrupted run.
 Real processes throughout: the commands are started as users start them, their process
 trees are read from /proc with psutil while they run.
 """
+import glob
 import json
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import pytest
@@ -135,6 +137,8 @@ def test_loadcase_killed_leaves_no_process_and_a_rerun_gives_the_same_cases(
     assert rerun.returncode == 0, rerun.stderr[-2000:]
     assert _case_stats(out) == _case_stats(reference_loadcase)  # bit-identical statistics
     assert not list((out / "cases").glob(".*"))  # no temporary left
+    tmp = tempfile.gettempdir()  # nor a temporary folder of the killed cosim processes
+    assert not [d for pid in seen for d in glob.glob(f"{tmp}/floatdamp_cosim_{pid}_*")]
     # the text table says what each column is and the unit of each row
     head = [ln for ln in rerun.stdout.splitlines() if "baseline std" in ln]
     assert head and "unit" in head[0]
