@@ -55,8 +55,11 @@ def _coupled_pitch_decay(wind, offset_deg=3.0, duration=160.0, h=0.025):
     (hub velocity to the rotor, thrust to F_hub, Jacobi exchange per step, as libcosim),
     released ``offset_deg`` of pitch away from its static equilibrium under the steady
     thrust; ``wind`` None: no rotor. Returns (t, pitch - equilibrium pitch) in rad."""
-    pytest.importorskip("rosco")
-    from floatdamp.aero.rotor import RotorStepper
+    from floatdamp.aero.rotor import RotorStepper, installed_rosco_files
+    try:
+        installed_rosco_files()
+    except FileNotFoundError as exc:  # names `floatdamp install-rosco`
+        pytest.skip(str(exc))
     from harness.ssp import static_response, steady_thrust
 
     p = PlatformStepper("baseline")
