@@ -426,5 +426,8 @@ def test_rosco_output_goes_to_the_log_not_to_stdout(capfd):
     r.close()
     out, _ = capfd.readouterr()
     assert "ROSCO" not in out
-    text = "\n".join(r.messages())
+    messages = r.messages()
+    text = "\n".join(t for _, t in messages)
     assert "Running ROSCO-" in text
+    # the banner and the shipped file's empty-array notes are information, not warnings
+    assert [t for warn, t in messages if warn] == []
