@@ -32,11 +32,13 @@ def spec_from_args(args):
     """The :class:`harness.ssp.SystemSpec` of parsed ``system`` arguments (validated)."""
     from harness.ssp import SystemSpec
 
+    from harness.loadcase import operation_fields
+
     spec = SystemSpec(config=args.config, native=args.native, model=args.model,
                       mooring=args.mooring, mass_ratio=args.mass_ratio, k=args.k, c=args.c,
                       b=args.b, kd=args.kd, wind=args.wind, ti=args.ti,
                       wind_seed=args.wind_seed, hs=args.hs, tp=args.tp,
-                      wave_seed=args.wave_seed, start=args.start)
+                      wave_seed=args.wave_seed, start=args.start, **operation_fields(args))
     return spec.checked()
 
 
@@ -124,6 +126,24 @@ def cmd_cosim(args) -> int:
 
 
 # ---------------------------------------------------------------- loadcase
+def case_options(args) -> dict:
+    """The LoadCase fields shared by ``loadcase`` and ``dlc`` (mooring, start, operation,
+    Woehler exponents) from their flags."""
+    from harness.loadcase import parse_wohler
+
+    return {"mooring": args.mooring, "start": args.start, "controller": args.controller,
+            "peak_shaving": args.peak_shaving, "rotor": args.rotor,
+            "wohler": parse_wohler(args.wohler) if args.wohler else None}
+
+
+def check_pool_flags(args) -> None:
+    if args.workers is not None and args.scheduler:
+        raise FloatdampInputError("--workers", args.workers, "no --workers with --scheduler "
+                                  "(the Dask cluster's workers run the cases)")
+    if args.workers is not None and args.workers < 1:
+        raise FloatdampInputError("--workers", args.workers, "an integer >= 1")
+
+
 def _damper_flags(args) -> dict:
     """``{"tmd": {...}, "tid": {...}}`` from --tmd-*/--tid-* (None where not given)."""
     out = {}
@@ -138,11 +158,7 @@ def cmd_loadcase(args) -> int:
     from harness import loadcase as lcmod
 
     try:
-        if args.workers is not None and args.scheduler:
-            raise FloatdampInputError("--workers", args.workers, "no --workers with --scheduler "
-                                      "(the Dask cluster's workers run the cases)")
-        if args.workers is not None and args.workers < 1:
-            raise FloatdampInputError("--workers", args.workers, "an integer >= 1")
+        check_pool_flags(args)
         dampers = _damper_flags(args)
         if args.study:
             if any(dampers.values()):
@@ -155,7 +171,8 @@ def cmd_loadcase(args) -> int:
         lc = lcmod.LoadCase(wind=args.wind, ti=args.ti, hs=args.hs, tp=args.tp,
                             duration=args.duration, seeds=args.seeds, transient=args.transient,
                             step=args.step, model=args.model, native=args.native,
-                            mass_ratio=args.mass_ratio, tmd=dampers["tmd"], tid=dampers["tid"])
+                            mass_ratio=args.mass_ratio, tmd=dampers["tmd"], tid=dampers["tid"],
+                            **case_options(args))
         progress = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
         summary = lcmod.run(lc, Path(args.out), workers=args.workers or 1,
                             scheduler=args.scheduler, progress=progress)
@@ -185,13 +202,59 @@ def cmd_loadcase(args) -> int:
                  for c in ("tmd", "tid")]
         lines.append(f"  {sig:16s} {UNITS[sig]:5s} {st['baseline'][sig]['std']:12.4g}  "
                      + "  ".join(f"{c:>20s}" for c in cells))
-    lines.append("wrote loadcase.csv, strokes.csv, psd.csv, " + ", ".join(
+    fat = summary["fatigue"]
+    if fat["baseline"]:
+        lines.append("  damage-equivalent loads (1 Hz; reduction vs baseline):")
+        for name in sorted(fat["baseline"]):
+            cells = [f"{fat[c][name]['del']:.4g} ({fat[c][name]['del_reduction_pct']:+.1f} %)"
+                     if name in fat[c] else "-" for c in ("tmd", "tid")]
+            unit = summary["units"].get(name, "")
+            lines.append(f"  {name:18s} {unit:4s} m={fat['baseline'][name]['wohler_exponent']:g}"
+                         f" {fat['baseline'][name]['del']:12.4g}  "
+                         + "  ".join(f"{c:>20s}" for c in cells))
+    for w in summary["warnings"]:
+        lines.append(f"  warning: drift: {w}")
+    lines.append("wrote loadcase.csv, loadcase.json, strokes.csv, psd.csv, " + ", ".join(
         Path(p).name for p in summary["figures"]))
     print("\n".join(lines))
     return 0
 
 
 # ---------------------------------------------------------------- parsers
+def add_operation_flags(p) -> None:
+    """--controller, --peak-shaving/--no-peak-shaving, --rotor (SystemSpec fields)."""
+    p.add_argument("--controller", choices=("land", "floating"), default=None,
+                   help="blade-pitch tuning: land (ROSCO's shipped file) or floating (pitch "
+                        "loop below the platform pitch mode, floating feedback; default: "
+                        "floating with oc4, land with paper)")
+    p.add_argument("--peak-shaving", action=argparse.BooleanOptionalAction, default=True,
+                   dest="peak_shaving", help="ROSCO's peak shaving (default: on)")
+    p.add_argument("--rotor", choices=("operating", "parked", "idling"), default="operating",
+                   help="rotor state (default: operating)")
+
+
+def add_case_flags(p) -> None:
+    """The flags ``loadcase`` and ``dlc`` share beyond their operating condition."""
+    from harness.ssp import MOORINGS
+
+    p.add_argument("--mooring", choices=MOORINGS,
+                   help="platform mooring, as for system (default: linear with paper, "
+                        "moordyn with oc4)")
+    p.add_argument("--start", choices=("rest", "equilibrium"), default="equilibrium",
+                   help="platform start (default: equilibrium, the static response to the "
+                        "mean thrust)")
+    add_operation_flags(p)
+    p.add_argument("--wohler", metavar="GROUP=M,...",
+                   help="Woehler exponents of the DELs: tower (tower_base_moment, default 4), "
+                        "lines (fairlead_tension_1..3, default 3), damper (damper_force_2..4, "
+                        "default 4), e.g. tower=4,lines=3")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the cases on a Dask cluster (tcp://host:port)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
 def add_parsers(subparsers) -> None:
     """Add ``system``, ``cosim``, ``loadcase`` and ``install-rosco`` to an argparse sub-command
     action."""
@@ -241,6 +304,7 @@ def add_parsers(subparsers) -> None:
     s.add_argument("--start", choices=("rest", "equilibrium"), default="rest",
                    help="platform start: at rest, or at the linear static response to the "
                         "steady thrust at --wind (default: rest)")
+    add_operation_flags(s)
     s.add_argument("--out", dest="ssp_out", metavar="FILE.ssp",
                    help="archive path; OspSystemStructure.xml goes beside it (default: "
                         "build/FloatingTurbine_<config>.ssp)")
@@ -278,8 +342,9 @@ def add_parsers(subparsers) -> None:
     lc.add_argument("--duration", type=float, required=True, metavar="T",
                     help="simulated time per case (s), transient included")
     lc.add_argument("--transient", type=float, default=None, metavar="S",
-                    help="statistics after this time (s; default: 600 s or a fifth of the "
-                         "duration, whichever is shorter)")
+                    help="statistics after this time (s; default: 3 e-folding times of the "
+                         "least-damped thrust-driven platform mode, aerodynamic damping "
+                         "included, at most half the duration)")
     lc.add_argument("--step", type=float, default=DEFAULT_STEP, metavar="H",
                     help=f"communication step (s), in (0, {MAX_STEP:g}] (default: "
                          f"{DEFAULT_STEP:g})")
@@ -299,12 +364,12 @@ def add_parsers(subparsers) -> None:
         for n in names:
             lc.add_argument(f"--{config}-{n}", type=float, dest=f"{config}_{n}",
                             metavar=n.upper(), help=f"{config.upper()} {n} (SI)")
-    lc.add_argument("--workers", type=int, metavar="N", help="local worker processes")
-    lc.add_argument("--scheduler", metavar="ADDRESS",
-                    help="run the cases on a Dask cluster (tcp://host:port)")
-    lc.add_argument("--json", action="store_true", help="print the summary as JSON")
-    lc.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_case_flags(lc)
     lc.set_defaults(func=cmd_loadcase)
+
+    from harness.dlc import add_parser as add_dlc
+
+    add_dlc(subparsers)
 
     add_install_rosco(subparsers)
 

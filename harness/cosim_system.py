@@ -25,7 +25,9 @@ Signals (:data:`SIGNALS`), sampled after every step, ``t = h, 2h, ..., T``: plat
 ``surge``, ``heave`` (m), ``pitch`` (deg; the FMU's output is rad), ``hub_velocity`` (m/s),
 rotor ``thrust`` (N), ``rotor_speed`` (rpm), ``blade_pitch`` (deg), ``generator_power`` (W),
 the damper strokes ``stroke_2..4`` (m) when the platform has dampers, ``wind_speed`` (m/s)
-and ``wave_elevation`` (m) when the platform FMU has it. Statistics: ``mean``, ``std``
+and ``wave_elevation`` (m) when the platform FMU has it, and the structural loads where the
+platform FMU has them: ``tower_base_moment`` (N m), ``fairlead_tension_1..3`` (N),
+``damper_force_2..4`` (N). Statistics: ``mean``, ``std``
 (population), ``min``, ``max`` of the samples with ``t >= transient``.
 
 Process: :func:`run` steps the engine in a child process of its own
@@ -87,14 +89,24 @@ SIGNALS = (
     ("stroke_4", PLATFORM, "stroke_4", 1.0, False),
     ("wind_speed", WIND, "wind_speed", 1.0, False),
     ("wave_elevation", PLATFORM, "wave_elevation", 1.0, False),
+    # structural loads (platform FMU outputs where it has them; harness.loadcase's fatigue)
+    ("tower_base_moment", PLATFORM, "tower_base_moment", 1.0, False),
+    ("fairlead_tension_1", PLATFORM, "fairlead_tension_1", 1.0, False),
+    ("fairlead_tension_2", PLATFORM, "fairlead_tension_2", 1.0, False),
+    ("fairlead_tension_3", PLATFORM, "fairlead_tension_3", 1.0, False),
+    ("damper_force_2", PLATFORM, "damper_force_2", 1.0, False),
+    ("damper_force_3", PLATFORM, "damper_force_3", 1.0, False),
+    ("damper_force_4", PLATFORM, "damper_force_4", 1.0, False),
 )
 UNITS = {"surge": "m", "heave": "m", "pitch": "deg", "hub_velocity": "m/s", "thrust": "N",
          "rotor_speed": "rpm", "blade_pitch": "deg", "generator_power": "W",
          "stroke_2": "m", "stroke_3": "m", "stroke_4": "m", "wind_speed": "m/s",
-         "wave_elevation": "m"}
+         "wave_elevation": "m", "tower_base_moment": "N m",
+         **{f"fairlead_tension_{i}": "N" for i in (1, 2, 3)},
+         **{f"damper_force_{i}": "N" for i in (2, 3, 4)}}
 #: CSV column of each signal (and of the time), the unit in the name.
 _UNIT_SUFFIX = {"m": "m", "deg": "deg", "m/s": "m_per_s", "N": "N", "rpm": "rpm", "W": "W",
-                "s": "s"}
+                "s": "s", "N m": "N_m"}
 CSV_COLUMNS = {"time": "time_s", **{n: f"{n}_{_UNIT_SUFFIX[u]}" for n, u in UNITS.items()}}
 DEFAULT_TRANSIENT = 600.0
 ENGINES = ("libcosim", "fmpy")

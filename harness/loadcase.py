@@ -18,15 +18,43 @@ renamed into place, and every process of a run (pool workers, each case's ``cosi
 engine) dies with its parent (:mod:`harness.procs`): after a kill or Ctrl-C nothing keeps
 running, and a rerun never shares a file with a process of the run before.
 
+Measuring the sea, not the start:
+
+* every case starts at its mean operating point (``start="equilibrium"``: the platform at
+  the static response to the steady thrust of the mean wind, the rotor at ROSCO's steady
+  operating point; :mod:`harness.ssp`);
+* default transient (:func:`default_transient`): :data:`TRANSIENT_EFOLDINGS` = 3 e-folding
+  times ``1 / (zeta omega_n)`` of the least-damped thrust-driven mode (surge and pitch
+  holding most of its kinetic energy) of the linearised model of each configuration with the
+  rotor's quasi-steady aerodynamic damping ``dT/dV`` at the hub (frozen rotor speed and blade
+  pitch), the longest over the three configurations, at most half the duration. The paper
+  model at 11.4 m/s: surge mode 115 s, zeta 5.8 %, e-folding 313 s, so 940 s (450 s for a
+  900 s case);
+* drift check (:func:`drift_check`): the std of surge, heave and pitch over the first and the
+  second half of the window, means over the seeds, must agree within
+  :data:`DRIFT_TOLERANCE` = 5 % of their mean, else a warning in the table and in
+  ``loadcase.json`` (``warnings``, ``drift``);
+* damper values not given: the sea optimum of :func:`harness.sea_design.optimize_sea` for the
+  case's sea state and mass ratio (still water: refused); the values used, and where they
+  came from, are in ``loadcase.json`` (``load_case``, ``how``).
+
 Results (``DIR``):
 
-* ``loadcase.csv``: per configuration and signal, the mean over seeds of the mean and of
-  the standard deviation after the transient, and the reduction of the standard deviation
-  against the baseline (%);
+* ``loadcase.csv``: per configuration and signal (``unit`` column), the mean over seeds of the
+  mean and of the standard deviation after the transient, the reduction of the standard
+  deviation against the baseline (%), the drift check; per structural load its DEL
+  (``del``, 1 Hz equivalent over the window, the seeds' damage summed), ``del_reduction_pct``
+  against the baseline, the Woehler exponent and the extreme ``max_abs`` (largest |x| over
+  the window and the seeds) of ``tower_base_moment``, ``fairlead_tension_1..3``,
+  ``stroke_2..4`` and ``damper_force_2..4`` where the platform FMU has them;
+* Woehler exponents (:data:`DEFAULT_WOHLER`, ``--wohler``): tower 4, lines 3, damper force 4;
 * ``strokes.csv``: per damper configuration and column, stroke std and largest |stroke|;
 * ``psd_pitch.png``, ``psd_heave.png`` (and ``psd.csv``): Welch spectra averaged over the
-  seeds, baseline against the dampers, with the target wave spectrum and the baseline's
-  natural frequencies marked.
+  seeds, baseline against the dampers, with the target wave spectrum and the natural
+  frequencies marked and labelled (surge, heave, pitch of the baseline, each damper
+  configuration's damper mode); Welch segments of ``min(window / 2, max(20 T_pitch, 256
+  samples))`` (:func:`welch_segment`; the markers are the linear platform's, without the
+  rotor, so the coupled pitch peak sits a little below its marker).
 """
 from __future__ import annotations
 
@@ -50,7 +78,22 @@ STROKES = ("stroke_2", "stroke_3", "stroke_4")
 DEFAULT_STEP = 0.025
 #: The flags of the damper values of each configuration (messages name what the user typed).
 DAMPER_FLAGS = {c: {f"--{n}": f"--{c}-{n}" for n in ("k", "c", "b", "kd")} for c in ("tmd", "tid")}
-DEFAULT_TRANSIENT = 600.0
+#: e-folding times of the slowest thrust-driven platform mode in the default transient
+#: (an amplitude left of e^-3 = 5 %): see :func:`default_transient`.
+TRANSIENT_EFOLDINGS = 3.0
+#: Drift check: the std of each of DRIFT_SIGNALS over the first and the second half of the
+#: window must agree within this fraction of their mean, else a warning.
+DRIFT_TOLERANCE = 0.05
+DRIFT_SIGNALS = ("surge", "heave", "pitch")
+#: Fatigue signals: FMU output prefix -> Woehler group (:data:`DEFAULT_WOHLER`).
+FATIGUE_GROUPS = {"tower_base_moment": "tower", "fairlead_tension": "lines",
+                  "damper_force": "damper"}
+#: Woehler exponents by group: tower and lines from harness.fatigue (m = 4 welded steel
+#: tower base, m = 3 chain and wire); the damper's attachment is a welded steel detail as
+#: the tower base (m = 4). ``--wohler tower=4,lines=3,damper=4`` overrides.
+DEFAULT_WOHLER = {"tower": None, "lines": None, "damper": 4.0}
+#: Extremes reported (largest |x| over the window and the seeds).
+EXTREME_PREFIXES = ("tower_base_moment", "fairlead_tension", "stroke", "damper_force")
 
 
 @dataclass(frozen=True)
@@ -63,19 +106,26 @@ class LoadCase:
     tp: float
     duration: float
     seeds: int
-    transient: float | None = None  # None: min(600 s, duration / 5)
+    transient: float | None = None  # None: default_transient (rule stated there)
     step: float = DEFAULT_STEP
     model: str = "paper"
     native: bool = False
     mass_ratio: float | None = None
-    tmd: dict | None = None   # {"k", "c"}; None: the core's defaults
+    tmd: dict | None = None   # {"k", "c"}; None: the sea optimum for (hs, tp)
     tid: dict | None = None   # {"k", "c", "b", "kd"}
+    mooring: str | None = None
+    start: str = "equilibrium"
+    controller: str | None = None
+    peak_shaving: bool = True
+    rotor: str = "operating"
+    wohler: dict | None = None  # group -> m; None: DEFAULT_WOHLER
 
     def checked(self) -> "LoadCase":
         duration = check_range("--duration", self.duration, 0.0, 1e6, lo_open=True)
-        transient = (min(DEFAULT_TRANSIENT, duration / 5) if self.transient is None
-                     else self.transient)
-        transient = check_range("--transient", transient, 0.0, duration, hi_open=True)
+        transient = self.transient
+        if transient is not None:
+            transient = check_range("--transient", transient, 0.0, duration, hi_open=True)
+        wohler = wohler_exponents(self.wohler)
         seeds = self.seeds
         if isinstance(seeds, bool) or not float(seeds).is_integer() or not 1 <= seeds <= 1000:
             raise FloatdampInputError("--seeds", seeds, "an integer in [1, 1000]")
@@ -84,7 +134,8 @@ class LoadCase:
         step = check_step(self.step)
         if abs(duration / step - round(duration / step)) > 1e-6 * duration / step:
             raise FloatdampInputError("--duration", duration, f"a multiple of the step {step:g} s")
-        out = replace(self, duration=duration, transient=transient, seeds=int(seeds), step=step)
+        out = replace(self, duration=duration, transient=transient, seeds=int(seeds), step=step,
+                      wohler=wohler)
         for config in CONFIGS:  # every system spec checks (wind, sea, dampers) before any run
             try:
                 out.spec(config, 1).checked()
@@ -101,9 +152,157 @@ class LoadCase:
             damper = dict(getattr(self, config) or {})
             if self.mass_ratio is not None:
                 damper["mass_ratio"] = self.mass_ratio
-        return SystemSpec(config, native=self.native, model=self.model, wind=self.wind,
-                          ti=self.ti, wind_seed=seed, hs=self.hs, tp=self.tp, wave_seed=seed,
-                          **damper)
+        return SystemSpec(config, native=self.native, model=self.model, mooring=self.mooring,
+                          wind=self.wind, ti=self.ti, wind_seed=seed, hs=self.hs, tp=self.tp,
+                          wave_seed=seed, start=self.start, **damper, **operation_fields(self))
+
+
+def operation_fields(obj) -> dict:
+    """The SystemSpec fields of the turbine's operation (``controller``, ``peak_shaving``,
+    ``rotor``) that ``obj`` sets; a value other than the default is refused, naming its flag,
+    while SystemSpec does not have the field yet."""
+    from dataclasses import fields
+
+    from harness.ssp import SystemSpec
+
+    have = {f.name for f in fields(SystemSpec)}
+    out = {}
+    for name, flag, default in (("controller", "--controller", None),
+                                ("peak_shaving", "--peak-shaving", True),
+                                ("rotor", "--rotor", "operating")):
+        value = getattr(obj, name)
+        if name in have:
+            out[name] = value
+        elif value != default:
+            raise FloatdampInputError(flag, value, f"{default!r} (this SystemSpec has no "
+                                      f"{name} field yet)")
+    return out
+
+
+def wohler_exponents(given: dict | None) -> dict:
+    """Group -> Woehler exponent, the defaults (:data:`DEFAULT_WOHLER`) updated by ``given``
+    (``--wohler``: each > 0)."""
+    from harness.fatigue import WOHLER_EXPONENTS
+
+    out = {"tower": WOHLER_EXPONENTS["tower_base_moment"],
+           "lines": WOHLER_EXPONENTS["fairlead_tension"], "damper": DEFAULT_WOHLER["damper"]}
+    for group, m in (given or {}).items():
+        if group not in out:
+            raise FloatdampInputError("--wohler", f"{group}={m}", "GROUP=M with GROUP one of "
+                                      + ", ".join(out))
+        try:
+            mf = float(m)
+        except (TypeError, ValueError):
+            mf = float("nan")
+        if not (math.isfinite(mf) and 0 < mf <= 20):
+            raise FloatdampInputError("--wohler", f"{group}={m}", "an exponent in (0, 20]")
+        out[group] = mf
+    return out
+
+
+def parse_wohler(text: str) -> dict:
+    """``"tower=4,lines=3"`` -> {"tower": "4", "lines": "3"} (checked by wohler_exponents)."""
+    out = {}
+    for part in filter(None, (p.strip() for p in str(text).split(","))):
+        if "=" not in part:
+            raise FloatdampInputError("--wohler", text, "GROUP=M[,GROUP=M] (tower, lines, "
+                                      "damper)")
+        k, v = part.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+# ---------------------------------------------------------------- operating point, transient
+def aero_damping(wind: float, rotor: str = "operating", peak_shaving: bool = True) -> float:
+    """Quasi-steady aerodynamic damping of the hub's fore-aft motion (N s/m): dT/dV at
+    ROSCO's steady operating point with rotor speed and blade pitch frozen (the slowest
+    platform modes are slower than the pitch loop's reaction only in part, so this is the
+    damping the rotor gives before its controller answers). 0 for a parked or idling
+    rotor (feathered)."""
+    if rotor != "operating":
+        return 0.0
+    from floatdamp.aero import rotor as aero
+
+    files = aero.installed_rosco_files()
+    settings = aero.ControllerSettings.from_discon(aero.DisconFile.read(files.discon))
+    r = aero.Rotor(aero.PerformanceTables.read(files.performance))
+    omega, pitch, _ = aero.operating_point(r, settings, wind, peak_shaving)
+    dv = 0.05
+    return float((r.loads(omega, pitch, wind + dv)[0] - r.loads(omega, pitch, wind - dv)[0])
+                 / (2 * dv))
+
+
+def slowest_mode(lc: "LoadCase", config: str) -> dict:
+    """The least-damped thrust-driven mode of ``config`` (surge and pitch holding most of
+    its kinetic energy) of the linearised model with the rotor's aerodynamic damping at the
+    hub: period (s), damping ratio, e-folding time ``1 / (zeta omega_n)`` (s)."""
+    import numpy as np
+
+    from floatdamp.dynamics.modes import mode_shares
+
+    model = lc.spec(config, 1).checked().platform_model()
+    lever = model.platform.hub_height - model.platform.zG
+    u = np.array([1.0, 0.0, lever])
+    extra = aero_damping(lc.wind, lc.rotor, lc.peak_shaving) * np.outer(u, u)
+    from floatdamp.dynamics.model import SemisubModel, model_options
+
+    opts = {k: v for k, v in model_options(lc.model, mooring=lc.spec(config, 1).checked()
+                                           .mooring).items() if k not in ("drag",)}
+    if opts.get("radiation") == "cummins":
+        opts["radiation"] = "constant"
+    kw = dict(model.damper)
+    if config != "baseline":
+        kw["mass_ratio"] = model.mass_ratio
+    lin = SemisubModel(config, linearized=True, extra_damping=extra, **kw, **opts).linear()
+    T, z, V = lin.modes()
+    best = None
+    for j in range(len(T)):
+        sh = mode_shares(lin, V[:, j])
+        if sh["surge"] + sh["pitch"] < 0.5:
+            continue
+        wn = 2 * math.pi / float(T[j])
+        tau = math.inf if z[j] <= 0 else 1.0 / (float(z[j]) * wn)
+        if best is None or tau > best["efolding_s"]:
+            best = {"period_s": float(T[j]), "damping_ratio": float(z[j]), "efolding_s": tau,
+                    "dof": max(("surge", "pitch"), key=lambda g: sh[g])}
+    return best
+
+
+def default_transient(lc: "LoadCase") -> tuple[float, dict]:
+    """The default transient (s) and how it was found: :data:`TRANSIENT_EFOLDINGS`
+    e-folding times of the slowest thrust-driven mode over the three configurations
+    (:func:`slowest_mode`), at most half the duration (so the window keeps half the run;
+    the drift check says whether it settled)."""
+    modes = {c: slowest_mode(lc, c) for c in CONFIGS}
+    tau = max(m["efolding_s"] for m in modes.values())
+    want = TRANSIENT_EFOLDINGS * tau
+    transient = min(want, lc.duration / 2)
+    step = lc.step
+    transient = math.floor(transient / step + 1e-9) * step
+    rule = {"efoldings": TRANSIENT_EFOLDINGS, "slowest_modes": modes,
+            "wanted_s": want, "cap_s": lc.duration / 2, "transient_s": transient,
+            "aero_damping_N_s_per_m": aero_damping(lc.wind, lc.rotor, lc.peak_shaving)}
+    return transient, rule
+
+
+def sea_optimum(lc: "LoadCase", config: str, progress=print) -> dict:
+    """The damper values of the ``sea`` optimiser (:func:`harness.sea_design.optimize_sea`)
+    for the case's sea state and mass ratio (FloatdampInputError in still water: there is no
+    sea to tune for, give the values)."""
+    from floatdamp.dynamics.model import DEFAULT_PARAMETERS
+    from harness.sea_design import SeaState, optimize_sea
+
+    if not lc.hs > 0:
+        raise FloatdampInputError(f"--{config}-k", None, f"the {config.upper()} values "
+                                  "(--" + config + "-k ... or --study) in still water "
+                                  "(--hs 0): the sea optimum needs a sea state")
+    mu = DEFAULT_PARAMETERS["mass_ratio"] if lc.mass_ratio is None else lc.mass_ratio
+    progress(f"tuning the {config} for the sea (Hs {lc.hs:g} m, Tp {lc.tp:g} s, mass ratio "
+             f"{mu:g}; floatdamp optimize --objective sea)")
+    mooring = lc.spec(config, 1).checked().mooring
+    res = optimize_sea(config, mu, [SeaState(lc.hs, lc.tp)], model=lc.model,
+                       options={"mooring": mooring})
+    return {k: float(v) for k, v in res["parameters"].items()}
 
 
 def dampers_from_study(path, mass_ratio: float, test: str = "pitch") -> dict:
@@ -163,24 +362,62 @@ def run_case(ssp_path: str, json_path: str, csv_path: str, duration: float, step
 def _settings(lc: LoadCase) -> dict:
     d = asdict(lc)
     d.pop("seeds")  # more seeds later extend the same load case
-    return d
+    return json.loads(json.dumps(d))
 
 
-def prepare(lc: LoadCase, out: Path, progress=print) -> dict:
-    """Build the FMUs once (``DIR/fmus``) and write one SSP system per case
-    (``DIR/systems/<case>/``); returns case name -> ssp path."""
+SETTINGS_FILE = "loadcase_settings.json"
+
+
+def resolve(lc: LoadCase, out: Path | None = None, progress=print) -> tuple[LoadCase, dict]:
+    """The load case with every default made concrete: damper values (the sea optimum where
+    none are given) and the transient (:func:`default_transient`); and how each was found.
+    A folder that already holds this load case gives them back (no new optimisation)."""
+    given = _settings(lc)
+    if out is not None and (Path(out) / SETTINGS_FILE).exists():
+        try:
+            old = json.loads((Path(out) / SETTINGS_FILE).read_text())
+        except (OSError, ValueError):
+            old = {}
+        if old.get("given") == given:
+            used = old["used"]
+            return replace(lc, tmd=used["tmd"], tid=used["tid"],
+                           transient=used["transient"]), old["how"]
+    how = {"dampers": {}, "transient": "given"}
+    values = {}
+    for config in ("tmd", "tid"):
+        if getattr(lc, config) is None:
+            values[config] = sea_optimum(lc, config, progress)
+            how["dampers"][config] = "sea optimum (harness.sea_design.optimize_sea)"
+        else:
+            values[config] = dict(getattr(lc, config))
+            how["dampers"][config] = "given"
+    res = replace(lc, **values)
+    if lc.transient is None:
+        transient, rule = default_transient(res)
+        res = replace(res, transient=transient)
+        how["transient"] = rule
+    return res.checked(), how
+
+
+def prepare(lc: LoadCase, out: Path, progress=print, given: dict | None = None,
+            how: dict | None = None, fmu_dir: Path | None = None) -> dict:
+    """Build the FMUs once (``fmu_dir``, default ``DIR/fmus``) and write one SSP system per
+    case (``DIR/systems/<case>/``); returns case name -> ssp path. ``given``: the settings
+    as the user gave them (:func:`resolve`), compared with the folder's."""
     from harness.ssp import PLATFORM, ROTOR, WIND, write_system
     from harness.turbine_build import build_rotor_fmu, build_wind_fmu
 
-    settings = out / "loadcase_settings.json"
-    mine = json.loads(json.dumps(_settings(lc)))
+    settings = out / SETTINGS_FILE
+    mine = {"given": _settings(lc) if given is None else given, "used": _settings(lc),
+            "how": how or {}}
+    mine = json.loads(json.dumps(mine))
     if settings.exists():
-        if json.loads(settings.read_text()) != mine:
+        if json.loads(settings.read_text()).get("given") != mine["given"]:
             raise FloatdampInputError("--out", str(out), "a folder of this load case (it holds "
                                       "cases of other settings: use another --out)")
     else:
         _files.write_text(settings, json.dumps(mine, indent=1))
-    fmu_dir = out / "fmus"
+    fmu_dir = out / "fmus" if fmu_dir is None else Path(fmu_dir)
     systems, fmus = {}, {}
     for config in CONFIGS:
         for seed in range(1, lc.seeds + 1):
@@ -190,23 +427,47 @@ def prepare(lc: LoadCase, out: Path, progress=print) -> dict:
             if ssp.exists():
                 continue
             if not fmus:
-                progress(f"building the Wind FMU into {fmu_dir}")
-                fmus[WIND] = build_wind_fmu(fmu_dir)
-                progress(f"building the Rotor5MW FMU (NREL 5 MW + ROSCO) into {fmu_dir}")
-                fmus[ROTOR] = build_rotor_fmu(fmu_dir)
+                fmus.update(_build_shared(fmu_dir, progress))
             if config not in fmus:
-                kind = "native C" if lc.native else "Python"
-                progress(f"building the {kind} {config} platform FMU into {fmu_dir} (about "
-                         f"{20 if lc.native else 5} s)")
-                if lc.native:
-                    from harness.native import build_native_fmu as build_platform
-                else:
-                    from harness.build import build_fmu as build_platform
-                fmus[config] = build_platform(config, fmu_dir)
+                fmus[config] = _build_platform(lc, config, fmu_dir, progress)
             progress(f"writing the system of case {name}")
             write_system(lc.spec(config, seed), ssp,
                          fmus={WIND: fmus[WIND], ROTOR: fmus[ROTOR], PLATFORM: fmus[config]})
     return systems
+
+
+def _build_shared(fmu_dir: Path, progress) -> dict:
+    """Wind and Rotor5MW FMUs in ``fmu_dir`` (built once per folder and run)."""
+    from harness.ssp import ROTOR, WIND
+    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+
+    out = {}
+    for comp, fn, what in ((WIND, build_wind_fmu, "Wind"),
+                           (ROTOR, build_rotor_fmu, "Rotor5MW (NREL 5 MW + ROSCO)")):
+        done = fmu_dir / f".{comp}.built"  # written after the FMU: a killed build is redone
+        if done.exists() and Path(done.read_text()).exists():
+            out[comp] = Path(done.read_text())
+            continue
+        progress(f"building the {what} FMU into {fmu_dir}")
+        out[comp] = fn(fmu_dir)
+        _files.write_text(done, str(out[comp]))
+    return out
+
+
+def _build_platform(lc: LoadCase, config: str, fmu_dir: Path, progress) -> Path:
+    mark = fmu_dir / f".{config}_{'native' if lc.native else 'python'}.built"
+    if mark.exists() and Path(mark.read_text()).exists():
+        return Path(mark.read_text())
+    kind = "native C" if lc.native else "Python"
+    progress(f"building the {kind} {config} platform FMU into {fmu_dir} (about "
+             f"{20 if lc.native else 5} s)")
+    if lc.native:
+        from harness.native import build_native_fmu as build_platform
+    else:
+        from harness.build import build_fmu as build_platform
+    path = build_platform(config, fmu_dir)
+    _files.write_text(mark, str(path))
+    return path
 
 
 def check_environment() -> None:
@@ -221,10 +482,12 @@ def run(lc: LoadCase, out, workers: int = 1, scheduler: str | None = None,
         progress=print) -> dict:
     """Run (or resume) the load case into ``out``; returns the summary (also written).
 
-    Every input is checked and the cluster connected before ``out`` is created or locked
-    (a refused run leaves nothing); KeyboardInterrupt stops every case in progress."""
+    Every input is checked, the dampers tuned and the cluster connected before ``out`` is
+    created or locked (a refused run leaves nothing); KeyboardInterrupt stops every case in
+    progress."""
     from harness.study import StudyFolder, _executor, check_scheduler
 
+    given = _settings(lc.checked())
     lc = lc.checked()
     check_environment()
     if scheduler:
@@ -232,10 +495,13 @@ def run(lc: LoadCase, out, workers: int = 1, scheduler: str | None = None,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise FloatdampInputError("--out", str(out), "a folder (it is a file)")
+    used, how = resolve(lc, out, progress)
     pool = _executor(workers, scheduler, field="--scheduler")
     try:
         with StudyFolder(out, field="--out", what="load case"):
-            result = _run_locked(lc, out, pool, workers, scheduler, progress)
+            systems = prepare(used, out, progress, given=given, how=how)
+            run_cases(pool, [(used, out, systems)], workers, scheduler, progress)
+            result = summarise(used, out, how)
     except BaseException:
         pool.close(abort=True)
         raise
@@ -243,30 +509,43 @@ def run(lc: LoadCase, out, workers: int = 1, scheduler: str | None = None,
     return result
 
 
-def _run_locked(lc: LoadCase, out: Path, pool, workers, scheduler, progress) -> dict:
-    systems = prepare(lc, out, progress)
-    cases = out / "cases"
-    cases.mkdir(exist_ok=True)
-    for part in cases.glob(".*.part"):  # a killed run's temporaries (its processes are gone)
-        part.unlink(missing_ok=True)
-    todo = [name for name in systems if not (cases / f"{name}.json").exists()]
-    if len(todo) < len(systems):
-        progress(f"{len(systems) - len(todo)} of {len(systems)} cases already in {cases}")
+def run_cases(pool, jobs, workers, scheduler, progress) -> None:
+    """Run every case of ``jobs`` [(load case, folder, systems of :func:`prepare`)] not
+    already in its folder's ``cases/`` on ``pool`` (one pool for all: a design load set's
+    wind speeds share the workers)."""
+    futures, total, done_before = {}, 0, 0
+    todo = []
+    for lc, out, systems in jobs:
+        cases = out / "cases"
+        cases.mkdir(exist_ok=True)
+        for part in cases.glob(".*.part"):  # a killed run's temporaries (its processes are gone)
+            part.unlink(missing_ok=True)
+        total += len(systems)
+        for name in systems:
+            if (cases / f"{name}.json").exists():
+                done_before += 1
+            else:
+                todo.append((lc, out, systems, name))
+    if done_before:
+        progress(f"{done_before} of {total} cases already done")
     if todo:
         where = f"the Dask cluster {scheduler}" if scheduler else (
             f"{workers} worker processes" if workers > 1 else "this process")
-        progress(f"running {len(todo)} cases of {lc.duration:g} s on {where}")
-    futures = {pool.submit(run_case, str(systems[n].resolve()),
-                           str((cases / f"{n}.json").resolve()),
-                           str((cases / f"{n}.csv").resolve()), lc.duration, lc.step,
-                           lc.transient): n for n in todo}
+        progress(f"running {len(todo)} cases of {todo[0][0].duration:g} s on {where}")
+    for lc, out, systems, n in todo:
+        cases = out / "cases"
+        fut = pool.submit(run_case, str(systems[n].resolve()),
+                          str((cases / f"{n}.json").resolve()),
+                          str((cases / f"{n}.csv").resolve()), lc.duration, lc.step,
+                          lc.transient)
+        futures[fut] = (out, n)
     for k, fut in enumerate(pool.as_completed(list(futures)), 1):
         res = fut.result()
-        name = futures[fut]
-        progress(f"case {k}/{len(todo)} {name}: pitch std "
+        out, name = futures[fut]
+        label = name if len(jobs) == 1 else f"{out.name}/{name}"
+        progress(f"case {k}/{len(todo)} {label}: pitch std "
                  f"{res['statistics']['pitch']['std']:.4g} deg, "
                  f"{res['wall_time_s']:.1f} s")
-    return summarise(lc, out)
 
 
 # ---------------------------------------------------------------- the summary
@@ -274,10 +553,64 @@ def _read_case(out: Path, name: str) -> dict:
     return json.loads((out / "cases" / f"{name}.json").read_text())
 
 
-def summarise(lc: LoadCase, out: Path) -> dict:
-    """Write loadcase.csv, strokes.csv, psd.csv and the PSD figures from the cases."""
+def fatigue_signals(names) -> dict:
+    """Signal -> Woehler group of the fatigue signals among ``names`` (FMU outputs)."""
+    out = {}
+    for name in names:
+        for prefix, group in FATIGUE_GROUPS.items():
+            if name == prefix or name.startswith(prefix + "_"):
+                out[name] = group
+    return out
+
+
+def case_loads(lc: LoadCase, csv_path, wohler: dict | None = None) -> dict:
+    """From one case's CSV (window ``t >= transient``): per fatigue signal its DEL (1 Hz
+    equivalent over the window, :func:`harness.fatigue.damage_equivalent_load`) and its
+    Woehler exponent; per extreme signal the largest |x|; per drift signal the std of the
+    first and the second half of the window."""
+    from harness.cosim_system import read_csv
+    from harness.fatigue import damage_equivalent_load
+
+    wohler = wohler_exponents(wohler if wohler is not None else lc.wohler)
+    t, series = read_csv(csv_path)
+    keep = t >= lc.transient - 1e-9
+    window = float(lc.duration - lc.transient)
+    dels = {}
+    for name, group in fatigue_signals(series).items():
+        m = wohler[group]
+        dels[name] = {"del": damage_equivalent_load(series[name][keep], m, window),
+                      "wohler_exponent": m}
+    extremes = {n: float(np.max(np.abs(series[n][keep]))) for n in series
+                if n.startswith(EXTREME_PREFIXES)}
+    tk = t[keep]
+    half = lc.transient + window / 2
+    drift = {}
+    for sig in DRIFT_SIGNALS:
+        y = series[sig][keep]
+        drift[sig] = (float(np.std(y[tk < half])), float(np.std(y[tk >= half])))
+    return {"del": dels, "max_abs": extremes, "halves_std": drift}
+
+
+def drift_check(halves: list[tuple]) -> dict:
+    """First- and second-half std (means over the seeds) and whether they agree within
+    :data:`DRIFT_TOLERANCE` of their mean."""
+    a = float(np.mean([h[0] for h in halves]))
+    b = float(np.mean([h[1] for h in halves]))
+    mean = 0.5 * (a + b)
+    change = 100.0 * (b - a) / mean if mean > 0 else 0.0
+    return {"first_half_std": a, "second_half_std": b, "change_pct": change,
+            "ok": abs(b - a) <= DRIFT_TOLERANCE * mean}
+
+
+def summarise(lc: LoadCase, out: Path, how: dict | None = None) -> dict:
+    """Write loadcase.csv, loads.csv, strokes.csv, psd.csv and the PSD figures from the
+    cases; returns the summary written to loadcase.json."""
+    from harness.fatigue import lifetime_del
+
     stats = {c: [_read_case(out, case_name(c, s))["statistics"] for s in range(1, lc.seeds + 1)]
              for c in CONFIGS}
+    loads = {c: [case_loads(lc, out / "cases" / f"{case_name(c, s)}.csv")
+                 for s in range(1, lc.seeds + 1)] for c in CONFIGS}
     table = {}
     for c in CONFIGS:
         table[c] = {sig: {"mean": float(np.mean([st[sig]["mean"] for st in stats[c]])),
@@ -288,14 +621,56 @@ def summarise(lc: LoadCase, out: Path) -> dict:
             base = table["baseline"][sig]["std"]
             table[c][sig]["std_reduction_pct"] = (
                 100.0 * (1.0 - table[c][sig]["std"] / base) if base > 0 else float("nan"))
+    # fatigue: the seeds' damage summed (equal durations), i.e. lifetime_del with equal
+    # weights; reductions against the baseline's DEL of the same signal
+    fatigue = {}
+    for c in CONFIGS:
+        fatigue[c] = {}
+        names = set.intersection(*(set(ld["del"]) for ld in loads[c]))
+        for name in sorted(names):
+            m = loads[c][0]["del"][name]["wohler_exponent"]
+            d = lifetime_del([ld["del"][name]["del"] for ld in loads[c]],
+                             np.ones(lc.seeds), m)
+            fatigue[c][name] = {"del": d, "wohler_exponent": m}
+    for c in CONFIGS:
+        for name, f in fatigue[c].items():
+            base = fatigue["baseline"].get(name, {}).get("del")
+            f["del_reduction_pct"] = (100.0 * (1.0 - f["del"] / base) if base else None)
+    extremes = {c: {n: float(max(ld["max_abs"][n] for ld in loads[c]))
+                    for n in set.intersection(*(set(ld["max_abs"]) for ld in loads[c]))}
+                for c in CONFIGS}
+    drift = {c: {sig: drift_check([ld["halves_std"][sig] for ld in loads[c]])
+                 for sig in DRIFT_SIGNALS} for c in CONFIGS}
+    warnings = [f"{c} {sig}: std {d['first_half_std']:.4g} over the first half of the window, "
+                f"{d['second_half_std']:.4g} over the second ({d['change_pct']:+.1f} %, beyond "
+                f"{100 * DRIFT_TOLERANCE:g} %): not settled or too short a window"
+                for c in CONFIGS for sig, d in drift[c].items() if not d["ok"]]
+    from harness.cosim_system import UNITS
+
     with _files.atomic_path(out / "loadcase.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["config", "signal", "mean", "std", "std_reduction_pct", "seeds"])
+        w.writerow(["config", "signal", "unit", "mean", "std", "std_reduction_pct", "del",
+                    "del_reduction_pct", "wohler_exponent", "max_abs", "drift_change_pct",
+                    "drift_ok", "seeds"])
+        rows = []
         for c in CONFIGS:
             for sig in SIGNALS:
                 t = table[c][sig]
-                w.writerow([c, sig, repr(t["mean"]), repr(t["std"]),
-                            f"{t['std_reduction_pct']:.3f}", lc.seeds])
+                d = drift[c].get(sig)
+                rows.append([c, sig, UNITS[sig], repr(t["mean"]), repr(t["std"]),
+                             f"{t['std_reduction_pct']:.3f}", "", "", "", "",
+                             f"{d['change_pct']:.3f}" if d else "",
+                             str(d["ok"]) if d else "", lc.seeds])
+            for name in sorted(set(fatigue[c]) | set(extremes[c])):
+                fa = fatigue[c].get(name, {})
+                red = fa.get("del_reduction_pct")
+                rows.append([c, name, UNITS.get(name, ""), "", "", "",
+                             repr(fa["del"]) if fa else "",
+                             f"{red:.3f}" if red is not None else "",
+                             f"{fa['wohler_exponent']:g}" if fa else "",
+                             repr(extremes[c][name]) if name in extremes[c] else "", "", "",
+                             lc.seeds])
+        w.writerows(rows)
     strokes = {}
     with _files.atomic_path(out / "strokes.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
@@ -309,8 +684,12 @@ def summarise(lc: LoadCase, out: Path) -> dict:
                 w.writerow([c, sig[-1], repr(std), repr(peak)])
     psd = _spectra(lc, out)
     figures = _figures(lc, out, psd)
-    summary = {"load_case": asdict(lc), "statistics": table, "strokes": strokes,
-               "figures": [str(p) for p in figures]}
+    summary = {"load_case": asdict(lc), "how": how or {}, "statistics": table,
+               "fatigue": fatigue, "max_abs": extremes,
+               "units": {n: UNITS.get(n, "") for n in
+                         set(SIGNALS) | {k for c in CONFIGS for k in extremes[c]}},
+               "drift": drift, "drift_tolerance": DRIFT_TOLERANCE, "warnings": warnings,
+               "strokes": strokes, "figures": [str(p) for p in figures]}
     _files.write_text(out / "loadcase.json", json.dumps(summary, indent=1))
     return summary
 
@@ -330,7 +709,7 @@ def _spectra(lc: LoadCase, out: Path) -> dict:
             keep = t >= lc.transient - 1e-9
             dt = float(np.median(np.diff(t)))
             n = int(keep.sum())
-            nper = min(n, max(256, int(round(200.0 / dt))))  # ~200 s segments
+            nper = welch_segment(n, dt, _pitch_period(lc))
             for sig in ("pitch", "heave"):
                 f, p = welch(series[sig][keep], fs=1.0 / dt, nperseg=nper)
                 acc.setdefault(sig, []).append(p / (2 * math.pi))
@@ -346,42 +725,105 @@ def _spectra(lc: LoadCase, out: Path) -> dict:
     return res
 
 
+#: Welch segments: at least this many pitch periods long (a resolution of 1/20 of the pitch
+#: frequency, so its resonance peak stands apart from its marker), and at most half the
+#: window (three half-overlapping segments to average).
+WELCH_PITCH_PERIODS = 20
+WELCH_MIN_SEGMENTS_WINDOW = 2
+
+
+def welch_segment(n: int, dt: float, pitch_period_s: float) -> int:
+    """Samples per Welch segment for a window of ``n`` samples of ``dt`` s (rule above:
+    ``min(n / 2, max(20 T_pitch / dt, 256))``, at least 16, at most n)."""
+    want = max(256, int(round(WELCH_PITCH_PERIODS * pitch_period_s / dt)))
+    return int(max(16, min(n, want, n // WELCH_MIN_SEGMENTS_WINDOW)))
+
+
+def _pitch_period(lc: LoadCase) -> float:
+    return next(m for m in _marked_modes(lc) if m[0] == "pitch")[1]
+
+
+_MODES_CACHE: dict = {}
+
+
+def _marked_modes(lc: LoadCase) -> list[tuple[str, float]]:
+    """(label, period s) of the natural frequencies the figures mark: the baseline's surge,
+    heave and pitch modes (named by the coordinate holding most of their kinetic energy) and
+    each damper configuration's damper modes (the mode of largest damper share)."""
+    from floatdamp.dynamics.modes import mode_shares
+
+    key = (lc.model, lc.mooring, json.dumps(lc.tmd, sort_keys=True),
+           json.dumps(lc.tid, sort_keys=True), lc.mass_ratio)
+    if key in _MODES_CACHE:
+        return _MODES_CACHE[key]
+    marks = []
+    for config in CONFIGS:
+        model = lc.spec(config, 1).checked().platform_model()
+        from floatdamp.dynamics.model import SemisubModel, model_options
+
+        opts = {k: v for k, v in model_options(lc.model, mooring=model.mooring).items()
+                if k != "drag"}
+        if opts.get("radiation") == "cummins":
+            opts["radiation"] = "constant"
+        kw = dict(model.damper)
+        if config != "baseline":
+            kw["mass_ratio"] = model.mass_ratio
+        lin = SemisubModel(config, linearized=True, **kw, **opts).linear()
+        T, _z, V = lin.modes()
+        shares = [mode_shares(lin, V[:, j]) for j in range(len(T))]
+        if config == "baseline":
+            for dof in ("surge", "heave", "pitch"):
+                j = max(range(len(T)), key=lambda i: shares[i][dof])
+                marks.append((dof, float(T[j])))
+        else:
+            j = max(range(len(T)), key=lambda i: shares[i]["damper"])
+            marks.append((f"damper ({config.upper()})", float(T[j])))
+    _MODES_CACHE[key] = marks
+    return marks
+
+
 def _figures(lc: LoadCase, out: Path, psd: dict) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from floatdamp.dynamics.model import model_options
-    from floatdamp.dynamics.modes import natural_modes
     from floatdamp.hydrodynamics.waves import JONSWAP_GAMMA, jonswap
 
-    opts = model_options(lc.model, mooring="linear")
-    modes = natural_modes("baseline", radiation=opts.get("radiation"),
-                          mooring="linear")
-    omegas_n = [2 * math.pi / T for T in modes["periods_s"]]
+    marks = _marked_modes(lc)
+    seg_s = None
     paths = []
-    for sig, unit in (("pitch", "deg^2 s/rad"), ("heave", "m^2 s/rad")):
-        fig, ax = plt.subplots(figsize=(7, 4.2))
+    for sig, unit in (("pitch", r"deg$^2$ s/rad"), ("heave", r"m$^2$ s/rad")):
+        fig, ax = plt.subplots(figsize=(7.5, 4.6))
         for c, style in zip(CONFIGS, ("k-", "C0-", "C3--")):
             w = psd[c]["omega"]
             m = (w > 0.01) & (w < 2.0)
             ax.semilogy(w[m], psd[c][sig][m], style, lw=1.2, label=c)
-        for wn in omegas_n:
+            seg_s = 2 * math.pi / w[1] if len(w) > 1 else None
+        trans = ax.get_xaxis_transform()  # x in data, y in axes fraction
+        for k, (label, period) in enumerate(sorted(marks, key=lambda m: -m[1])):
+            wn = 2 * math.pi / period
             if wn < 2.0:
-                ax.axvline(wn, color="0.6", lw=0.8, ls=":")
-        ax.set_xlabel("omega (rad/s)")
+                ax.axvline(wn, color="0.55", lw=0.8, ls=":")
+                # staggered so that close markers (the two dampers) stay readable
+                ax.text(wn + 0.01, 0.97 - 0.09 * (k % 3), f"{label} {wn:.3g} rad/s",
+                        transform=trans, va="top", ha="left", fontsize=7, color="0.3")
+        ax.set_xlabel(r"$\omega$ (rad/s)")
         ax.set_ylabel(f"{sig} PSD ({unit})")
-        title = f"U = {lc.wind:g} m/s, TI = {lc.ti:g}"
+        sea = (f"JONSWAP $H_s$ = {lc.hs:g} m, $T_p$ = {lc.tp:g} s" if lc.hs > 0
+               else "still water")
+        title = (f"{lc.model} model, {sea}; wind $U$ = {lc.wind:g} m/s, TI = {lc.ti:g}\n"
+                 f"window {lc.transient:g}-{lc.duration:g} s, {lc.seeds} seed"
+                 f"{'s' if lc.seeds > 1 else ''}, Welch segments {seg_s:.0f} s "
+                 r"($\Delta\omega$ = " + f"{2 * math.pi / seg_s:.3g} rad/s)")
         if lc.hs > 0:
-            title += f", JONSWAP Hs = {lc.hs:g} m, Tp = {lc.tp:g} s"
             ax2 = ax.twinx()
             w = np.linspace(0.05, 2.0, 400)
             ax2.plot(w, jonswap(w, lc.hs, lc.tp, JONSWAP_GAMMA), color="C2", lw=0.8,
                      alpha=0.7, label="wave spectrum")
-            ax2.set_ylabel("wave spectrum (m^2 s/rad)", color="C2")
-        ax.set_title(title + f" ({lc.seeds} seeds; dotted: natural frequencies)", fontsize=9)
-        ax.legend(loc="upper right", fontsize=8)
+            ax2.set_ylabel(r"wave spectrum (m$^2$ s/rad)", color="C2")
+        ax.set_title(title, fontsize=9)
+        ax.legend(loc="lower left", fontsize=8)
         fig.tight_layout()
         path = out / f"psd_{sig}.png"
         with _files.atomic_path(path) as tmp:
