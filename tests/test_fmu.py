@@ -177,8 +177,8 @@ def test_reset_restarts_and_does_not_leak(runners):
 
 
 @pytest.mark.parametrize("config, values, field, allowed", [
-    ("tmd", {"mass_ratio": 0.7}, "mass_ratio", "[0, 0.5]"),
-    ("tmd", {"mass_ratio": -0.1}, "mass_ratio", "[0, 0.5]"),
+    ("tmd", {"mass_ratio": 0.7}, "mass_ratio", "[0.0001, 0.5]"),
+    ("tmd", {"mass_ratio": -0.1}, "mass_ratio", "[0.0001, 0.5]"),
     ("tid", {"k": float("nan")}, "k", "[0, inf)"),
     ("tid", {"c": -5.0}, "c", "[0, 1e+12]"),
     ("tid", {"b": 0.0}, "b", "[0.0001, inf)"),

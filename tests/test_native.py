@@ -193,7 +193,7 @@ def test_every_output_agrees_linear_and_nonlinear(pairs, config):
 
 def test_bad_parameter_is_an_error_naming_it(pairs):
     nat, _ = pairs["tid"]
-    for values, field, allowed in (({"mass_ratio": 0.8}, "mass_ratio", "[0, 0.5]"),
+    for values, field, allowed in (({"mass_ratio": 0.8}, "mass_ratio", "[0.0001, 0.5]"),
                                    ({"b": -1.0}, "b", "[0.0001, inf)"),
                                    ({"hydro_omega": 7.0}, "hydro_omega", "hydrodynamic data")):
         with pytest.raises(FMURunError) as err:
