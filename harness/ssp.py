@@ -87,6 +87,10 @@ CONNECTIONS = (
 #: A multiple of the rotor's ROSCO sample time (0.0125 s).
 DEFAULT_STEP = 0.025
 MODELS = ("paper", "oc4")
+CONTROLLERS = ("land", "floating")
+ROTOR_STATES = ("operating", "parked", "idling")  # index = Rotor5MW rotor_state
+#: The DISCON.IN Rotor5MW runs, as written into the archive and the system folder.
+DISCON_FILE = "resources/Rotor5MW_DISCON.IN"
 MOORINGS = MOORING_MODELS  # the index is the platform FMU's mooring_model
 #: Platform FMU wave parameters (issue 9 item 1); written only when the FMU has them.
 WAVE_VARIABLES = ("wave_model", "wave_height", "wave_period", "wave_seed")
@@ -138,6 +142,11 @@ class SystemSpec:
         hs, tp, wave_seed: JONSWAP significant height (m, 0 still water), peak period (s),
             seed.
         start: ``"rest"`` or ``"equilibrium"`` (module docstring).
+        controller: ``"land"`` (ROSCO's shipped DISCON.IN) or ``"floating"`` (pitch loop
+            below the platform pitch mode with floating feedback, :func:`rotor_parameters`);
+            None: ``"floating"`` with oc4, ``"land"`` with paper.
+        peak_shaving: ROSCO's PS_Mode (on as shipped).
+        rotor: ``"operating"``, ``"parked"`` or ``"idling"`` (:mod:`floatdamp.aero.rotor`).
     """
 
     config: str
@@ -156,6 +165,9 @@ class SystemSpec:
     tp: float | None = None
     wave_seed: int = 1
     start: str = "rest"
+    controller: str | None = None
+    peak_shaving: bool = True
+    rotor: str = "operating"
 
     def checked(self) -> "SystemSpec":
         """A validated copy with the defaults filled in; FloatdampInputError naming the flag."""
@@ -166,6 +178,11 @@ class SystemSpec:
         check_choice("--config", self.config, ("baseline", "tmd", "tid"))
         check_choice("--model", self.model, MODELS)
         check_choice("--start", self.start, ("rest", "equilibrium"))
+        controller = self.controller or ("floating" if self.model == "oc4" else "land")
+        check_choice("--controller", controller, CONTROLLERS)
+        check_choice("--rotor", self.rotor, ROTOR_STATES)
+        if not isinstance(self.peak_shaving, bool):
+            raise FloatdampInputError("--peak-shaving", self.peak_shaving, "true or false")
         mooring = self.mooring or ("moordyn" if self.model == "oc4" else "linear")
         check_choice("--mooring", mooring, MOORINGS)
         damper = {}
@@ -211,7 +228,7 @@ class SystemSpec:
                              int(sea["wave_seed"].max))
         if hs > 0.0:
             check_sea(hs, tp, seed=wave_seed)
-        return replace(self, mooring=mooring, wind=wind, ti=ti, wind_seed=seed, hs=hs, tp=tp,
+        return replace(self, mooring=mooring, controller=controller, wind=wind, ti=ti, wind_seed=seed, hs=hs, tp=tp,
                        wave_seed=wave_seed, **{n: damper.get(n) for n in
                                                 ("mass_ratio", "k", "c", "b", "kd")})
 
@@ -273,17 +290,107 @@ def _integer(field_name: str, value, lo: int, hi: int) -> int:
 
 
 # --------------------------------------------------------------------------- physics of the start
-def steady_thrust(wind: float) -> float:
-    """Rotor thrust (N) at ROSCO's steady operating point for ``wind`` (m/s), hub at rest,
-    peak shaving on (the Rotor5MW default): from :func:`floatdamp.aero.rotor.operating_point`
-    and the quasi-steady loads of the ROSCO Cp/Ct/Cq surfaces."""
+def steady_thrust(wind: float, peak_shaving: bool = True, rotor: str = "operating") -> float:
+    """Rotor thrust (N) at ROSCO's steady operating point for ``wind`` (m/s), hub at rest
+    (peak shaving on as the Rotor5MW default): from
+    :func:`floatdamp.aero.rotor.operating_point` and the quasi-steady loads of the ROSCO
+    Cp/Ct/Cq surfaces (the pitch-loop tuning does not move the steady point). 0 for a parked
+    or idling rotor (feathered: no aerodynamic load, :mod:`floatdamp.aero.rotor`)."""
+    if rotor != "operating":
+        return 0.0
     from floatdamp.aero import rotor as aero
 
     files = aero.installed_rosco_files()
     settings = aero.ControllerSettings.from_discon(aero.DisconFile.read(files.discon))
     r = aero.Rotor(aero.PerformanceTables.read(files.performance))
-    omega, pitch, _ = aero.operating_point(r, settings, wind, True)
+    omega, pitch, _ = aero.operating_point(r, settings, wind, peak_shaving)
     return float(r.loads(omega, pitch, wind)[0])
+
+
+# --------------------------------------------------------------------------- the controller
+#: Floating tuning (module docstring of floatdamp.aero.tuning): omega_pc = this fraction of
+#: the platform pitch frequency, zeta_pc critically damped, as ROSCO's own semisubmersible
+#: case (omega_pc 0.2 rad/s, zeta_pc 1.0 for a platform pitch mode at 0.213 rad/s) and
+#: Jonkman 2008 for OC3-Hywind (0.2 rad/s below its 0.2137 rad/s pitch mode).
+FLOATING_FREQUENCY_RATIO = 0.2 / 0.213
+FLOATING_DAMPING = 1.0
+
+
+def platform_pitch_frequency(spec: "SystemSpec") -> float:
+    """Natural frequency (rad/s) of the pitch-dominated mode of this system's platform
+    (:func:`floatdamp.dynamics.modes.natural_modes`, rotor-nacelle mass on the tower, each
+    mode's own added mass; the baseline platform: the dampers are tuned elsewhere and the
+    controller is the same for every configuration)."""
+    import numpy as np
+
+    from floatdamp.dynamics.model import SemisubModel, model_options
+    from floatdamp.dynamics.modes import natural_modes
+
+    opts = model_options(spec.model, mooring=spec.mooring)
+    res = natural_modes("baseline", **opts)
+    best, w_best = -1.0, None
+    for w in res["omega_rad_s"]:
+        o = dict(opts, radiation="constant") if opts.get("radiation") == "cummins" else opts
+        o.pop("drag", None)
+        T, _, V = SemisubModel("baseline", omega=w, **o).linear().modes()
+        i = int(np.argmin(np.abs(2 * np.pi / T - w)))
+        share = abs(V[2, i]) / np.linalg.norm(V[:3, i])  # pitch (rad) against surge, heave (m)
+        if share > best:
+            best, w_best = share, 2 * np.pi / float(T[i])
+    return float(w_best)
+
+
+def rotor_parameters(spec: "SystemSpec") -> dict:
+    """The Rotor5MW parameters of ``spec`` (checked): peak shaving, rotor state and, for the
+    floating controller, the pitch loop at FLOATING_FREQUENCY_RATIO x the platform pitch
+    frequency with FLOATING_DAMPING, ROSCO's floating feedback at the toolbox's gain
+    (:func:`floatdamp.aero.tuning.tune_pitch_loop`) filtered at the platform pitch
+    frequency."""
+    out = {"peak_shaving": int(spec.peak_shaving),
+           "rotor_state": ROTOR_STATES.index(spec.rotor)}
+    if spec.controller == "floating":
+        from floatdamp.aero import rotor as aero
+        from floatdamp.aero.tuning import tune_pitch_loop
+
+        files = aero.installed_rosco_files()
+        r = aero.Rotor(aero.PerformanceTables.read(files.performance))
+        w_p = platform_pitch_frequency(spec)
+        omega_pc = FLOATING_FREQUENCY_RATIO * w_p
+        tuning = tune_pitch_loop(r, aero.DisconFile.read(files.discon), omega_pc,
+                                 FLOATING_DAMPING)
+        out.update(pitch_loop_frequency=omega_pc, pitch_loop_damping=FLOATING_DAMPING,
+                   floating_feedback_gain=tuning.fl_kp, floating_filter_frequency=w_p)
+    return out
+
+
+def discon_of(rotor_values: dict):
+    """The DISCON.IN (DisconFile) Rotor5MW runs with these parameters (the same function
+    the FMU calls, :func:`floatdamp.aero.tuning.controller_discon`)."""
+    from floatdamp.aero import rotor as aero
+    from floatdamp.aero.tuning import controller_discon
+
+    defaults = {v.name: v.start for v in aero.ROTOR_VARIABLES}
+    val = {**defaults, **rotor_values}
+    files = aero.installed_rosco_files()
+    return controller_discon(
+        aero.Rotor(aero.PerformanceTables.read(files.performance)),
+        aero.DisconFile.read(files.discon),
+        pitch_loop_frequency=float(val["pitch_loop_frequency"]),
+        pitch_loop_damping=float(val["pitch_loop_damping"]),
+        floating_feedback_gain=float(val["floating_feedback_gain"]),
+        floating_filter_frequency=float(val["floating_filter_frequency"]),
+        peak_shaving=bool(val["peak_shaving"]))
+
+
+def discon_table(spec: "SystemSpec") -> list[tuple[str, str, str, str]]:
+    """(entry, shipped, used, reason) of every DISCON.IN line of ``spec``'s controller that
+    differs from ROSCO's shipped file (README's table)."""
+    from floatdamp.aero import rotor as aero
+    from floatdamp.aero.tuning import discon_differences
+
+    spec = spec.checked()
+    return discon_differences(aero.DisconFile.read(aero.installed_rosco_files().discon),
+                              discon_of(rotor_parameters(spec)))
 
 
 def static_response(model, hub_force: float):
@@ -368,7 +475,7 @@ def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariabl
     pf = variables[PLATFORM]
     values = {WIND: {"mean_wind_speed": spec.wind, "turbulence_intensity": spec.ti,
                      "wind_seed": spec.wind_seed},
-              ROTOR: {}, PLATFORM: {}}
+              ROTOR: rotor_parameters(spec), PLATFORM: {}}
     p = values[PLATFORM]
     for name in ("mass_ratio", "k", "c", "b", "kd"):
         if getattr(spec, name) is not None:
@@ -388,7 +495,8 @@ def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariabl
                                   "platform FMU has no wave_model/wave_height/wave_period/"
                                   "wave_seed parameters)")
     if spec.start == "equilibrium":
-        x, z, th = static_response(spec.platform_model(), steady_thrust(spec.wind))
+        x, z, th = static_response(spec.platform_model(),
+                                   steady_thrust(spec.wind, spec.peak_shaving, spec.rotor))
         p.update(x1_0=x, z1_0=z, theta1_0=th)
     for comp, vals in values.items():
         for name in vals:
@@ -599,10 +707,12 @@ def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
         ssd = ssd_document(spec, values, variables,
                            {c: f"resources/{names[c]}" for c in COMPONENTS}, step)
         ssv = ssv_document(values, variables)
+        discon = discon_of(values[ROTOR]).text().encode()
         out.parent.mkdir(parents=True, exist_ok=True)  # only now: a refused system leaves nothing
         with _files.atomic_path(out) as part, zipfile.ZipFile(part, "w") as z:
             _zip_write(z, SSD_FILE, ssd)
             _zip_write(z, SSV_FILE, ssv)
+            _zip_write(z, DISCON_FILE, discon)
             for c in COMPONENTS:
                 _zip_write(z, f"resources/{names[c]}", fmus[c].read_bytes())
         # the OSP file and its FMUs in the system's own folder (OSP fixes the file name)
@@ -611,6 +721,7 @@ def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
         for c in COMPONENTS:
             if fmus[c].resolve() != (fmu_dir / names[c]).resolve():
                 _files.copy_file(fmus[c], fmu_dir / names[c])
+        _files.write_bytes(fmu_dir / Path(DISCON_FILE).name, discon)
         osp = fmu_dir / OSP_FILE
         _files.write_bytes(osp, osp_document(values, variables,
                                              {c: names[c] for c in COMPONENTS}, step))

@@ -202,7 +202,8 @@ class DisconFile:
             text = f"{value:.10g}"
         i = self.index[name]
         comment = self.lines[i].partition("!")[2]
-        self.lines[i] = f"{text:<20}!{comment}"
+        # ROSCO's parser needs a blank between the values and the "!" of a long array line
+        self.lines[i] = f"{text:<19} !{comment}"
 
     def text(self) -> str:
         return "\n".join(self.lines) + "\n"
@@ -590,6 +591,17 @@ ROTOR_VARIABLES = (
     Variable("floating_feedback_gain", "parameter", "Real", "s", 0.0,
              "ROSCO Fl_Kp (rad of pitch per m/s of nacelle velocity, < 0 damps); 0: Fl_Mode 0 "
              "as shipped, else Fl_Mode 1", -1.0, 1.0),
+    Variable("pitch_loop_frequency", "parameter", "Real", "rad/s", 0.0,
+             "closed-loop natural frequency omega_pc of the blade-pitch PI loop: the gain "
+             "schedule of floatdamp.aero.tuning (ROSCO toolbox method); 0: DISCON.IN's "
+             "schedule as shipped (land tuning, 0.6 rad/s)", 0.0, 2.0),
+    Variable("pitch_loop_damping", "parameter", "Real", "", 0.7,
+             "closed-loop damping ratio zeta_pc of the blade-pitch loop (with "
+             "pitch_loop_frequency > 0)", 0.05, 5.0),
+    Variable("rotor_state", "parameter", "Integer", "", 0,
+             "0 operating (ROSCO), 1 parked (feathered to 90 deg, held at zero speed), "
+             "2 idling (feathered, free to spin, no generator torque); feathered: no "
+             "aerodynamic load (module docstring), ROSCO not called", 0, 2),
     Variable("floating_filter_frequency", "parameter", "Real", "rad/s", 2.0 * math.pi / 26.8,
              "ROSCO F_FlCornerFreq with damping 1 (toolbox: the platform pitch frequency; "
              "default OC4, 26.8 s)", 0.01, 10.0),
@@ -607,6 +619,11 @@ ROTOR_VARIABLES = (
 #: Longest communication step of Rotor5MW, s: at most 10,000 ROSCO calls (about 1.3 s here)
 #: at the shortest controller_dt, 800 at the default; longer steps are refused at once.
 MAX_STEP = 10.0
+
+#: rotor_state values, and the blade pitch of a feathered rotor (rad)
+OPERATING, PARKED, IDLING = 0, 1, 2
+ROTOR_STATES = ("operating", "parked", "idling")   # index = rotor_state
+FEATHERED = math.pi / 2
 
 #: Cut-in and cut-out of the NREL 5 MW (Jonkman et al. 2009 Table 1-1): the FMU runs outside
 #: them too (no start-up or shut-down logic), but the tables are only meaningful within.
@@ -627,6 +644,7 @@ class RotorStepper:
         self.outputs = {v.name: 0.0 for v in ROTOR_VARIABLES if v.causality == "output"}
         self.controller: DisconController | None = None
         self.time = 0.0
+        self.state = OPERATING
         self._ready = False
 
     # ---------------------------------------------------------------- variables
@@ -651,24 +669,37 @@ class RotorStepper:
             return msg
         self.close()
         val = self.store.values
+        self.state = int(val["rotor_state"])
         try:
+            from .tuning import controller_discon  # tuning imports this module
+
             files = self.files or installed_rosco_files()
-            discon = DisconFile.read(files.discon)
-            self.settings = ControllerSettings.from_discon(discon)
+            self.settings = ControllerSettings.from_discon(DisconFile.read(files.discon))
             self.rotor = Rotor(PerformanceTables.read(files.performance))
-            discon.set("PS_Mode", int(val["peak_shaving"]))
-            gain = float(val["floating_feedback_gain"])
-            if gain != 0.0:
-                discon.set("Fl_Mode", 1)
-                discon.set("Fl_Kp", gain)
-                discon.set("F_FlCornerFreq", [float(val["floating_filter_frequency"]), 1.0])
+            self.discon = controller_discon(
+                self.rotor, DisconFile.read(files.discon),
+                pitch_loop_frequency=float(val["pitch_loop_frequency"]),
+                pitch_loop_damping=float(val["pitch_loop_damping"]),
+                floating_feedback_gain=float(val["floating_feedback_gain"]),
+                floating_filter_frequency=float(val["floating_filter_frequency"]),
+                peak_shaving=bool(val["peak_shaving"]))
             self.dt = float(val["controller_dt"])
-            self.controller = DisconController(files, discon, self.dt)
+            if self.state == OPERATING:  # a feathered rotor has no controller to call
+                self.controller = DisconController(files, self.discon, self.dt)
         except (OSError, ValueError, KeyError, FloatdampInputError) as exc:
             self.close()
             return f"Rotor5MW could not load ROSCO: {exc}"
         self.time = self.t0 = float(start_time)
         v_rel = val["wind_speed"] - val["hub_velocity"]
+        if self.state != OPERATING:
+            # feathered, no generator torque; parked: held at zero speed, idling: free at the
+            # initial speed (no aerodynamic torque on feathered blades, module docstring)
+            self.omega = 0.0 if self.state == PARKED else val["initial_rotor_speed"] / RPM
+            self.pitch, self.q_gen, self.azimuth, self.k = FEATHERED, 0.0, 0.0, 0
+            self._v_prev, self._acc = val["hub_velocity"], 0.0
+            self._ready = True
+            self._outputs()
+            return None
         omega, pitch, q_gen = operating_point(self.rotor, self.settings, v_rel,
                                               bool(val["peak_shaving"]))
         if val["initial_rotor_speed"] > 0.0:
@@ -728,6 +759,11 @@ class RotorStepper:
         v_rel = val["wind_speed"] - val["hub_velocity"]
         self._acc = (val["hub_velocity"] - self._v_prev) / step_size
         self._v_prev = val["hub_velocity"]
+        if self.state != OPERATING:  # no load on the feathered rotor: its speed is constant
+            self.azimuth = (self.azimuth + step_size * self.omega) % (2.0 * math.pi)
+            self.time = float(current_time) + step_size
+            self._outputs()
+            return None
         state = (self.omega, self.pitch, self.q_gen, self.azimuth, self.k)
         t, t_end = float(current_time), float(current_time) + step_size
         eps = 1e-9 * max(1.0, abs(t_end))
@@ -752,8 +788,11 @@ class RotorStepper:
 
     def _outputs(self) -> None:
         val = self.store.values
-        thrust, _, p_aero, _ = self.rotor.loads(self.omega, self.pitch,
-                                                val["wind_speed"] - val["hub_velocity"])
+        if self.state == OPERATING:
+            thrust, _, p_aero, _ = self.rotor.loads(self.omega, self.pitch,
+                                                    val["wind_speed"] - val["hub_velocity"])
+        else:  # feathered: beyond the tables, loads not modelled (module docstring)
+            thrust, p_aero = 0.0, 0.0
         out = self.outputs
         out["thrust"] = thrust
         out["rotor_speed"] = self.omega * RPM

@@ -135,3 +135,64 @@ def tune_pitch_loop(rotor: Rotor, discon: DisconFile, omega_pc: float, zeta_pc: 
     fl = linearise_rotor(rotor, settings, [FLOATING_FEEDBACK_WIND])
     fl_kp = float(fl.dq_dv[0] / fl.dq_dbeta[0])
     return PitchTuning(float(omega_pc), float(zeta_pc), lin.pitch, kp, ki, a, b, fl_kp)
+
+
+# --------------------------------------------------------------------------- the DISCON.IN used
+#: Why each DISCON.IN entry may differ from ROSCO's shipped NREL 5 MW file (README's table).
+REASONS = {
+    "PC_GS_n": "gain schedule of the floating pitch loop (tune_pitch_loop, the toolbox's "
+               "method on this rotor)",
+    "PC_GS_angles": "operating pitch of the schedule points (this rotor's torque balance)",
+    "PC_GS_KP": "proportional gains placing the closed pitch loop at omega_pc, zeta_pc below "
+                "the platform pitch frequency",
+    "PC_GS_KI": "integral gains, same placement",
+    "PC_GS_KD": "no derivative action (as shipped, rewritten with the schedule)",
+    "PC_GS_TF": "no derivative filter (as shipped, rewritten with the schedule)",
+    "Fl_Mode": "floating feedback on: nacelle fore-aft velocity to blade pitch",
+    "Fl_Kp": "floating feedback gain dQ/dV / dQ/dbeta at 1.05 x rated wind (the toolbox's "
+             "method)",
+    "F_FlCornerFreq": "low-pass of the floating feedback at the platform pitch frequency, "
+                      "damping 1 (the toolbox's choice)",
+    "PS_Mode": "peak shaving switched off (--no-peak-shaving)",
+}
+
+
+def controller_discon(rotor: Rotor, discon: DisconFile, *, pitch_loop_frequency: float = 0.0,
+                      pitch_loop_damping: float = LAND["zeta_pc"],
+                      floating_feedback_gain: float = 0.0,
+                      floating_filter_frequency: float = 0.0,
+                      peak_shaving: bool = True) -> DisconFile:
+    """The DISCON.IN that Rotor5MW runs for its parameters (one source for the FMU and the
+    copy in the SSP): ``discon`` with the gain schedule of ``tune_pitch_loop`` when
+    ``pitch_loop_frequency`` > 0 (rad/s; 0 keeps the file's schedule), PS_Mode from
+    ``peak_shaving``, and, for a non-zero ``floating_feedback_gain`` (s), Fl_Mode 1 with that
+    Fl_Kp and F_FlCornerFreq = (``floating_filter_frequency``, 1.0). F_FlHighPassFreq stays as
+    shipped (0.01042 rad/s, the toolbox's default)."""
+    out = DisconFile(discon.text())
+    if pitch_loop_frequency > 0.0:
+        out = tune_pitch_loop(rotor, out, pitch_loop_frequency,
+                              pitch_loop_damping).apply(out, floating_feedback=False)
+        # apply() writes Fl_Mode/Fl_Kp; put back the file's own unless a gain is given below
+        for name in ("Fl_Mode", "Fl_Kp"):
+            out.lines[out.index[name]] = discon.lines[discon.index[name]]
+    out.set("PS_Mode", 1 if peak_shaving else 0)
+    if floating_feedback_gain != 0.0:
+        out.set("Fl_Mode", 1)
+        out.set("Fl_Kp", float(floating_feedback_gain))
+        out.set("F_FlCornerFreq", [float(floating_filter_frequency), 1.0])
+    return out
+
+
+def discon_differences(shipped: DisconFile, used: DisconFile) -> list[tuple[str, str, str, str]]:
+    """(entry, shipped value, used value, reason) of every entry whose values differ
+    (numbers compared as numbers, so a rewrite in another format is not a difference)."""
+    out = []
+    for name in shipped.index:
+        a, b = shipped.raw(name), used.raw(name)
+        try:
+            same = np.array_equal(np.array(a.split(), float), np.array(b.split(), float))
+        except ValueError:
+            same = a == b
+        if not same:
+            out.append((name, a, b, REASONS.get(name, "")))
+    return out
