@@ -739,28 +739,17 @@ def _write_atomic_text(flag: str, folder: Path, path: Path, text: str) -> None:
 def _write_pareto(rows, csv_path, png, args):
     import csv as _csv
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from harness.sea_design import pareto_figure
 
     with open(csv_path, "w", newline="") as f:
         w = _csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         for r in rows:
             w.writerow({k: repr(v) for k, v in r.items()})
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    ax.plot([r["heave_std_m"] for r in rows], [r["pitch_std_deg"] for r in rows], "o-")
-    for r in rows[:: max(1, len(rows) // 4)]:
-        ax.annotate(f"w={r['weight_heave']:.2f}", (r["heave_std_m"], r["pitch_std_deg"]),
-                    fontsize=7, xytext=(4, 4), textcoords="offset points")
-    ax.set_xlabel("heave std (m)")
-    ax.set_ylabel("pitch std (deg)")
-    ax.set_title(f"{args.config.upper()} mu = {args.mass_ratio:g}, JONSWAP Hs {args.hs:g} m "
-                 f"Tp {args.tp:g} s ({args.model})", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    fig = pareto_figure(rows, f"{args.config.upper()}, μ = {args.mass_ratio:g}: heave-pitch "
+                        f"Pareto front ({args.model} model)\nJONSWAP H$_s$ = {args.hs:g} m, "
+                        f"T$_p$ = {args.tp:g} s, γ = 3.3")
+    fig.savefig(png, dpi=130)
 
 
 def cmd_optimize(args) -> int:

@@ -136,7 +136,8 @@ def _in_bounds(params, box) -> bool:
 
 
 def search(objective, names, start: dict, box: dict, mesh_tol: float = MESH_TOL,
-           max_evals: int | None = None, polish: bool = True):
+           max_evals: int | None = None, polish: bool = True,
+           mesh_size: float = INITIAL_MESH, polish_evals: int = 8000):
     """Pattern search of ``objective(params)`` in log10 space from ``start`` inside ``box``
     (:func:`search_bounds`).
 
@@ -144,7 +145,8 @@ def search(objective, names, start: dict, box: dict, mesh_tol: float = MESH_TOL,
     coordinates ``(log k, log c, log b, log kd/b)``: the optimum lies on a long curved ridge
     along which the inerter branch stays tuned (kd/b fixed), where coordinate polling in
     (b, kd) crawls; in these coordinates the ridge is an axis. Both phases are plain GPS
-    with the same mesh rules and the same physical bounds.
+    with the same mesh rules and the same physical bounds, from ``mesh_size`` decades
+    (the second phase within ``polish_evals`` evaluations).
     """
     lo = np.log10([box[n][0] for n in names])
     hi = np.log10([box[n][1] for n in names])
@@ -155,7 +157,7 @@ def search(objective, names, start: dict, box: dict, mesh_tol: float = MESH_TOL,
         # ridge: 2,000 evaluations did so in every study cell (same optimum to 7 digits)
         max_evals = 2000 if (tid and polish) else 8000
     res = pattern_search(lambda v: objective(_from_log(v, names)), z0, lo, hi,
-                         mesh_size=INITIAL_MESH, mesh_tol=mesh_tol, max_evals=max_evals)
+                         mesh_size=mesh_size, mesh_tol=mesh_tol, max_evals=max_evals)
     best, fbest, evals = _from_log(res.x, names), res.fun, res.evaluations
     if polish and tid:
         def tuned(v):
@@ -169,8 +171,8 @@ def search(objective, names, start: dict, box: dict, mesh_tol: float = MESH_TOL,
 
         zt = np.log10([best[n] for n in names])
         zt[names.index("kd")] -= zt[names.index("b")]
-        res = pattern_search(fun, zt, zt - 8, zt + 8, mesh_size=INITIAL_MESH,
-                             mesh_tol=mesh_tol, max_evals=8000)
+        res = pattern_search(fun, zt, zt - 8, zt + 8, mesh_size=mesh_size,
+                             mesh_tol=mesh_tol, max_evals=polish_evals)
         evals += res.evaluations
         if res.fun < fbest:
             best, fbest = tuned(res.x), res.fun

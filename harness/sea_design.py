@@ -50,6 +50,24 @@ DRAG_OUTER_TOL = 1e-3
 #: up to 10,000; each drag relinearisation repeats them): beyond it the search stops at its
 #: best point and the result says so (``budget_exhausted``).
 MAX_EVALUATIONS = 20000
+#: Grid levels of a search relative to the level its sea's baseline converged at
+#: (:func:`sea_response`, at least 2): the search on a quarter of it (but see
+#: :data:`SEARCH_MIN_POINTS`; J within about 1e-4 of
+#: the converged one, nearly the same bias at every damper: the optimum barely moves), then
+#: refined from its optimum on half of it (J within 2e-5; with drag, linearised at the
+#: optimum), and the result evaluated on the converged grid.
+GRID_LEVELS = {"search": 0.25, "refine": 0.5, "converged": 1.0}
+#: Fewest frequencies of a search's coarse grid (the baseline's): on fewer, J's grid error
+#: varies with the damper enough to send the search crawling along the TID's flat ridge
+#: (paper model, 294 frequencies: 6,300 evaluations against 2,500 on 558); such a search
+#: runs on the refine level.
+SEARCH_MIN_POINTS = 500
+#: Initial mesh (decades) of the refining searches: the optimum moves by a few percent at
+#: most between grids or drag linearisations, and the mesh still expands if it moves further.
+REFINE_MESH = 0.05
+#: Evaluations of each phase of a refining search: the TID's ridge is flat (J changes by
+#: 1e-5 along it), where a search would crawl for thousands of evaluations.
+REFINE_EVALS = 500
 #: Seconds between progress lines of a search.
 PROGRESS_SECONDS = 10.0
 
@@ -103,25 +121,17 @@ DRAG_LOAD_POINTS = 4001
 
 
 class _SeaCase:
-    """One sea state's fixed data: band, grid level, drag linearisation. Every model gets
-    its own grid (:func:`frequency_grid` around its poles, at the last level before the one
-    the sea's baseline converged at): a damper's poles move with its values, and a grid
-    fixed for one model misses another's resonances."""
+    """One sea state's fixed data: band, grid level, drag linearisation, from the converged
+    :func:`sea_response` ``res`` of the model the drag is linearised at. Every model gets
+    its own grid (:func:`frequency_grid` around its poles, at ``level``, see
+    :data:`GRID_LEVELS`): a damper's poles move with its values, and a grid fixed for one
+    model misses another's resonances."""
 
-    def __init__(self, state: SeaState, table, options, platform, drag_at=None):
+    def __init__(self, state: SeaState, table, options, platform, res, level: float):
         self.state = state
-        try:
-            res = sea_response(drag_at[0] if drag_at else "baseline", hs=state.hs,
-                               tp=state.tp, gamma=state.gamma, hydro=table, platform=platform,
-                               **(drag_at[1] if drag_at else {}), **options)
-        except FloatdampInputError as exc:
-            if exc.field != "sea state":
-                raise
-            raise FloatdampInputError(state.label, exc.value, exc.allowed) from None
         self.table, self.platform = table, platform
         self.band = tuple(res["band_rad_s"])
-        # the level below the converged one: it agreed with it to grid_tol (half the cost)
-        self.level = max(1, res["grid_level"] // 2)
+        self.level = level
         self.B_eq = np.array(res["equivalent_damping"])
         self.drag_load = None
         if res["drag_iterations"]:  # the converged linearisation's drag excitation
@@ -130,7 +140,7 @@ class _SeaCase:
                 (table.omega > self.band[0]) & (table.omega < self.band[1])])
             self.drag_load = (wd, DragElements(wd, platform).linear(c)[1])
         self.drag = bool(options.get("drag"))
-        self._fixed = None  # (poles, frequencies, load) of the first model: see power()
+        self._fixed = None  # (poles, frequencies, load) of the baseline: see fix_grid()
 
     def _load(self, w):
         load = self.table.excitation(w, self.platform)
@@ -141,16 +151,20 @@ class _SeaCase:
                                            for i in range(3)])
         return load
 
+    def fix_grid(self, baseline) -> None:
+        """The grid every model shares: around the poles of ``baseline`` (the platform
+        without dampers, with this case's drag damping), computed once per case."""
+        lam = model_poles(baseline)
+        w = frequency_grid(self.band, lam, self.table.omega, self.level)[0]
+        self._fixed = (lam, w, self._load(w))
+
     def power(self, model):
         """(frequencies, spectrum times quadrature weights, output names, |y|^2) of
-        ``model``. The first model (the baseline) fixes a grid; later ones add the points
-        of their own poles that differ from its poles (the damper's and the platform modes
-        it moves): the fixed part is the same array every time, so the radiation memory's
-        kernel on it comes from its cache."""
+        ``model`` on the grid of :meth:`fix_grid` plus the points of its own poles that
+        differ from the baseline's (the damper's and the platform modes it moves): the
+        fixed part is the same array every time, so its load and the radiation memory's
+        kernel on it are computed once."""
         lam = model_poles(model)
-        if self._fixed is None:
-            w = frequency_grid(self.band, lam, self.table.omega, self.level)[0]
-            self._fixed = (lam, w, self._load(w))
         lam0, w0, load0 = self._fixed
         # a pole within a tenth of its half-width of a baseline pole is resolved already
         near = np.abs(lam[:, None] - lam0[None, :]) <= 0.1 * np.abs(lam0.real)[None, :]
@@ -222,16 +236,42 @@ class SeaObjective:
         self.progress = progress
         self.best = math.inf
         self._t0 = self._last = time.monotonic()
+        # The baseline of every reduction: `floatdamp sea --config baseline`'s computation
+        # (its drag linearised at its own response), once; never re-linearised at a damper.
+        self.baseline_results = [self.converged("baseline", {}, s) for s in self.states]
+        self.baseline = [r["std"] for r in self.baseline_results]
         self.linearise_at(None)
 
-    def linearise_at(self, params) -> None:
+    def converged(self, config, params, state: SeaState) -> dict:
+        """:func:`sea_response` of ``config`` with ``params`` in ``state`` (the grid doubled
+        until converged, drag linearised at this model's own response), refusals named by
+        the sea state as the user gave it."""
+        kw = dict(params, mass_ratio=self.mass_ratio) if config != "baseline" else {}
+        try:
+            return sea_response(config, hs=state.hs, tp=state.tp, gamma=state.gamma,
+                                hydro=self.table, platform=self.platform, **kw,
+                                **self.options)
+        except FloatdampInputError as exc:
+            if exc.field != "sea state":
+                raise
+            raise FloatdampInputError(state.label, exc.value, exc.allowed) from None
+
+    def linearise_at(self, params, level: str = "search") -> None:
         """(Re)build the sea cases with the drag linearised for the baseline (None) or for
-        the damper ``params``; recompute the baseline standard deviations."""
-        at = None if params is None else (self.config, dict(params, mass_ratio=self.mass_ratio))
-        self.cases = [_SeaCase(s, self.table, self.options, self.platform, at)
-                      for s in self.states]
+        the damper ``params`` (their converged :func:`sea_response`), on the grid ``level``
+        of :data:`GRID_LEVELS` (relative to the level that result converged at). The baseline standard deviations stay
+        those of :attr:`baseline_results`."""
+        results = (self.baseline_results if params is None else
+                   [self.converged(self.config, params, s) for s in self.states])
+        self.cases = [_SeaCase(s, self.table, self.options, self.platform, r,
+                               GRID_LEVELS[level] * r["grid_level"])
+                      for s, r in zip(self.states, results)]
         base = self._model("baseline", {})
-        self.baseline = [_stds(self._with_case_drag(base, c), c) for c in self.cases]
+        for c in self.cases:  # the baseline's poles, once per case
+            c.fix_grid(self._with_case_drag(base, c))
+            if level == "search" and len(c._fixed[1]) < SEARCH_MIN_POINTS:
+                c.level *= 2  # too few frequencies to locate the optimum: the refine level
+                c.fix_grid(self._with_case_drag(base, c))
 
     def _model(self, config, params, B_eq=None):
         opts = {k: v for k, v in self.options.items() if k != "drag"}
@@ -315,40 +355,128 @@ def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model=
         if not math.isfinite(obj(start)):
             raise FloatdampInputError("--max-stroke", max_stroke, "a stroke some damper within "
                                       "the search bounds keeps to (none found)")
-    best, fbest, _ = search(obj, names, start, box)
+    best, fbest, _ = search(obj, names, start, box)  # on the coarse grid (GRID_LEVELS)
+    level_of_search = [c.level for c in obj.cases]
+    drag = bool(opts.get("drag"))
     outer = 0
-    if opts.get("drag"):
-        for outer in range(1, 11):
-            obj.linearise_at(best)
-            prev = obj(best)
-            best2, f2, _ = search(obj, names, best, box)
-            best, fbest = (best2, f2) if f2 <= prev else (best, prev)
-            if abs(prev - fbest) <= DRAG_OUTER_TOL * abs(fbest) or obj.exhausted:
-                break
+    # refined on the finer grid from the coarse optimum; with drag, its linearisation at
+    # the optimum's own response, repeated until the objective settles
+    for outer in range(1, 11 if drag else 2):
+        if obj.exhausted:
+            break
+        obj.linearise_at(best if drag else None, level="refine")
+        prev = obj(best)
+        best2, f2, _ = search(obj, names, best, box, mesh_size=REFINE_MESH,
+                              max_evals=REFINE_EVALS, polish_evals=REFINE_EVALS)
+        best, fbest = (best2, f2) if f2 <= prev else (best, prev)
+        if not drag or abs(prev - fbest) <= DRAG_OUTER_TOL * abs(fbest):
+            break
+    outer = outer if drag else 0
+    search_objective = fbest
+    # the optimum on the converged grid (its drag linearised at its own response); a stroke
+    # limit broken there by the grid's last digits: refined on that grid
+    obj.linearise_at(best, level="converged")
     stds = obj.evaluate(best)
+    if not obj.feasible(stds) and not obj.exhausted:
+        best, _, _ = search(obj, names, best, box, mesh_size=REFINE_MESH,
+                            max_evals=REFINE_EVALS, polish_evals=REFINE_EVALS)
+        stds = obj.evaluate(best)
+    fbest = obj.value(stds)
     return {"config": config, "mass_ratio": mass_ratio, "objective": fbest,
             "parameters": best, "evaluations": obj.evaluations, "on_bound": on_bounds(best, box),
             "bounds": {n: list(box[n]) for n in names}, "weights": obj.weights,
             "budget_exhausted": obj.exhausted, "max_evaluations": budget,
             "max_stroke_m": max_stroke, "drag_relinearisations": outer,
+            "search_objective": search_objective,
+            "grid_levels": {"search": level_of_search, "verified": [c.level for c in obj.cases]},
             "sea_states": [dict(hs=c.state.hs, tp=c.state.tp, gamma=c.state.gamma,
                                 probability=c.state.probability, std=st, baseline_std=b)
                            for c, st, b in zip(obj.cases, stds, obj.baseline)]}
 
 
 def pareto_front(config: str, mass_ratio: float, state: SeaState, n: int = 9, **kw) -> list[dict]:
-    """Optima of ``w heave + (1 - w) pitch`` for ``n`` weights from 0 to 1: each row the
-    weight, the parameters (keys with units, ``k_N_per_m`` ...) and the heave (m) and pitch
-    (deg) standard deviations."""
+    """Optima of ``w heave + (1 - w) pitch`` (each a fraction of the baseline's) for ``n``
+    weights from 0 to 1: each row the weight, the parameters (keys with units,
+    ``k_N_per_m`` ...), the heave (m) and pitch (deg) standard deviations, the baseline's
+    (the same in every row: `floatdamp sea --config baseline`) and the changes against it
+    (%)."""
     from harness.study import PARAMETER_KEYS
 
     rows, start = [], None
     for w in np.linspace(0.0, 1.0, n):
         res = optimize_sea(config, mass_ratio, [state], weights={"heave": w, "pitch": 1 - w},
                            start=start, **kw)
-        st = res["sea_states"][0]["std"]
+        st, base = res["sea_states"][0]["std"], res["sea_states"][0]["baseline_std"]
         rows.append({"weight_heave": float(w),
                      **{PARAMETER_KEYS[k]: v for k, v in res["parameters"].items()},
-                     "heave_std_m": st["heave_m"], "pitch_std_deg": st["pitch_deg"]})
+                     "heave_std_m": st["heave_m"], "pitch_std_deg": st["pitch_deg"],
+                     "baseline_heave_std_m": base["heave_m"],
+                     "baseline_pitch_std_deg": base["pitch_deg"],
+                     "heave_change_pct": 100.0 * (st["heave_m"] / base["heave_m"] - 1.0),
+                     "pitch_change_pct": 100.0 * (st["pitch_deg"] / base["pitch_deg"] - 1.0)})
         start = res["parameters"]
     return rows
+
+
+#: Smallest span of each axis of the Pareto figure, as a fraction of the baseline's standard
+#: deviation: a front 0.004 deg long is drawn as what it is, a small change, not a cliff.
+PARETO_MIN_SPAN = 0.05
+
+
+def _padded(values, min_span):
+    """Axis limits holding ``values`` with a margin, at least ``min_span`` wide."""
+    lo, hi = min(values), max(values)
+    mid, half = 0.5 * (lo + hi), max(0.5 * (hi - lo) * 1.15, 0.5 * min_span)
+    return mid - half, mid + half
+
+
+def pareto_figure(rows, title: str):
+    """The Pareto front of :func:`pareto_front` as a matplotlib figure (returned, not
+    saved): the change of the heave and pitch standard deviations against the baseline (%,
+    the baseline the origin, drawn), each axis at least :data:`PARETO_MIN_SPAN` of the
+    baseline wide; the absolute values (m, deg) on the opposite axes; the points coloured by
+    the heave weight, whose meaning the colour bar states."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    hb, pb = rows[0]["baseline_heave_std_m"], rows[0]["baseline_pitch_std_deg"]
+    x = [r["heave_change_pct"] for r in rows]
+    y = [r["pitch_change_pct"] for r in rows]
+    w = [r["weight_heave"] for r in rows]
+    fig = Figure(figsize=(6.4, 4.8))
+    ax = fig.add_subplot()
+    ax.plot(x, y, "-", color="0.6", lw=1, zorder=1)
+    sc = ax.scatter(x, y, c=w, cmap="viridis", vmin=0, vmax=1, s=28, zorder=2,
+                    label="optima of the weighted objective")
+    ax.plot([0.0], [0.0], "ks", ms=7, label=f"baseline (no dampers): "
+            f"σ$_\mathrm{{heave}}$ = {hb:.4g} m, σ$_\mathrm{{pitch}}$ = {pb:.4g} deg", zorder=3)
+    for r in (rows[0], rows[-1]):
+        ax.annotate(f"w = {r['weight_heave']:g}", (r["heave_change_pct"], r["pitch_change_pct"]),
+                    fontsize=8, xytext=(-7, 0), textcoords="offset points", ha="right",
+                    va="center")
+    span = 100.0 * PARETO_MIN_SPAN
+    ax.set_xlim(*_padded(x + [0.0], span))
+    ax.set_ylim(*_padded(y + [0.0], span))
+    ax.axhline(0.0, color="0.85", lw=0.8, zorder=0)
+    ax.axvline(0.0, color="0.85", lw=0.8, zorder=0)
+    ax.set_xlabel("change of σ$_\mathrm{heave}$ against the baseline (%)")
+    ax.set_ylabel("change of σ$_\mathrm{pitch}$ against the baseline (%)")
+    top = ax.secondary_xaxis("top", functions=(lambda v: hb * (1 + v / 100.0),
+                                               lambda v: 100.0 * (v / hb - 1)))
+    top.set_xlabel("σ$_\mathrm{heave}$ (m)", fontsize=8)
+    right = ax.secondary_yaxis("right", functions=(lambda v: pb * (1 + v / 100.0),
+                                                   lambda v: 100.0 * (v / pb - 1)))
+    right.set_ylabel("σ$_\mathrm{pitch}$ (deg)", fontsize=8)
+    for a in (top, right):
+        a.tick_params(labelsize=7)
+    bar = fig.colorbar(sc, ax=ax, pad=0.13, fraction=0.05)
+    bar.set_label("heave weight w", fontsize=8)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title, fontsize=9)
+    fig.text(0.02, 0.012, "Each point: the damper minimising w σ$_\mathrm{heave}$/"
+             "σ$_\mathrm{heave,0}$ + (1 − w) σ$_\mathrm{pitch}$/σ$_\mathrm{pitch,0}$\n"
+             "(index 0: the baseline; w = 0 pitch only, w = 1 heave only)", fontsize=7)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig

@@ -72,3 +72,45 @@ def test_pareto_front_trades_heave_for_pitch(tmp_path):
     assert all(b >= a * (1 - 1e-6) for a, b in zip(pitch, pitch[1:]))
     assert heave[-1] < heave[0] and pitch[0] < pitch[-1]
     assert (tmp_path / "pareto_tmd.csv").exists() and (tmp_path / "pareto_tmd.png").exists()
+    # every row's reductions against the one baseline: `sea --config baseline`
+    from floatdamp.dynamics.spectral import sea_response
+
+    base = sea_response("baseline", hs=3.0, tp=9.0, **model_options("oc4"))["std"]
+    for r in front:
+        assert r["baseline_heave_std_m"] == pytest.approx(base["heave_m"], rel=1e-9)
+        assert r["baseline_pitch_std_deg"] == pytest.approx(base["pitch_deg"], rel=1e-9)
+        assert r["pitch_change_pct"] == pytest.approx(
+            100 * (r["pitch_std_deg"] / base["pitch_deg"] - 1), rel=1e-9)
+
+
+def test_pareto_figure_shows_the_baseline_and_does_not_exaggerate_a_tiny_span():
+    """A front 0.004 deg long in pitch (the issue's): drawn against the baseline, the baseline
+    point inside the axes, each axis at least PARETO_MIN_SPAN of the baseline wide."""
+    from harness.sea_design import PARETO_MIN_SPAN, pareto_figure
+
+    hb, pb = 0.4089, 0.4562
+    rows = []
+    for i, w in enumerate((0.0, 0.5, 1.0)):
+        h, p = hb * (0.92 - 0.001 * i), pb * 0.983 + 0.002 * i  # pitch span 0.004 deg
+        rows.append({"weight_heave": w, "heave_std_m": h, "pitch_std_deg": p,
+                     "baseline_heave_std_m": hb, "baseline_pitch_std_deg": pb,
+                     "heave_change_pct": 100 * (h / hb - 1), "pitch_change_pct": 100 * (p / pb - 1)})
+    fig = pareto_figure(rows, "TID, μ = 0.05")
+    ax = fig.axes[0]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 < 0 < x1 and y0 < 0 < y1  # the baseline (0 % change) inside both axes
+    assert y1 - y0 >= 100 * PARETO_MIN_SPAN and x1 - x0 >= 100 * PARETO_MIN_SPAN  # % of it
+    assert PARETO_MIN_SPAN >= 0.02
+    # the baseline drawn as a point at the origin, labelled with its values
+    base = [ln for ln in ax.get_lines() if "baseline" in ln.get_label()]
+    assert len(base) == 1 and list(base[0].get_xdata()) == [0.0] == list(base[0].get_ydata())
+    assert "0.4089 m" in base[0].get_label() and "0.4562 deg" in base[0].get_label()
+    # the weight explained, units on the axes, Greek letters
+    text = " ".join(t.get_text() for t in fig.texts)
+    assert "(1 − w)" in text and "w = 1 heave only" in text
+    assert "(%)" in ax.get_xlabel() and "(%)" in ax.get_ylabel() and "σ" in ax.get_ylabel()
+    every = fig.axes + ax.child_axes  # the absolute scales are secondary axes of ax
+    labels = [a.get_ylabel() for a in every] + [a.get_xlabel() for a in every]
+    assert any("(deg)" in s for s in labels) and any("(m)" in s for s in labels)
+    assert any("heave weight w" in s for s in labels)
+    assert "μ" in ax.get_title() and "mu" not in ax.get_title()

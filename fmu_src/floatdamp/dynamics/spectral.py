@@ -33,6 +33,7 @@ import numpy as np
 
 from ..errors import FloatdampInputError
 from ..hydrodynamics.hydro import as_table
+from ..mechanics.linear import LinearSystem
 from ..hydrodynamics.waves import BAND, JONSWAP_GAMMA, Sea, jonswap, wavenumber
 from ..platform import OC4, Platform
 from .exact import check_kd
@@ -108,15 +109,15 @@ class DragElements:
     ``k`` (m,) the quadratic coefficient (:meth:`MorisonDrag.rest_elements`)."""
 
     def __init__(self, omega, platform: Platform = OC4):
-        from ..hydrodynamics.drag import MorisonDrag
-
-        el = MorisonDrag(platform).rest_elements()
-        xz, d = el["xz"], el["direction"]
-        self.k = el["k"]
+        xz, d, self.k = _rest_elements(platform)
         self.g = np.column_stack([d[:, 0], d[:, 1], d[:, 0] * xz[:, 1] - d[:, 1] * xz[:, 0]])
         kw = wavenumber(omega, platform.water_depth, platform.g)
-        U, W = _wave_velocity(omega, kw, platform.water_depth, xz[:, 0], platform.zG + xz[:, 1])
-        self.u_wave = d[:, 0][None, :] * U + d[:, 1][None, :] * W
+        # the velocities per distinct wet centre (oc4: 161 of 419 rows), then per row
+        pts, row = np.unique(xz, axis=0, return_inverse=True)
+        U, W = _wave_velocity(omega, kw, platform.water_depth, pts[:, 0],
+                              platform.zG + pts[:, 1])
+        row = row.reshape(-1)
+        self.u_wave = d[:, 0][None, :] * U[:, row] + d[:, 1][None, :] * W[:, row]
 
     def linear(self, c):
         """Damping matrix (3, 3) about the CG and drag excitation (n, 3) per unit wave of the
@@ -124,11 +125,85 @@ class DragElements:
         return (self.g * c[:, None]).T @ self.g, (self.u_wave * c[None, :]) @ self.g
 
 
+#: Largest condition number of the memory's eigenvectors for the modal kernel
+#: (:class:`ModalMemorySystem`); beyond it the kernel is solved per frequency.
+MODAL_MEMORY_COND = 1e6
+
+
+@functools.lru_cache(maxsize=16)
+def _memory_modes(Am_bytes, Bm_bytes, Cm_bytes, r: int, p: int):
+    """``(Cm V, lambda, V^-1 Bm)`` of a memory (its bytes as the cache key) or None when its
+    eigenvectors are too ill-conditioned (:data:`MODAL_MEMORY_COND`)."""
+    Am = np.frombuffer(Am_bytes).reshape(r, r)
+    Bm = np.frombuffer(Bm_bytes).reshape(r, p)
+    Cm = np.frombuffer(Cm_bytes).reshape(p, r)
+    lam, V = np.linalg.eig(Am)
+    if not np.linalg.cond(V) <= MODAL_MEMORY_COND:
+        return None
+    return Cm @ V, lam, np.linalg.solve(V, Bm.astype(complex))
+
+
+class ModalMemorySystem(LinearSystem):
+    """A :class:`LinearSystem` whose memory kernel ``Cm (i omega I - Am)^-1 Bm`` comes from
+    the eigen-decomposition of ``Am`` (once per memory): ``(Cm V) diag(1 / (i omega -
+    lambda)) (V^-1 Bm)``, a product per frequency instead of an r x r solve (the Cummins
+    memory of oc4 has r = 40: 45 times faster, equal to 2e-15 relative; its eigenvectors are
+    orthonormal). The sea searches evaluate it on a new set of frequencies every time (each
+    damper's own poles), where the solved kernel's cache never hits."""
+
+    @classmethod
+    def of(cls, lin: LinearSystem) -> LinearSystem:
+        if lin.memory is None or isinstance(lin, cls):
+            return lin
+        return cls(lin.M, lin.C, lin.K, lin.F, lin.names, lin.memory)
+
+    def memory_transfer(self, omega) -> np.ndarray:
+        w = np.atleast_1d(np.asarray(omega, float))
+        Am, Bm, Cm = (np.ascontiguousarray(X, float).tobytes() for X in self.memory)
+        key = hash((Am, Bm, Cm, w.tobytes()))  # a search's shared grid: computed once
+        hit = _MODAL_KERNELS.get(key)
+        if hit is not None:
+            return hit
+        modes = _memory_modes(Am, Bm, Cm, *self.memory[1].shape)
+        if modes is None:
+            return super().memory_transfer(w)
+        L, lam, R = modes
+        g = 1.0 / (1j * w[:, None] - lam[None, :])  # (n, r)
+        hit = (L[None, :, :] * g[:, None, :]) @ R
+        hit.setflags(write=False)
+        if len(_MODAL_KERNELS) >= 16:
+            _MODAL_KERNELS.pop(next(iter(_MODAL_KERNELS)))
+        _MODAL_KERNELS[key] = hit
+        return hit
+
+
+_MODAL_KERNELS: dict = {}
+
+
+def receptance(model: SemisubModel, omega, load) -> np.ndarray:
+    """``model.linear().receptance(omega, load)`` with the modal memory kernel
+    (:class:`ModalMemorySystem`)."""
+    return ModalMemorySystem.of(model.linear()).receptance(omega, load)
+
+
+@functools.lru_cache(maxsize=8)
+def _rest_elements(platform: Platform):
+    """``(xz, direction, k)`` of :meth:`MorisonDrag.rest_elements` (geometry only: once per
+    platform), read-only."""
+    from ..hydrodynamics.drag import MorisonDrag
+
+    el = MorisonDrag(platform).rest_elements()
+    out = tuple(np.array(el[key], float) for key in ("xz", "direction", "k"))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def response_power(model: SemisubModel, omega, load):
     """(output names, |y(omega)|^2 (n, k)) of the outputs of :func:`_outputs` for the load
     amplitudes ``load`` (n, 3); the nacelle acceleration is ``-omega^2`` times its motion."""
     names, C = _outputs(model)
-    y = model.linear().receptance(omega, load) @ C.T
+    y = receptance(model, omega, load) @ C.T
     y[:, names.index("nacelle_acceleration_m_s2")] *= -omega ** 2
     return names, y.real ** 2 + y.imag ** 2
 
@@ -192,10 +267,11 @@ def frequency_grid(band, poles=(), nodes=(), level: int = 1):
     every pole ``-sigma + i omega_d`` (``omega_d >= 0``, ``sigma > 0``), the points
     ``omega_d + sigma sinh(u)`` equally spaced in ``u`` over the band, :data:`POLE_POINTS`
     ``* level`` per unit (:func:`pole_nodes`): a peak of half-width ``sigma`` is resolved
-    whatever ``sigma``, a heavily damped or far pole adds only a few points."""
+    whatever ``sigma``, a heavily damped or far pole adds only a few points. A fractional
+    ``level`` (0.5, 0.25: the sea searches' coarse grids) scales both alike."""
     lo, hi = float(band[0]), float(band[1])
     nodes = np.asarray(nodes, float)
-    w = merge_nodes(np.linspace(lo, hi, GRID_POINTS * level + 1),
+    w = merge_nodes(np.linspace(lo, hi, int(round(GRID_POINTS * level)) + 1),
                     nodes[(nodes > lo) & (nodes < hi)], pole_nodes(band, poles, level))
     return w, trapezoid_weights(w)
 
@@ -315,7 +391,7 @@ def _solve(config, hs, tp, gamma, table, platform, band, level, drag, drag_tol, 
                 B_eq, F_drag = el.linear(SQRT_8_PI * sigma * el.k)
                 model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
                                      extra_damping=B_eq, **options)
-                q = model.linear().receptance(w, X + F_drag)
+                q = receptance(model, w, X + F_drag)
                 rel = el.u_wave - (1j * w[:, None] * q[:, :3]) @ el.g.T
                 new = np.sqrt((np.abs(rel) ** 2 * weight).sum(axis=0))
                 # a calm sea (hs = 0): no flow, no drag, converged at once
@@ -373,7 +449,7 @@ def response_amplitude_operators(config: str, res: dict, *, hydro=None,
     c = np.asarray(res["element_coefficients"], float)
     if drag and c.size:
         load = load + DragElements(w, platform).linear(c)[1]
-    q = model.linear().receptance(w, load)[:, :3]
+    q = receptance(model, w, load)[:, :3]
     out = {"omega_rad_s": w, "period_s": 2.0 * math.pi / w}
     for point in RAO_POINTS:
         surge = q[:, 0] - (platform.zG * q[:, 2] if point == "swl" else 0.0)
