@@ -251,6 +251,10 @@ class SemisubSlave(Fmi2Slave):
             msg = f"{exc!r}"
         if msg is not None:
             self._error(f"initialisation failed: {msg}")
+            return
+        text = getattr(self.engine.mooring, "messages", "")
+        if text:  # MoorDyn's banner and Init's warnings (the native FMUs log them too)
+            self.log(_safe_message(f"MoorDyn: {text}"), Fmi2Status.ok)
 
     def do_step(self, current_time, step_size):
         try:
@@ -377,6 +381,12 @@ class SemisubSlave(Fmi2Slave):
             return "an uninitialised state carries a mechanical state"
         if eng.get("mooring") is not None and not isinstance(eng["mooring"], str):
             return "the MoorDyn state is not text"
+        tensions = eng.get("tensions")
+        if tensions is not None and not (
+                isinstance(tensions, list) and len(tensions) == 3 and all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) and x >= 0
+                    for x in tensions) and _finite(tensions)):
+            return "the fairlead tensions are not three finite numbers >= 0"
         return None  # other fields: PlatformStepper.set_state on a trial engine decides
 
     @staticmethod

@@ -46,7 +46,7 @@ import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
 from floatdamp.mechanics.derive import PARAMETERS, derive
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
-from floatdamp.platform import OC4
+from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import MODEL_NAMES, variables_for
 from harness import files
 
@@ -75,7 +75,7 @@ _ROLE_NAMES = ("mass_ratio", "k", "c", "b", "kd", "hydro_omega", "x1_0", "z1_0",
                "M_pitch", "F_hub", "surge", "heave", "pitch", "surge_velocity", "heave_velocity",
                "pitch_velocity", "stroke_2", "damper_force_2", "hub_surge", "hub_velocity",
                "wave_model", "wave_height", "wave_period", "wave_gamma", "wave_seed",
-               "wave_elevation")
+               "wave_elevation", "tower_base_moment", "fairlead_tension_1")
 #: mechanics parameters that build_model in semisub_fmi2.c computes (P_<NAME> indices)
 _PARAMETER_NAMES = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",
                     "k", "c", "b", "kd", "zP")
@@ -348,14 +348,20 @@ def model_header(config: str, guid: str, hydro=None) -> str:
         raise RuntimeError(f"semisub_fmi2.c does not set the mechanics parameters {sorted(unknown)}")
     lines += [f"#define P_{name.upper()} {i}" for i, name in enumerate(PARAMETERS)]
     outputs = [i for i, v in enumerate(variables) if v.causality == "output"]
-    for group in ("stroke", "damper_force"):
-        if f"{group}_2" in names and [names.index(f"{group}_{i}") for i in (2, 3, 4)] != [
-                names.index(f"{group}_2") + i for i in range(3)]:
-            raise RuntimeError(f"semisub_fmi2.c needs {group}_2..4 consecutive")
+    for group, first in (("stroke", 2), ("damper_force", 2), ("fairlead_tension", 1)):
+        if f"{group}_{first}" in names and [names.index(f"{group}_{first + i}")
+                                            for i in range(3)] != [
+                names.index(f"{group}_{first}") + i for i in range(3)]:
+            raise RuntimeError(f"semisub_fmi2.c needs {group}_{first}..{first + 2} consecutive")
     if outputs != list(range(outputs[0], outputs[0] + len(outputs))):
         raise RuntimeError("semisub_fmi2.c needs the outputs last and contiguous in the table")
     lines += [f"#define VR_OUT0 {outputs[0]}", f"#define N_OUT {len(outputs)}",
-              f"#define DEF_HUB_HEIGHT {_c_double(OC4.hub_height)}", ""]
+              f"#define DEF_HUB_HEIGHT {_c_double(OC4.hub_height)}",
+              "/* above the tower base: floatdamp.platform.TOWER_TOP (tower_base_moment) */",
+              f"#define TWR_BASE_HEIGHT {_c_double(TOWER_BASE_HEIGHT)}",
+              f"#define TWR_SX {_c_double(TOWER_TOP.Sx)}",
+              f"#define TWR_SZ {_c_double(TOWER_TOP.Sz)}",
+              f"#define TWR_JB {_c_double(TOWER_TOP.J_B)}", ""]
     for field in ("m1", "J1", "J_damper", "Lx", "Lz", "L_mass0", "L_inter0", "zG"):
         lines.append(f"#define DEF_{field.upper()} {_c_double(getattr(OC4, field))}")
     caus = {("parameter", "fixed"): "CAUSALITY_FIXED", ("parameter", "tunable"): "CAUSALITY_TUNABLE",

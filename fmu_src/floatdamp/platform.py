@@ -134,3 +134,120 @@ class Platform:
 
 OC4 = Platform()
 """The study's platform: OC4 DeepCwind with the NREL 5 MW turbine (Table 1)."""
+
+
+# ---------------------------------------------------------------- tower and rotor-nacelle
+# The structure above the tower base, for the tower-base bending moment (an internal load:
+# m1, J1 and zG above already include it; nothing here enters the dynamics).
+#
+# J09 = Jonkman et al. 2009, "Definition of a 5-MW Reference Wind Turbine for Offshore System
+# Development", NREL/TP-500-38060, Table 1-1 and chapters 2-4.
+# R14 = Robertson et al. 2014, NREL/TP-5000-60601 (OC4 Phase II), tower properties (section 3):
+# tower base 10 m and tower top 87.6 m above the SWL, tower mass 249,718 kg, its CM 43.4 m
+# above the SWL; the tower is OC3-Hywind's (J10 = Jonkman 2010, NREL/TP-500-47535: diameter
+# 6.5 m and wall 0.027 m at the base, 3.87 m and 0.019 m at the top, linear in between,
+# effective steel density 8,500 kg/m^3). That taper gives 249,646 kg with its CM 43.35 m
+# above the SWL; its distribution is used, scaled to R14's mass.
+
+#: Tower base (platform top) and tower top (yaw bearing) heights above the SWL (m), R14.
+TOWER_BASE_HEIGHT = 10.0
+TOWER_TOP_HEIGHT = 87.6
+#: Tower mass (kg), R14.
+TOWER_MASS = 249718.0
+#: Tower outer diameter and wall thickness at its base and top (m), J10 (used by R14).
+TOWER_DIAMETER = (6.5, 3.87)
+TOWER_WALL = (0.027, 0.019)
+
+#: Rotor-nacelle assembly as (name, mass kg, x m downwind of the tower axis, height m above
+#: the SWL, pitch inertia about its own CM kg m^2), J09 (rotor 110,000 kg + nacelle 240,000 kg):
+#: nacelle CM 1.9 m downwind of the yaw axis and 1.75 m above the yaw bearing, its inertia
+#: about the yaw axis 2,607,890 kg m^2 (J09 gives no pitch inertia: the yaw value is used);
+#: hub 56,780 kg at the rotor apex, 5.0 m upwind (overhang) at the 90 m hub height; three
+#: blades of 17,740 kg, CM 20.475 m along each blade from its root, the root 1.5 m from the
+#: apex (hub radius), preconed 2.5 deg upwind, so 21.975 sin(2.5 deg) = 0.959 m upwind of the
+#: apex; the rotor's pitch inertia about a diameter half its 38,759,236 kg m^2 about the
+#: shaft (three equal blades in one plane); the 5 deg shaft tilt is left out (it moves the
+#: apex by 2 cm).
+RNA_MASSES = (
+    ("nacelle", 240000.0, 1.9, TOWER_TOP_HEIGHT + 1.75, 2607890.0),
+    ("hub", 56780.0, -5.0, 90.0, 0.0),
+    ("blades", 3 * 17740.0, -5.0 - 21.975 * math.sin(math.radians(2.5)), 90.0,
+     0.5 * 38759236.0),
+)
+
+
+@dataclass(frozen=True)
+class TowerTop:
+    """Mass properties of the rigid structure above the tower base (tower plus rotor-nacelle
+    assembly), in the body frame about the tower base B on the platform centreline.
+
+    Attributes:
+        mass: total mass m_u (kg).
+        Sx: first moment sum m X about B, X downwind (kg m).
+        Sz: first moment sum m (Z - Z_B) about B, up the tower (kg m).
+        J_B: pitch inertia about B, own inertias included (kg m^2).
+    """
+
+    mass: float
+    Sx: float
+    Sz: float
+    J_B: float
+
+
+def tower_top() -> TowerTop:
+    """The OC4 tower and NREL 5 MW rotor-nacelle assembly above the tower base (module data).
+
+    The tower's mass per length is rho pi (D - t) t with D, t linear in the height (a
+    quadratic), integrated exactly by 3-point Gauss-Legendre and scaled to TOWER_MASS; the tower is a
+    line mass on its axis (its sections' own pitch inertia, 0.03 % of J_B, left out)."""
+    length = TOWER_TOP_HEIGHT - TOWER_BASE_HEIGHT
+    nodes = (-math.sqrt(0.6), 0.0, math.sqrt(0.6))
+    weights = (5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0)
+    m = s1 = s2 = 0.0
+    for xi, wi in zip(nodes, weights):
+        f = 0.5 * (xi + 1.0)
+        h = f * length
+        d = TOWER_DIAMETER[0] + f * (TOWER_DIAMETER[1] - TOWER_DIAMETER[0])
+        t = TOWER_WALL[0] + f * (TOWER_WALL[1] - TOWER_WALL[0])
+        mu = (d - t) * t * wi * 0.5 * length  # the density cancels in the scaling
+        m, s1, s2 = m + mu, s1 + mu * h, s2 + mu * h * h
+    scale = TOWER_MASS / m
+    mass, Sx, Sz, J = TOWER_MASS, 0.0, s1 * scale, s2 * scale
+    for _, mi, x, z, Ji in RNA_MASSES:
+        zr = z - TOWER_BASE_HEIGHT
+        mass, Sx, Sz, J = mass + mi, Sx + mi * x, Sz + mi * zr, J + mi * (x * x + zr * zr) + Ji
+    return TowerTop(mass, Sx, Sz, J)
+
+
+TOWER_TOP = tower_top()
+"""Tower plus rotor-nacelle assembly above the tower base (:func:`tower_top`)."""
+
+
+def tower_base_moment(platform: Platform, q, qd, qdd, F_hub: float) -> float:
+    """Tower-base fore-aft bending moment (N m) on the exact pose, positive tilting the tower
+    downwind (the sense of pitch): the moment about the tower base B of the loads on the
+    rigid structure above it, hub thrust, weight and d'Alembert forces (-m a, -J theta1'')::
+
+        M = (Zh - Z_B) cos(th) F_hub + (Sx cos(th) + Sz sin(th)) (g + z1'')
+            - (Sz cos(th) - Sx sin(th)) x1'' - (J_B + Z_B Sz) th'' - Z_B Sx th'^2
+
+    ``Z_B = TOWER_BASE_HEIGHT - zG`` is B's height above the CG (body frame), ``Zh - Z_B``
+    the hub above B, ``m_u, Sx, Sz, J_B`` :data:`TOWER_TOP`; ``q, qd, qdd`` the CG's surge,
+    heave, pitch and their rates and accelerations (first three entries used). At rest
+    M = g Sx (the rotor hangs upwind: -1.42e6 N m)."""
+    th, thd = q[2], qd[2]
+    c, s = math.cos(th), math.sin(th)
+    tt, zb = TOWER_TOP, TOWER_BASE_HEIGHT - platform.zG
+    return ((platform.hub_height - TOWER_BASE_HEIGHT) * c * F_hub
+            + (tt.Sx * c + tt.Sz * s) * (platform.g + qdd[1])
+            - (tt.Sz * c - tt.Sx * s) * qdd[0]
+            - (tt.J_B + zb * tt.Sz) * qdd[2] - zb * tt.Sx * thd * thd)
+
+
+def tower_base_moment_linear(platform: Platform, q, qdd, F_hub: float) -> float:
+    """:func:`tower_base_moment` linearised about rest (the linear model's output):
+    ``g Sx + (Zh - Z_B) F_hub + g Sz th + Sx z1'' - Sz x1'' - (J_B + Z_B Sz) th''``."""
+    tt, zb = TOWER_TOP, TOWER_BASE_HEIGHT - platform.zG
+    return (platform.g * tt.Sx + (platform.hub_height - TOWER_BASE_HEIGHT) * F_hub
+            + platform.g * tt.Sz * q[2] + tt.Sx * qdd[1] - tt.Sz * qdd[0]
+            - (tt.J_B + zb * tt.Sz) * qdd[2])

@@ -166,6 +166,9 @@ typedef struct {
     int next_cache;
     Discretisation cache[N_CACHE];
     const Sea *sea;                /* the instance's sea (NULL: still water) */
+    double md_tension[MD_NLINES];  /* MoorDyn: each line's force on its fairlead (N) at the
+                                    * state's time, from its last step (or build); restored
+                                    * from the saved outputs (MoorDynMooring.tensions) */
 } State;
 
 /* An FMU state handed to the host; only pointers in the owner's list are ever dereferenced.
@@ -185,6 +188,7 @@ typedef struct {
     double static_zG;
     double static_load[3];
     uint64_t *state0;
+    double static_tension[MD_NLINES]; /* the fairlead tensions of state0 (N) */
     uint64_t *undo; /* the lines at the start of a doStep of several wave sub-steps */
     int broken; /* a failed step could not be undone: refuse steps until restored */
 } Mooring;
@@ -1394,10 +1398,11 @@ static int catenary_solve(double xf, double zf, double *H, double *V)
     return -1;
 }
 
-/* CatenaryMooring._total: the lines' load about the CG at pose q (not less the static
- * load) into out; 0, or -1 with why. */
-static int catenary_total(const State *s, const double *q, double t, double *out, char *why,
-                          size_t len)
+/* CatenaryMooring._lines: the lines' load about the CG at pose q (not less the static
+ * load) into out and, unless NULL, each line's fairlead tension sqrt(H^2 + V^2) (N) into
+ * tension; 0, or -1 with why. */
+static int catenary_total(const State *s, const double *q, double t, double *out,
+                          double *tension, char *why, size_t len)
 {
     static const double zero[3] = {0.0, 0.0, 0.0};
     double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2];
@@ -1429,6 +1434,9 @@ static int catenary_total(const State *s, const double *q, double t, double *out
         f[3 * i] = -H * dx / xf;
         f[3 * i + 1] = -H * dy / xf;
         f[3 * i + 2] = -V;
+        if (tension != NULL) {
+            tension[i] = sqrt(H * H + V * V);
+        }
     }
     moment_sum(lev, f, out);
     return 0;
@@ -1438,7 +1446,7 @@ static int catenary_total(const State *s, const double *q, double t, double *out
 static int catenary_load(const State *s, double t, double *mo, char *why, size_t len)
 {
     int i;
-    if (catenary_total(s, s->k.y, t, mo, why, len) != 0) {
+    if (catenary_total(s, s->k.y, t, mo, NULL, why, len) != 0) {
         return -1;
     }
     for (i = 0; i < 3; i++) {
@@ -1525,7 +1533,7 @@ static int build_model(State *s, char *why, size_t len)
     }
     if (s->catenary) {
         static const double rest[3] = {0.0, 0.0, 0.0};
-        if (catenary_total(s, rest, 0.0, s->cat_static, why, len) != 0) {
+        if (catenary_total(s, rest, 0.0, s->cat_static, NULL, why, len) != 0) {
             return -1;
         }
     }
@@ -1865,6 +1873,8 @@ static void load(const State *s, double theta1, double *u)
 static int compute_outputs(const State *s, double time, const double *wave, double *out)
 {
     double u[NU], qdd[N], stroke[3], force[3], wl[3], zh = hub_lever(s);
+    double zb = TWR_BASE_HEIGHT - value_or(s, VR_ZG, DEF_ZG), lh = DEF_HUB_HEIGHT - TWR_BASE_HEIGHT;
+    double f_hub = s->k.val[VR_F_HUB];
     const double *q = s->k.y, *qd = s->k.y + N;
     int i, j;
     load(s, s->nonlinear ? q[2] : 0.0, u);
@@ -1913,14 +1923,38 @@ static int compute_outputs(const State *s, double time, const double *wave, doub
             out[VR_DAMPER_FORCE_2 - VR_OUT0 + i] = force[i];
         }
     }
+    /* floatdamp.platform.tower_base_moment (exact pose) and tower_base_moment_linear */
     if (s->nonlinear) {
-        out[VR_HUB_SURGE - VR_OUT0] = q[0] + zh * sin(q[2]);
-        out[VR_HUB_VELOCITY - VR_OUT0] = qd[0] + zh * cos(q[2]) * qd[2];
+        const double c = cos(q[2]), sn = sin(q[2]);
+        out[VR_HUB_SURGE - VR_OUT0] = q[0] + zh * sn;
+        out[VR_HUB_VELOCITY - VR_OUT0] = qd[0] + zh * c * qd[2];
+        out[VR_TOWER_BASE_MOMENT - VR_OUT0] =
+            lh * c * f_hub + (TWR_SX * c + TWR_SZ * sn) * (HYD_G + qdd[1])
+            - (TWR_SZ * c - TWR_SX * sn) * qdd[0] - (TWR_JB + zb * TWR_SZ) * qdd[2]
+            - zb * TWR_SX * qd[2] * qd[2];
     } else {
         out[VR_HUB_SURGE - VR_OUT0] = q[0] + zh * q[2];
         out[VR_HUB_VELOCITY - VR_OUT0] = qd[0] + zh * qd[2];
+        out[VR_TOWER_BASE_MOMENT - VR_OUT0] =
+            HYD_G * TWR_SX + lh * f_hub + HYD_G * TWR_SZ * q[2] + TWR_SX * qdd[1]
+            - TWR_SZ * qdd[0] - (TWR_JB + zb * TWR_SZ) * qdd[2];
     }
     out[VR_WAVE_ELEVATION - VR_OUT0] = wave_elevation(s->sea, time);
+    /* fairlead tensions: MoorDyn's of its last step, the catenary's at this pose, else 0 */
+    for (i = 0; i < MD_NLINES; i++) {
+        out[VR_FAIRLEAD_TENSION_1 - VR_OUT0 + i] = s->moordyn ? s->md_tension[i] : 0.0;
+    }
+    if (s->catenary) {
+        double mo[3], tension[MD_NLINES];
+        char why[320];
+        if (catenary_total(s, q, time, mo, tension, why, sizeof why) != 0) {
+            out[VR_FAIRLEAD_TENSION_1 - VR_OUT0] = NAN; /* no catenary reaches this pose */
+        } else {
+            for (i = 0; i < MD_NLINES; i++) {
+                out[VR_FAIRLEAD_TENSION_1 - VR_OUT0 + i] = tension[i];
+            }
+        }
+    }
     return all_finite(out, N_OUT) ? 0 : -1;
 }
 
@@ -1996,6 +2030,26 @@ static int md_validate(const uint64_t *words, char *why, size_t len)
                          MD_REAL_MAX, why, len);
 }
 
+/* Each line's fairlead tension (N): the magnitude of its force f on its coupled point
+ * (mooring._point_tensions). */
+static void point_tensions(const double *f, double *tension)
+{
+    int i;
+    for (i = 0; i < MD_NLINES; i++) {
+        tension[i] = sqrt(f[3 * i] * f[3 * i] + f[3 * i + 1] * f[3 * i + 1] +
+                          f[3 * i + 2] * f[3 * i + 2]);
+    }
+}
+
+/* What MoorDyn printed while building the lines, to the logger as information. */
+static void log_md_messages(Component *c)
+{
+    const char *text = fdmd_messages(c->md.rt);
+    if (text != NULL && text[0] != '\0') {
+        logmsg(c, fmi2OK, "MoorDyn: %s", text);
+    }
+}
+
 /* The static load at rest for the CG height of s, as MoorDynMooring's constructor: the
  * lines built at the undisplaced pose, their load about the CG there (levers not moved),
  * and that state (MoorDynMooring._state0). Computed once per CG height; leaves a live
@@ -2025,14 +2079,17 @@ static int md_static(Component *c, const State *s, char *why, size_t len)
         return -1;
     }
     moment_sum(lev, f, c->md.static_load);
+    point_tensions(f, c->md.static_tension);
     c->md.static_zG = s->zG;
     c->md.have_static = 1;
+    log_md_messages(c);
     return 0;
 }
 
 /* The lines at the initial pose, as MoorDynMooring.initialize: at rest the equilibrium as
- * built (no new solve), else new lines in static equilibrium at the pose. */
-static int md_start(Component *c, const State *s, char *why, size_t len)
+ * built (no new solve), else new lines in static equilibrium at the pose; their fairlead
+ * tensions into tension. */
+static int md_start(Component *c, const State *s, double *tension, char *why, size_t len)
 {
     const double *q = s->k.y, *qd = s->k.y + N;
     double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2];
@@ -2049,16 +2106,22 @@ static int md_start(Component *c, const State *s, char *why, size_t len)
     c->md.broken = 0;
     if (q[0] == 0.0 && q[1] == 0.0 && q[2] == 0.0 && qd[0] == 0.0 && qd[1] == 0.0 &&
         qd[2] == 0.0) {
+        memcpy(tension, c->md.static_tension, sizeof c->md.static_tension);
         return fdmd_load(c->md.rt, c->md.state0, why, len);
     }
-    return fdmd_build(c->md.rt, x, xd, f, why, len);
+    if (fdmd_build(c->md.rt, x, xd, f, why, len) != 0) {
+        return -1;
+    }
+    point_tensions(f, tension);
+    log_md_messages(c);
+    return 0;
 }
 
 /* Step the lines over [t, t + dt] from the state's pose and rates; their load at t + dt
- * about the CG less the static load into mo (MoorDynMooring.step). 0 or -1 with why (the
- * lines unchanged). */
-static int md_step(Component *c, const State *s, double t, double dt, double *mo, char *why,
-                   size_t len)
+ * about the CG less the static load into mo and their fairlead tensions then into tension
+ * (MoorDynMooring.step). 0 or -1 with why (the lines unchanged). */
+static int md_step(Component *c, const State *s, double t, double dt, double *mo,
+                   double *tension, char *why, size_t len)
 {
     const double *q = s->k.y, *qd = s->k.y + N;
     double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2], w;
@@ -2098,6 +2161,7 @@ static int md_step(Component *c, const State *s, double t, double dt, double *mo
     for (i = 0; i < 3; i++) {
         mo[i] = mo[i] - c->md.static_load[i];
     }
+    point_tensions(f, tension);
     return 0;
 }
 
@@ -2366,6 +2430,7 @@ static fmi2Status restore_core(Component *c, const Core *k, const uint64_t *md,
     set_defaults(trial);
     trial->k = *k;
     trial->sea = c->sea;
+    memcpy(trial->md_tension, &k->val[VR_FAIRLEAD_TENSION_1], sizeof trial->md_tension);
     /* another sea is built aside: the instance keeps its own until the restore succeeds */
     if (k->phase >= PHASE_STEPPING && !sea_matches(c->sea, k) &&
         (sea = (Sea *)calloc(1, sizeof(Sea))) == NULL) {
@@ -2761,11 +2826,20 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     s->k.y[1] = s->k.val[VR_Z1_0];
     s->k.y[2] = s->k.val[VR_THETA1_0];
     s->k.h = 0.01;
+    memset(s->md_tension, 0, sizeof s->md_tension);
     if (prepare_stepping(s, c->sea, why, sizeof why) != 0 ||
-        (s->moordyn && md_start(c, s, why, sizeof why) != 0) ||
+        (s->moordyn && md_start(c, s, s->md_tension, why, sizeof why) != 0) ||
         (s->catenary && catenary_start(s, why, sizeof why) != 0)) {
         return fail(c, "initialisation failed: %s; the instance stays in initialisation mode",
                     why);
+    }
+    if (s->moordyn) { /* the outputs again, with the lines' tensions */
+        double out[N_OUT];
+        if (compute_outputs(s, s->k.time, NULL, out) != 0) {
+            return fail(c, "initialisation failed: %s is not finite at the initial state; the "
+                        "instance stays in initialisation mode", bad_output(out));
+        }
+        commit_outputs(s, out);
     }
     s->k.phase = PHASE_STEPPING;
     return fmi2OK;
@@ -2942,6 +3016,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     Component *c = (Component *)comp;
     State *s;
     double u[NU], x[NY], xn[NY], saved[NY], saved_held[3], out[N_OUT], saved_h, h_sub;
+    double saved_tension[MD_NLINES];
     double t = currentCommunicationPoint, dt = communicationStepSize;
     int i, j, bad, moved = 0;
     long n_sub, sub;
@@ -2982,6 +3057,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     h_sub = dt / (double)n_sub;
     memcpy(saved, s->k.y, sizeof saved);
     memcpy(saved_held, s->k.held, sizeof saved_held);
+    memcpy(saved_tension, s->md_tension, sizeof saved_tension);
     saved_h = s->k.h;
     if (s->nonlinear) {
         /* PlatformStepper._step / _nonlinear_substep: per (sub-)step the inputs on the pose
@@ -3026,7 +3102,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
             }
             if (s->moordyn) {
                 double mo[3];
-                if (md_step(c, s, ti, h_sub, mo, why, sizeof why) != 0) {
+                if (md_step(c, s, ti, h_sub, mo, s->md_tension, why, sizeof why) != 0) {
                     failure = why;
                 } else {
                     moved++;
@@ -3044,6 +3120,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
             if (failure != NULL || code != 0) {
                 memcpy(s->k.y, saved, sizeof saved);
                 memcpy(s->k.held, saved_held, sizeof saved_held);
+                memcpy(s->md_tension, saved_tension, sizeof saved_tension);
                 s->k.h = saved_h;
                 undo_mooring(c, moved, n_sub);
                 if (failure != NULL) {
@@ -3093,6 +3170,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     if (bad) {
         memcpy(s->k.y, saved, sizeof saved);
         memcpy(s->k.held, saved_held, sizeof saved_held);
+        memcpy(s->md_tension, saved_tension, sizeof saved_tension);
         s->k.h = saved_h;
         undo_mooring(c, moved, n_sub);
         return fail(c, "%s became non-finite at t = %g s with step %g s; step rejected",

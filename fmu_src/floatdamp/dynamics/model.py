@@ -407,15 +407,17 @@ class SemisubModel:
         qp, vp = q[:3], qd[:3]
         return float(T + U + 0.5 * qp @ self.K_hyd @ qp + 0.5 * vp @ self.A_hyd @ vp)
 
-    def damper_outputs(self, y, u):
+    def damper_outputs(self, y, u, qdd=None):
         """``(stroke (3,), damper_force (3,))``: per column i = 2, 3, 4 the mass stroke
         L_i - L_i0 (m, positive down the column) and the axial force of the network on the
-        column top (N, positive pulling the top down the column)."""
+        column top (N, positive pulling the top down the column). ``qdd``: the
+        accelerations :meth:`acceleration` gives at ``(y, u)``, when known."""
         n = self.n
         q, qd = y[:n], y[n:2 * n]
         if self.config == "baseline":
             return np.zeros(3), np.zeros(3)
-        qdd = self.acceleration(y, u)
+        if qdd is None:
+            qdd = self.acceleration(y, u)
         return (np.asarray(self.eom.strokes(q), float),
                 np.asarray(self.eom.top_forces(q, qd, qdd, self.p), float))
 

@@ -24,6 +24,12 @@ longer than that. With drag on, the water velocity of the waves at the drag poin
 (``damper_force_*``) take, after a step on the linear path, the wave load of its last sub-step
 (mid-point), and after initialisation or a restored state the wave load at that time; the
 native FMUs do the same.
+
+Structural loads (outputs after ``wave_elevation``): ``tower_base_moment`` from the body's
+accelerations at the output time (:func:`floatdamp.platform.tower_base_moment` on the exact
+pose, its linearisation on the linear path); ``fairlead_tension_1..3`` of the lines at the
+output time: MoorDyn's after its last step (or build, restore), the catenary's solved at the
+current pose, 0 without those moorings.
 """
 from __future__ import annotations
 
@@ -36,7 +42,7 @@ from ..hydrodynamics.hydro import as_table
 from ..mechanics.integrate import StepFailure
 from ..dynamics.model import SemisubModel, active_state, full_state
 from ..hydrodynamics.waves import Sea, WaveExcitation, WaveKinematics
-from ..platform import Platform
+from ..platform import Platform, tower_base_moment, tower_base_moment_linear
 from .variables import INPUTS, MODEL_NAMES, variables_for
 from ..dynamics.model import MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS
 
@@ -261,10 +267,14 @@ class PlatformStepper:
         except (FloatdampInputError, ValueError) as exc:
             self.model = None
             return str(exc)
+        self.close_mooring()  # the outputs below must not read a former instance's lines
         self.time = float(start_time)
         self.h = 0.01
         self._set_full_state(y0)
-        return self._start_mooring()
+        msg = self._start_mooring()
+        if msg is None and self.mooring is not None:
+            self._update_outputs(self._inputs())  # with the lines' tensions
+        return msg
 
     def _start_mooring(self) -> str | None:
         """A fresh mooring at the current pose (MoorDyn or catenary mooring only)."""
@@ -307,7 +317,7 @@ class PlatformStepper:
                     return f"the state became non-finite at t = {current_time:g} s; step rejected"
                 xu[:m] = z[:m]
             self.time = current_time + step_size
-            self.outputs = z[m:].tolist() + [self._elevation(self.time)]
+            self.outputs = self._assemble(z[m:])
             return None
         return self._step(current_time, step_size)
 
@@ -354,7 +364,8 @@ class PlatformStepper:
         try:
             self._update_outputs(inputs)
             bad = not all(math.isfinite(v) for v in self.outputs)
-        except (ArithmeticError, np.linalg.LinAlgError, StepFailure):  # overflow, budget
+        except (ArithmeticError, np.linalg.LinAlgError, StepFailure,  # overflow, budget
+                RuntimeError):  # no catenary reaches the new pose
             bad = True
         if bad:  # no trace of this step either
             self.x, self.h, self.time, self._held, self.outputs = state0
@@ -387,14 +398,34 @@ class PlatformStepper:
         return None, x, h, held
 
     # ------------------------------------------------------------------ outputs
-    def _output_vector(self, y, u) -> np.ndarray:
+    def _output_vector(self, y, u, f_hub: float) -> np.ndarray:
+        """Outputs up to hub_velocity, then tower_base_moment, of the nonlinear model."""
         n = self.model.n
+        pf = self.model.platform
+        qdd = self.model.acceleration(y, u)
         out = list(y[:3]) + list(y[n:n + 3])
         if self.config != "baseline":
-            stroke, force = self.model.damper_outputs(y, u)
+            stroke, force = self.model.damper_outputs(y, u, qdd)
             out += list(stroke) + list(force)
-        out += self.model.platform.hub_motion(y[0], y[2], y[n], y[n + 2])
+        out += pf.hub_motion(y[0], y[2], y[n], y[n + 2])
+        out.append(tower_base_moment(pf, y[:3], y[n:n + 3], qdd, f_hub))
         return np.array(out)
+
+    def _tensions(self) -> list[float]:
+        """fairlead_tension_1..3 (N) of the lines at the current state."""
+        m = self.mooring
+        if m is None:
+            return [0.0, 0.0, 0.0]
+        if int(self.values["mooring_model"]) == 3:
+            return m.fairlead_tensions(self.x[:3], self.time)
+        return list(m.tensions)
+
+    def _assemble(self, o) -> list[float]:
+        """The output list from ``o`` (outputs up to hub_velocity, then the tower-base
+        moment; the linear path's without its value at rest g Sx)."""
+        moment = o[-1] + (0.0 if self.nonlinear else tower_base_moment_linear(
+            self.model.platform, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0))
+        return [*o[:-1].tolist(), self._elevation(self.time), float(moment), *self._tensions()]
 
     def _update_outputs(self, inputs):
         """Outputs at the current state with the inputs ``inputs`` (as given) and the wave
@@ -402,13 +433,13 @@ class PlatformStepper:
         wave = self._wave_load(self.time)
         if self.nonlinear:
             u = self._load(inputs, self.x[2]) + self._held + wave
-            o = self._output_vector(self.x, u)
+            o = self._output_vector(self.x, u, inputs[3])
         else:
             if self._out_maps is None:
                 self._out_maps = self._linear_output_maps()
             Co, Do = self._out_maps
             o = Co @ self.x + Do @ np.concatenate([inputs, wave])
-        self.outputs = o.tolist() + [self._elevation(self.time)]
+        self.outputs = self._assemble(o)
 
     def _linear_output_maps(self):
         """Outputs of the linear model as ``Co x + Do u``: the output relations are linear
@@ -431,13 +462,22 @@ class PlatformStepper:
                 out += list(model.eom.top_forces(q, qd, qdd, model.p))
             Zh = model.platform.hub_lever  # hub motion, linearised
             out += [q[0] + Zh * q[2], qd[0] + Zh * qd[2]]
+            # the tower-base moment linearised, less its rest value and its F_hub term (below)
+            pf = model.platform
+            out.append(tower_base_moment_linear(pf, q, qdd, 0.0)
+                       - tower_base_moment_linear(pf, np.zeros(3), np.zeros(3), 0.0))
             return np.array(out, float)
 
         ns = A.shape[0]  # 2 na + radiation memory
         zero_x, zero_u = np.zeros(ns), np.zeros(3)
         Co = np.column_stack([outputs_linear(e, zero_u) for e in np.eye(ns)])
         Do = np.column_stack([outputs_linear(zero_x, e) for e in np.eye(3)])
-        return Co, Do @ self._input_map()
+        Do = Do @ self._input_map()
+        # the thrust's own moment about the tower base (the hub above it)
+        pf = self.model.platform
+        Do[-1, INPUTS.index("F_hub")] += (tower_base_moment_linear(pf, np.zeros(3), np.zeros(3), 1.0)
+                                          - tower_base_moment_linear(pf, np.zeros(3), np.zeros(3), 0.0))
+        return Co, Do
 
     # ------------------------------------------------------------------ FMU state
     def get_state(self) -> dict:
@@ -452,6 +492,7 @@ class PlatformStepper:
             "h": self.h, "initialized": self.model is not None,
             "y": None if self.model is None else self.full_state().tolist(),
             "mooring": moor, "held": [float(v) for v in self._held],
+            "tensions": None if getattr(self, "mooring", None) is None else self._tensions(),
         }
 
     def set_state(self, state: dict) -> None:
@@ -472,7 +513,11 @@ class PlatformStepper:
                 raise FloatdampInputError("FMU state", "mooring", msg)
             if self.mooring is not None and state.get("mooring"):
                 self.mooring.set_state(base64.b64decode(state["mooring"]))
+                if state.get("tensions") is not None:  # MoorDyn's of that state
+                    self.mooring.tensions = [float(v) for v in state["tensions"]]
             self._held = held  # _start_mooring reset it
+            if self.mooring is not None:
+                self._update_outputs(self._inputs())  # with the lines' tensions
         else:
             self.close_mooring()
             self.model, self.x = None, None

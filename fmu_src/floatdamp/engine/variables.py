@@ -153,8 +153,9 @@ TABLE: tuple[Variable, ...] = (
     for i in (2, 3, 4)
 ) + tuple(
     Variable(f"damper_force_{i}", "output", "continuous", "Real", "N", 0.0,
-             f"axial force of the column {i} damper on its column top (positive pulls it down)",
-             DAMPED)
+             f"axial force of the column {i} damper on the centre of its column top (body "
+             f"frame x = {'-2 Lx' if i == 3 else 'Lx'}, Lz above the CG), along the column "
+             "axis, positive pulling the top down the column", DAMPED)
     for i in (2, 3, 4)
 ) + (
     Variable("hub_surge", "output", "continuous", "Real", "m", 0.0,
@@ -163,6 +164,18 @@ TABLE: tuple[Variable, ...] = (
              "fore-aft velocity of the hub"),
     Variable("wave_elevation", "output", "continuous", "Real", "m", 0.0,
              "wave elevation at the platform origin (centreline, still-water line)"),
+    # structural loads: floatdamp.platform.tower_base_moment states the formula and the data
+    Variable("tower_base_moment", "output", "continuous", "Real", "N.m", 0.0,
+             "tower-base fore-aft bending moment about the tower base (10 m above still "
+             "water; rigid tower: hub thrust, tower and rotor-nacelle weight and inertia on "
+             "the pose; linear model: linearised), positive tilting the tower downwind"),
+) + tuple(
+    Variable(f"fairlead_tension_{i}", "output", "continuous", "Real", "N", 0.0,
+             f"line {i} ({where}) tension at its fairlead: MoorDyn (2) the line's force on "
+             "the fairlead, catenary (3) sqrt(H^2 + V^2) at the current pose; 0 with "
+             "mooring_model 0 and 1")
+    for i, where in ((1, "upwind, heading 180 deg"), (2, "downwind, heading +60 deg, y > 0"),
+                     (3, "downwind, heading -60 deg, y < 0"))
 )
 
 

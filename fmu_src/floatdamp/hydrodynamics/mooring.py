@@ -561,9 +561,20 @@ class CatenaryMooring:
 
     def _total(self, t, q) -> tuple[float, float, float]:
         """Load of the lines about the CG at pose ``q`` (not less the static load)."""
+        f, lev, _ = self._lines(t, q)
+        return _moment_sum(lev, f)
+
+    def fairlead_tensions(self, q, t: float = 0.0) -> list[float]:
+        """Each line's tension at its fairlead, ``sqrt(H^2 + V^2)`` (N), at pose ``q``
+        (lines numbered as :attr:`MooringLines.headings_deg`); ``RuntimeError`` where no
+        catenary reaches (as :meth:`step`)."""
+        return self._lines(t, _check_q_list("q", q))[2]
+
+    def _lines(self, t, q):
+        """The lines at pose ``q``: forces on the fairleads (flat, 3 n), levers, tensions."""
         r, _, lev = _pose_points(q, (0.0, 0.0, 0.0), self._offsets_list, self.platform.zG)
         L = self.lines.unstretched_length
-        f = []
+        f, tensions = [], []
         for i, (ax, ay, az) in enumerate(self._anchors):
             dx, dy, zf = r[3 * i] - ax, r[3 * i + 1] - ay, r[3 * i + 2] - az
             if not math.sqrt(dx * dx + dy * dy + zf * zf) <= 2.0 * L:  # the domain's reach
@@ -581,7 +592,8 @@ class CatenaryMooring:
                                    f"reaches its fairlead")
             H, V = sol
             f += (-H * dx / xf, -H * dy / xf, -V)
-        return _moment_sum(lev, f)
+            tensions.append(math.sqrt(H * H + V * V))
+        return f, lev, tensions
 
     def static_load(self) -> np.ndarray:
         """(3,) load of the lines about the CG at the undisplaced pose (N, N, N m), the value
@@ -902,6 +914,11 @@ def _close_system(system):
         moordyn.Close(system)
 
 
+def _point_tensions(f) -> list[float]:
+    """Magnitudes of the point forces ``f`` (flat, 3 per point) (N)."""
+    return [math.sqrt(f[i] ** 2 + f[i + 1] ** 2 + f[i + 2] ** 2) for i in range(0, len(f), 3)]
+
+
 class MoorDynMooring:
     """One MoorDyn system of the mooring, coupled to the planar platform at its fairleads.
 
@@ -940,7 +957,15 @@ class MoorDynMooring:
         self._finalizer = None
         self._checkpoint = None  # see mark(): serialised lines, and the steps taken since
         self._replay = []
+        #: each line's tension at its fairlead (N), lines numbered as
+        #: :attr:`MooringLines.headings_deg`: the magnitude of the force MoorDyn's line
+        #: puts on its coupled fairlead point (its end segment's tension plus the end node's
+        #: half-segment weight and drag: 1.2 % above MoorDyn's GetLineFairTen at rest), at
+        #: the time of the last step (or build, restore)
+        self.tensions = [0.0] * lines.n_lines
         self._static = self._build(np.zeros(3), np.zeros(3))
+        self._tensions0 = list(self.tensions)
+        self._checkpoint_tensions = list(self.tensions)
         self._state0 = self.get_state()
         self._state_size = len(self._state0)
 
@@ -987,6 +1012,7 @@ class MoorDynMooring:
         self._finalizer = weakref.finalize(self, _close_system, system)
         f = np.asarray(moordyn.Step(system, r.ravel().tolist(), v.ravel().tolist(), 0.0, 0.0),
                        float).reshape(-1, 3)
+        self.tensions = _point_tensions(f.ravel().tolist())
         return generalised_load(lever, f)
 
     def _release(self):
@@ -1024,6 +1050,7 @@ class MoorDynMooring:
         qd = _check_q("qd", qd)
         if self._system is not None and not (np.any(q) or np.any(qd)):
             self.set_state(self._state0)  # the equilibrium at rest, as built (no re-solve)
+            self.tensions = list(self._tensions0)
             return np.zeros(3)
         return self._build(q, qd) - self._static
 
@@ -1056,6 +1083,7 @@ class MoorDynMooring:
             raise RuntimeError(f"MoorDyn_Step failed at t = {t} s: {exc}") from exc
         if self._checkpoint is not None:
             self._replay.append((r, v, t, dt_md))
+        self.tensions = _point_tensions(f)
         # The forces at t + dt act where MoorDyn moved the fairleads, r + v dt; the CG moved
         # by v_G dt, so each lever grew by (omega x lever) dt = (thd lz, -thd lx) dt.
         w = qd[2] * dt
@@ -1078,6 +1106,7 @@ class MoorDynMooring:
         self._live()
         if self._checkpoint is None or len(self._replay) >= self.CHECKPOINT_STEPS:
             self._checkpoint = self.get_state()
+            self._checkpoint_tensions = list(self.tensions)
             self._replay = []
         return len(self._replay)
 
@@ -1089,11 +1118,13 @@ class MoorDynMooring:
         if self._checkpoint is None or not 0 <= mark <= len(self._replay):
             raise RuntimeError("MoorDynMooring.rollback: no such mark")
         steps, checkpoint = self._replay[:mark], self._checkpoint
+        tensions = self._checkpoint_tensions
         self.set_state(checkpoint)
         system = self._live()
         for r, v, t, dt in steps:
-            moordyn.Step(system, r, v, t, dt)
+            tensions = _point_tensions(moordyn.Step(system, r, v, t, dt))
         self._checkpoint, self._replay = checkpoint, steps
+        self.tensions = tensions
 
     # -- state
     def get_state(self) -> bytes:
@@ -1112,7 +1143,7 @@ class MoorDynMooring:
                                       f"bytes of length {self._state_size} from get_state()")
         moordyn.Deserialize(system, bytes(state))
         _restore_none_ref()
-        self._checkpoint, self._replay = None, []
+        self._checkpoint, self._replay = None, []  # (tensions: the caller's, see cosim)
 
     @property
     def n_coupled_dof(self) -> int:
