@@ -32,7 +32,9 @@ def test_hub_thrust_is_a_surge_force_and_its_lever_moment(config):
     hub = _run(config, False, lambda s, o: s.set("F_hub", F))
     equiv = _run(config, False, lambda s, o: (s.set("F_surge", F), s.set("M_pitch", lever * F)))
     for a, b in zip(hub, equiv):
-        for k in a:
+        # the motion is the same; the tower's internal moment is not (a thrust at the hub
+        # bends the tower, the same load applied at the CG does not)
+        for k in set(a) - {"tower_base_moment"}:
             assert a[k] == pytest.approx(b[k], rel=1e-10, abs=1e-12)
     # nonlinear model: the moment is lever cos(pitch) F with the pitch at the step start
     hub = _run(config, True, lambda s, o: s.set("F_hub", F))
