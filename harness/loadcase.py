@@ -445,19 +445,19 @@ def _build_shared(fmu_dir: Path, progress) -> dict:
     for comp, fn, what in ((WIND, build_wind_fmu, "Wind"),
                            (ROTOR, build_rotor_fmu, "Rotor5MW (NREL 5 MW + ROSCO)")):
         done = fmu_dir / f".{comp}.built"  # written after the FMU: a killed build is redone
-        if done.exists() and Path(done.read_text()).exists():
-            out[comp] = Path(done.read_text())
+        if done.exists() and (fmu_dir / done.read_text()).exists():
+            out[comp] = fmu_dir / done.read_text()
             continue
         progress(f"building the {what} FMU into {fmu_dir}")
         out[comp] = fn(fmu_dir)
-        _files.write_text(done, str(out[comp]))
+        _files.write_text(done, Path(out[comp]).name)
     return out
 
 
 def _build_platform(lc: LoadCase, config: str, fmu_dir: Path, progress) -> Path:
     mark = fmu_dir / f".{config}_{'native' if lc.native else 'python'}.built"
-    if mark.exists() and Path(mark.read_text()).exists():
-        return Path(mark.read_text())
+    if mark.exists() and (fmu_dir / mark.read_text()).exists():
+        return fmu_dir / mark.read_text()
     kind = "native C" if lc.native else "Python"
     progress(f"building the {kind} {config} platform FMU into {fmu_dir} (about "
              f"{20 if lc.native else 5} s)")
@@ -466,7 +466,7 @@ def _build_platform(lc: LoadCase, config: str, fmu_dir: Path, progress) -> Path:
     else:
         from harness.build import build_fmu as build_platform
     path = build_platform(config, fmu_dir)
-    _files.write_text(mark, str(path))
+    _files.write_text(mark, Path(path).name)
     return path
 
 
@@ -527,7 +527,8 @@ def run_cases(pool, jobs, workers, scheduler, progress) -> None:
             else:
                 todo.append((lc, out, systems, name))
     if done_before:
-        progress(f"{done_before} of {total} cases already done")
+        where = jobs[0][1] / "cases" if len(jobs) == 1 else "their folders"
+        progress(f"{done_before} of {total} cases already in {where}")
     if todo:
         where = f"the Dask cluster {scheduler}" if scheduler else (
             f"{workers} worker processes" if workers > 1 else "this process")

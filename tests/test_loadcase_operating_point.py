@@ -1,0 +1,169 @@
+"""Load cases that measure the sea (issue 18 item 6): the operating-point start, the
+default transient's rule, the drift check and the sea-optimum dampers."""
+import math
+
+import numpy as np
+import pytest
+
+from floatdamp.errors import FloatdampInputError
+
+
+def _need_rosco():
+    from floatdamp.aero.rotor import installed_rosco_files
+
+    try:
+        installed_rosco_files()
+    except FileNotFoundError as exc:
+        pytest.skip(str(exc), allow_module_level=True)
+
+
+_need_rosco()
+
+
+def _case(**kw):
+    from harness.loadcase import LoadCase
+
+    args = dict(wind=11.4, ti=0.0, hs=2.0, tp=10.0, duration=900.0, seeds=1,
+                mass_ratio=0.02, tmd={"k": 3e4, "c": 2e4},
+                tid={"k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5})
+    args.update(kw)
+    return LoadCase(**args).checked()
+
+
+def test_load_cases_start_at_the_operating_point():
+    lc = _case()
+    assert lc.start == "equilibrium"
+    from harness.ssp import static_response, steady_thrust
+
+    spec = lc.spec("baseline", 1).checked()
+    x, _z, th = static_response(spec.platform_model(), steady_thrust(11.4))
+    # the mean thrust (about 580 kN at rated) pushes the platform metres downwind and tilts it
+    assert x > 3.0 and math.degrees(th) > 1.0
+
+
+def test_the_aerodynamic_damping_is_the_thrust_slope_at_the_operating_point():
+    from harness.loadcase import aero_damping
+    from floatdamp.aero import rotor as aero
+
+    c = aero_damping(11.4)
+    files = aero.installed_rosco_files()
+    settings = aero.ControllerSettings.from_discon(aero.DisconFile.read(files.discon))
+    r = aero.Rotor(aero.PerformanceTables.read(files.performance))
+    om, beta, _ = aero.operating_point(r, settings, 11.4, True)
+    slope = (r.loads(om, beta, 11.5)[0] - r.loads(om, beta, 11.3)[0]) / 0.2
+    assert c == pytest.approx(slope, rel=5e-3) and 2e4 < c < 2e5
+    assert aero_damping(11.4, rotor="parked") == 0.0
+
+
+def test_default_transient_is_three_e_foldings_of_the_slowest_mode_capped_at_half():
+    from harness.loadcase import TRANSIENT_EFOLDINGS, default_transient, slowest_mode
+
+    long = _case(duration=7200.0)
+    t_long, rule = default_transient(long)
+    taus = {c: slowest_mode(long, c) for c in ("baseline", "tmd", "tid")}
+    for m in taus.values():
+        # e-folding time of a mode of period T and damping ratio zeta
+        assert m["efolding_s"] == pytest.approx(m["period_s"] / (2 * math.pi * m["damping_ratio"]))
+    tau = max(m["efolding_s"] for m in taus.values())
+    assert t_long == pytest.approx(TRANSIENT_EFOLDINGS * tau, abs=long.step)
+    # the slowest thrust-driven mode of the floating turbine is surge (~115 s), damped by the
+    # rotor only: e-folding several hundred seconds, more than the old 180 s default
+    assert rule["slowest_modes"]["baseline"]["dof"] == "surge"
+    assert 200 < tau < 2000
+    short, _ = default_transient(_case(duration=900.0))
+    assert short == pytest.approx(450.0)
+
+
+def test_damper_values_default_to_the_sea_optimum_and_are_recorded():
+    from harness.loadcase import LoadCase, resolve
+    from harness.sea_design import SeaState, optimize_sea
+
+    lc = LoadCase(wind=11.4, ti=0.0, hs=2.0, tp=10.0, duration=900.0, seeds=1,
+                  mass_ratio=0.02, tid={"k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5}).checked()
+    used, how = resolve(lc, None, progress=lambda m: None)
+    ref = optimize_sea("tmd", 0.02, [SeaState(2.0, 10.0)], model="paper",
+                       options={"mooring": "linear"})["parameters"]
+    assert used.tmd == pytest.approx(ref, rel=0, abs=0)
+    assert how["dampers"] == {"tmd": "sea optimum (harness.sea_design.optimize_sea)",
+                              "tid": "given"}
+    assert used.tid == lc.tid
+    # in still water there is no sea to tune for: refused by the flag
+    still = LoadCase(wind=11.4, ti=0.0, hs=0.0, tp=None, duration=900.0, seeds=1).checked()
+    with pytest.raises(FloatdampInputError) as exc:
+        resolve(still, None, progress=lambda m: None)
+    assert exc.value.field == "--tmd-k"
+
+
+def test_the_drift_check_flags_a_record_that_has_not_settled():
+    from harness.loadcase import DRIFT_TOLERANCE, drift_check
+
+    settled = drift_check([(1.0, 1.03), (0.98, 1.0)])
+    assert settled["ok"] and abs(settled["change_pct"]) < 100 * DRIFT_TOLERANCE
+    decaying = drift_check([(2.0, 1.0)])
+    assert not decaying["ok"] and decaying["change_pct"] == pytest.approx(-200 / 3)
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    """Wind, Rotor5MW and the native baseline platform FMU (one build: the model and the
+    mooring are parameters)."""
+    from harness.native import build_native_fmu
+    from harness.ssp import PLATFORM, ROTOR, WIND
+    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+
+    d = tmp_path_factory.mktemp("fmus")
+    return {WIND: build_wind_fmu(d), ROTOR: build_rotor_fmu(d),
+            PLATFORM: build_native_fmu("baseline", d)}
+
+
+def _run_baseline(lc, fmus, folder):
+    from harness.loadcase import case_loads, run_case
+    from harness.ssp import write_system
+
+    ssp = folder / "FloatingTurbine.ssp"
+    write_system(lc.spec("baseline", 1), ssp, fmus=fmus)
+    run_case(str(ssp), str(folder / "c.json"), str(folder / "c.csv"), lc.duration, lc.step,
+             lc.transient)
+    return case_loads(lc, folder / "c.csv")
+
+
+def test_the_operating_point_start_removes_the_thrust_transient(tmp_path, fmus):
+    """Steady 11.4 m/s, still water: started at rest the mean thrust (about 580 kN) swings
+    the platform by metres in surge; started at the operating point a tenth of that (what
+    is left: the rotor starts at the Wind FMU's 8 m/s before its first step, harness.ssp)."""
+    from harness.cosim_system import read_csv
+
+    swing = {}
+    for start in ("rest", "equilibrium"):
+        lc = _case(hs=0.0, tp=None, duration=120.0, transient=100.0, native=True, start=start)
+        (tmp_path / start).mkdir()
+        _run_baseline(lc, fmus, tmp_path / start)
+        t, s = read_csv(tmp_path / start / "c.csv")
+        swing[start] = float(np.ptp(s["surge"][t <= 100.0]))
+    assert swing["rest"] > 3.0
+    assert swing["equilibrium"] < 0.1 * swing["rest"]
+
+
+# Measured (native FMUs, seed 1, baseline, window 450-900 s): the wave field is switched on
+# at t = 0 with the platform at rest, which kicks the surge mode (period 115 s, e-folding
+# ~450 s with the rotor's damping) to about 2 m std in the first 150 s (0.06 m in still
+# water), so the surge std of the two halves differs by 34 % (paper: 0.898 / 0.617 m) and
+# 40 % (oc4 catenary: 0.696 / 0.462 m), pitch by 15 % and 16 %. Fixing it needs the platform
+# FMU to start in its wave response (initial positions and velocities of the linear
+# steady-state response to the realised wave at t = 0) or a wave ramp: not in this
+# harness's reach. strict: the test turns red when that lands, to drop this mark.
+@pytest.mark.xfail(strict=True, reason="the wave switch-on transient of the surge mode "
+                   "outlasts a 900 s case (platform FMU starts at rest in the waves)")
+@pytest.mark.parametrize("model, mooring", [("paper", "linear"), ("oc4", "catenary")])
+def test_a_case_started_at_the_operating_point_has_settled_halves(tmp_path, fmus, model,
+                                                                  mooring):
+    """Issue 18: surge and pitch std over the first and the second half of the window agree
+    within 5 % (900 s, Hs 2 m, Tp 10 s, 11.4 m/s, steady wind, baseline)."""
+    from harness.loadcase import resolve
+
+    lc = _case(model=model, mooring=mooring, native=True)
+    used, _ = resolve(lc, None, progress=lambda m: None)
+    halves = _run_baseline(used, fmus, tmp_path)["halves_std"]
+    for sig in ("surge", "pitch"):
+        a, b = halves[sig]
+        assert abs(b - a) <= 0.05 * 0.5 * (a + b), (sig, a, b)
