@@ -17,13 +17,21 @@ it. Pattern search handles it by the extreme barrier (an infeasible point costs 
 every point the search accepts is feasible.
 
 Each evaluation integrates on a frequency grid built around its own model's poles
-(:func:`floatdamp.dynamics.spectral.frequency_grid`); a search stops after
-:data:`MAX_EVALUATIONS` evaluations (all phases and relinearisations together) at its best
-point, and reports progress every :data:`PROGRESS_SECONDS` when asked.
+(:func:`floatdamp.dynamics.spectral.frequency_grid`); a search runs on a coarse level of it
+(:data:`GRID_LEVELS`), is refined from its optimum on the next level and the result is
+evaluated on the level the sea's response converged at (the reported objective and standard
+deviations). A search stops after :data:`MAX_EVALUATIONS` evaluations (all phases and
+relinearisations together) at its best point, and reports progress every
+:data:`PROGRESS_SECONDS` when asked.
+
+Baseline: ``sigma^0`` is :func:`sea_response` of the baseline, the computation of
+``floatdamp sea --config baseline`` (with drag: linearised at the baseline's own response),
+computed once per sea state and never re-linearised at a damper.
 
 Drag (``oc4``): its equivalent linearisation is computed for the baseline and held fixed
-during a search; the search is then repeated with the drag linearised at the optimum's own
-response, until the objective changes by less than :data:`DRAG_OUTER_TOL` (relative).
+during the coarse search; the refining search is then repeated with the drag linearised at
+the optimum's own response, until the objective changes by less than
+:data:`DRAG_OUTER_TOL` (relative).
 """
 from __future__ import annotations
 
@@ -451,7 +459,7 @@ def pareto_figure(rows, title: str):
     sc = ax.scatter(x, y, c=w, cmap="viridis", vmin=0, vmax=1, s=28, zorder=2,
                     label="optima of the weighted objective")
     ax.plot([0.0], [0.0], "ks", ms=7, label=f"baseline (no dampers): "
-            f"σ$_\mathrm{{heave}}$ = {hb:.4g} m, σ$_\mathrm{{pitch}}$ = {pb:.4g} deg", zorder=3)
+            f"σ$_\\mathrm{{heave}}$ = {hb:.4g} m, σ$_\\mathrm{{pitch}}$ = {pb:.4g} deg", zorder=3)
     for r in (rows[0], rows[-1]):
         ax.annotate(f"w = {r['weight_heave']:g}", (r["heave_change_pct"], r["pitch_change_pct"]),
                     fontsize=8, xytext=(-7, 0), textcoords="offset points", ha="right",
@@ -461,22 +469,22 @@ def pareto_figure(rows, title: str):
     ax.set_ylim(*_padded(y + [0.0], span))
     ax.axhline(0.0, color="0.85", lw=0.8, zorder=0)
     ax.axvline(0.0, color="0.85", lw=0.8, zorder=0)
-    ax.set_xlabel("change of σ$_\mathrm{heave}$ against the baseline (%)")
-    ax.set_ylabel("change of σ$_\mathrm{pitch}$ against the baseline (%)")
+    ax.set_xlabel("change of σ$_\\mathrm{heave}$ against the baseline (%)")
+    ax.set_ylabel("change of σ$_\\mathrm{pitch}$ against the baseline (%)")
     top = ax.secondary_xaxis("top", functions=(lambda v: hb * (1 + v / 100.0),
                                                lambda v: 100.0 * (v / hb - 1)))
-    top.set_xlabel("σ$_\mathrm{heave}$ (m)", fontsize=8)
+    top.set_xlabel("σ$_\\mathrm{heave}$ (m)", fontsize=8)
     right = ax.secondary_yaxis("right", functions=(lambda v: pb * (1 + v / 100.0),
                                                    lambda v: 100.0 * (v / pb - 1)))
-    right.set_ylabel("σ$_\mathrm{pitch}$ (deg)", fontsize=8)
+    right.set_ylabel("σ$_\\mathrm{pitch}$ (deg)", fontsize=8)
     for a in (top, right):
         a.tick_params(labelsize=7)
     bar = fig.colorbar(sc, ax=ax, pad=0.13, fraction=0.05)
     bar.set_label("heave weight w", fontsize=8)
     ax.legend(fontsize=7, loc="best")
     ax.set_title(title, fontsize=9)
-    fig.text(0.02, 0.012, "Each point: the damper minimising w σ$_\mathrm{heave}$/"
-             "σ$_\mathrm{heave,0}$ + (1 − w) σ$_\mathrm{pitch}$/σ$_\mathrm{pitch,0}$\n"
+    fig.text(0.02, 0.012, "Each point: the damper minimising w σ$_\\mathrm{heave}$/"
+             "σ$_\\mathrm{heave,0}$ + (1 − w) σ$_\\mathrm{pitch}$/σ$_\\mathrm{pitch,0}$\n"
              "(index 0: the baseline; w = 0 pitch only, w = 1 heave only)", fontsize=7)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     return fig

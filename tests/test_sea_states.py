@@ -209,7 +209,8 @@ def test_pareto_csv_columns_carry_units(tmp_path, capsys):
     with open(tmp_path / "pareto_tmd.csv") as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == ["weight_heave", "k_N_per_m", "c_N_s_per_m", "heave_std_m",
-                             "pitch_std_deg"]
+                             "pitch_std_deg", "baseline_heave_std_m", "baseline_pitch_std_deg",
+                             "heave_change_pct", "pitch_change_pct"]
     assert all(float(r["k_N_per_m"]) > 0 for r in rows)
 
 
