@@ -685,7 +685,9 @@ class RotorStepper:
                 peak_shaving=bool(val["peak_shaving"]))
             self.dt = float(val["controller_dt"])
             if self.state == OPERATING:  # a feathered rotor has no controller to call
-                self.controller = DisconController(files, self.discon, self.dt)
+                # a copy: the controller rewrites its own (logging off, file paths)
+                self.controller = DisconController(files, DisconFile(self.discon.text()),
+                                                   self.dt)
         except (OSError, ValueError, KeyError, FloatdampInputError) as exc:
             self.close()
             return f"Rotor5MW could not load ROSCO: {exc}"
