@@ -40,7 +40,8 @@ INGREDIENTS = {"drag": {"viscous_drag": True}, "cummins": {"radiation_model": 1}
                "cummins_nonlinear": {"radiation_model": 1, "nonlinear": True},
                "moordyn": {"mooring_model": 2}, "catenary": {"mooring_model": 3}}
 PLATFORM_OUTPUTS = ("surge", "heave", "pitch", "surge_velocity", "heave_velocity",
-                    "pitch_velocity", "hub_surge", "hub_velocity")
+                    "pitch_velocity", "hub_surge", "hub_velocity", "tower_base_moment",
+                    "fairlead_tension_1", "fairlead_tension_2", "fairlead_tension_3")
 DAMPER_OUTPUTS = ("stroke_2", "stroke_3", "stroke_4", "damper_force_2", "damper_force_3",
                   "damper_force_4")
 
