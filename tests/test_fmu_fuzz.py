@@ -287,7 +287,7 @@ class Session:
                 self._free(p)
         b.free_instance(self.c)
         b.messages.clear()
-        if not b.python and rng.random() < 0.3:
+        if rng.random() < 0.3:  # every kind refuses a freed instance (native list, guard)
             self.op_freed()
 
     def op_freed(self):
