@@ -136,6 +136,12 @@ def case_options(args) -> dict:
             "wohler": parse_wohler(args.wohler) if args.wohler else None}
 
 
+def _del_cell(f: dict) -> str:
+    """A DEL and its change against the baseline (none when the baseline has no such load)."""
+    red = f.get("del_reduction_pct")
+    return f"{f['del']:.4g}" + (f" ({red:+.1f} %)" if red is not None else "")
+
+
 def check_pool_flags(args) -> None:
     if args.workers is not None and args.scheduler:
         raise FloatdampInputError("--workers", args.workers, "no --workers with --scheduler "
@@ -203,14 +209,17 @@ def cmd_loadcase(args) -> int:
         lines.append(f"  {sig:16s} {UNITS[sig]:5s} {st['baseline'][sig]['std']:12.4g}  "
                      + "  ".join(f"{c:>20s}" for c in cells))
     fat = summary["fatigue"]
-    if fat["baseline"]:
+    names = sorted({n for c in fat for n in fat[c]})
+    if names:
         lines.append("  damage-equivalent loads (1 Hz; reduction vs baseline):")
-        for name in sorted(fat["baseline"]):
-            cells = [f"{fat[c][name]['del']:.4g} ({fat[c][name]['del_reduction_pct']:+.1f} %)"
+        for name in names:
+            cells = [_del_cell(fat[c][name])
                      if name in fat[c] else "-" for c in ("tmd", "tid")]
             unit = summary["units"].get(name, "")
-            lines.append(f"  {name:18s} {unit:4s} m={fat['baseline'][name]['wohler_exponent']:g}"
-                         f" {fat['baseline'][name]['del']:12.4g}  "
+            m = next(fat[c][name]["wohler_exponent"] for c in fat if name in fat[c])
+            base = f"{fat['baseline'][name]['del']:12.4g}" if name in fat["baseline"] else \
+                f"{'-':>12s}"
+            lines.append(f"  {name:18s} {unit:4s} m={m:g} {base}  "
                          + "  ".join(f"{c:>20s}" for c in cells))
     for w in summary["warnings"]:
         lines.append(f"  warning: drift: {w}")

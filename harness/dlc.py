@@ -322,7 +322,7 @@ def _figures(out: Path, per_speed) -> list[Path]:
 
 # ---------------------------------------------------------------- command line
 def cmd_dlc(args) -> int:
-    from harness.cli_system import (_bad, _damper_flags, _fail, case_options,
+    from harness.cli_system import (_bad, _damper_flags, _del_cell, _fail, case_options,
                                     check_pool_flags)
 
     try:
@@ -354,11 +354,12 @@ def cmd_dlc(args) -> int:
     lines = [f"design load set in {args.out}: {len(summary['wind_speeds'])} wind speeds x "
              f"{args.seeds} seeds x (baseline, tmd, tid); lifetime DEL (Weibull k "
              f"{args.weibull_k:g}, mean {args.weibull_mean:g} m/s; reduction vs baseline):"]
-    for name in sorted(life["baseline"]):
-        cells = [f"{life[c][name]['del']:.4g} ({life[c][name]['del_reduction_pct']:+.1f} %)"
-                 if name in life[c] else "-" for c in ("tmd", "tid")]
-        lines.append(f"  {name:18s} {life['baseline'][name]['del']:12.4g}  "
-                     + "  ".join(f"{c:>20s}" for c in cells))
+    for name in sorted({n for c in life for n in life[c]}):
+        cells = [_del_cell(life[c][name]) if name in life[c] else "-"
+                 for c in ("tmd", "tid")]
+        base = (f"{life['baseline'][name]['del']:12.4g}" if name in life["baseline"]
+                else f"{'-':>12s}")
+        lines.append(f"  {name:18s} {base}  " + "  ".join(f"{c:>20s}" for c in cells))
     n_warn = sum(len(ps["warnings"]) for ps in summary["wind_speeds"])
     if n_warn:
         lines.append(f"  warning: {n_warn} drift warnings (see dlc.json)")
