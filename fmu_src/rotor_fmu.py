@@ -4,6 +4,10 @@
 name and a private, uniquely named copy of the aero core (``CORE_PACKAGE`` line replaced), and
 bundles ROSCO's ``libdiscon.so`` (with the runtime libraries it links against), ``DISCON.IN``
 and ``Cp_Ct_Cq.NREL5MW.txt`` under ``resources/rosco/``. Physics: ``floatdamp.aero.rotor``.
+The bundled DISCON.IN is ROSCO's shipped file; the parameters ``pitch_loop_frequency``,
+``pitch_loop_damping``, ``floating_feedback_gain``, ``floating_filter_frequency`` and
+``peak_shaving`` turn it into the one run (``floatdamp.aero.tuning.controller_discon``), so
+one FMU serves every controller; ``rotor_state`` parks or idles the rotor.
 
 ROSCO's standard output is captured by the core and logged through the FMI logger, so the
 host's standard output stays clean: its banner (and its notes on the shipped DISCON.IN's empty

@@ -10,7 +10,12 @@ Parameterization 1.0, Modelica Association 2019) holding
   ``com.opensimulationplatform`` annotation names libcosim's fixed-step algorithm;
 * ``resources/FloatingTurbine.ssv``: one parameter set (SSP 1.0 SystemStructureParameterValues)
   with the damper values, the platform model switches, the wind and the sea state;
-* ``resources/*.fmu``: the three FMUs.
+* ``resources/*.fmu``: the three FMUs;
+* ``resources/Rotor5MW_DISCON.IN``: the DISCON.IN that Rotor5MW runs with the parameters in
+  the set (``--controller``, ``--peak-shaving``; :func:`rotor_parameters`): the FMU builds the
+  same file from the same parameters at initialisation (one function,
+  :func:`floatdamp.aero.tuning.controller_discon`), so libcosim and fmpy run it without
+  reading it. :func:`discon_table` lists the lines that differ from ROSCO's shipped file.
 
 Beside the archive it writes the folder ``FloatingTurbine_<config>/`` (named after the
 archive) holding the FMUs and ``OspSystemStructure.xml`` (OSP system structure 0.1, the format
@@ -660,7 +665,9 @@ def _describe(spec: SystemSpec) -> str:
     sea = "still water" if spec.hs == 0 else f"JONSWAP Hs {spec.hs:g} m, Tp {spec.tp:g} s"
     return (f"NREL 5 MW on the OC4 semisubmersible, {spec.config} platform "
             f"({'native' if spec.native else 'Python'} FMU, {spec.model} model, "
-            f"{spec.mooring} mooring), wind {spec.wind:g} m/s TI {spec.ti:g}, {sea}")
+            f"{spec.mooring} mooring), wind {spec.wind:g} m/s TI {spec.ti:g}, {sea}, "
+            f"{spec.controller or 'default'} controller, peak shaving "
+            f"{'on' if spec.peak_shaving else 'off'}, rotor {spec.rotor}")
 
 
 # --------------------------------------------------------------------------- writing

@@ -46,7 +46,20 @@ motion negative). A non-zero gain sets Fl_Mode = 1 (pitch offset ``-Fl_Kp x`` na
 velocity, integrated by ROSCO from the fore-aft acceleration) and F_FlCornerFreq =
 (``floating_filter_frequency``, 1.0), the ROSCO toolbox's choice of the platform pitch
 frequency. The toolbox's gain is ``(dQ/dV) / (dQ/dbeta)`` at 1.05 x rated wind (about
--0.07 s here).
+-0.07 s here). ``pitch_loop_frequency`` > 0 replaces the shipped gain schedule (land tuning,
+0.6 rad/s) by the one :func:`floatdamp.aero.tuning.tune_pitch_loop` places at that
+closed-loop frequency and ``pitch_loop_damping``; the DISCON.IN run is
+:func:`floatdamp.aero.tuning.controller_discon` of the parameters (``RotorStepper.discon``;
+``harness.ssp`` writes the same file into the system's archive). A non-zero
+``floating_feedback_gain`` overrides the file's Fl_Mode/Fl_Kp; 0 keeps them.
+
+Rotor states (``rotor_state``): 0 operating; 1 parked (blades feathered to 90 deg, rotor held
+at zero speed); 2 idling (feathered, no generator torque, free to spin). Feathered blades are
+far beyond the performance tables (pitch up to 30 deg, where Ct and Cq are not those of a
+feathered rotor), so their aerodynamic load is not modelled: thrust and torque 0 (the profile
+drag of three feathered blades, about 1/2 rho V^2 x 660 m^2 of planform x Cd 0.02, is below
+1 kN at 10 m/s; tower-top drag is not modelled either). An idling rotor therefore keeps its
+initial speed (``initial_rotor_speed``, 0 by default). ROSCO is neither loaded nor called.
 
 ROSCO keeps its whole state in Fortran ``SAVE`` variables of the library, so each
 :class:`DisconController` loads a private copy of ``libdiscon.so`` (copied to a temporary file,
