@@ -76,6 +76,12 @@ REFINE_MESH = 0.05
 #: Evaluations of each phase of a refining search: the TID's ridge is flat (J changes by
 #: 1e-5 along it), where a search would crawl for thousands of evaluations.
 REFINE_EVALS = 500
+#: Evaluations of the TID's first search phase (log coordinates) before its tuning-coordinate
+#: phase (harness.optimize.search): it only has to reach the ridge. Measured (Hs 2 m, Tp
+#: 10 s, mu 0.05): 1,000 instead of 2,000 gives the objective within 2.4e-5 (paper) and
+#: 3e-6 (oc4, lower) with a fifth fewer evaluations; the ridge is flat (k from 1.1 to 1.8
+#: kN/m in the paper model at equal J to 2e-5).
+TID_RIDGE_EVALS = 1000
 #: Seconds between progress lines of a search.
 PROGRESS_SECONDS = 10.0
 
@@ -363,7 +369,9 @@ def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model=
         if not math.isfinite(obj(start)):
             raise FloatdampInputError("--max-stroke", max_stroke, "a stroke some damper within "
                                       "the search bounds keeps to (none found)")
-    best, fbest, _ = search(obj, names, start, box)  # on the coarse grid (GRID_LEVELS)
+    # on the coarse grid (GRID_LEVELS)
+    best, fbest, _ = search(obj, names, start, box,
+                            max_evals=TID_RIDGE_EVALS if config == "tid" else None)
     level_of_search = [c.level for c in obj.cases]
     drag = bool(opts.get("drag"))
     outer = 0
