@@ -229,3 +229,34 @@ def test_moordyn_messages_reach_the_logger(native_dir, fmu_dir, kind):
         r.messages.clear()
         outputs_at_start(r, {"mooring_model": 2}, ["fairlead_tension_1"])
         assert any("MoorDyn:" in m and "MoorDyn (v2" in m for m in r.messages), r.messages
+
+
+@pytest.mark.parametrize("kind", ["native", "python"])
+def test_moordyn_tensions_follow_fmu_states(native_dir, fmu_dir, kind):
+    """An FMU state restored gives back its fairlead tensions (MoorDyn's come with the
+    state, not from the lines' last step), and stepping on repeats the same loads."""
+    folder = native_dir if kind == "native" else fmu_dir
+    names = list(LOADS)
+    with FMURunner(folder / f"{FMU_NAMES['baseline']}.fmu", f"md_state_{kind}") as r:
+        s = r.slave
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        r.set_values({"mooring_model": 2, "theta1_0": 0.05})
+        s.exitInitializationMode()
+        vrs = [r.vr[n] for n in names]
+        for i in range(40):
+            s.doStep(i * 0.05, 0.05)
+        saved, state = np.array(s.getReal(vrs)), s.getFMUstate()
+        later = []
+        for i in range(40, 80):
+            s.doStep(i * 0.05, 0.05)
+            later.append(s.getReal(vrs))
+        assert np.abs(np.array(later[-1]) - saved).max() > 1e3  # the lines moved on
+        s.setFMUstate(state)
+        assert list(s.getReal(vrs)) == list(saved)
+        again = []
+        for i in range(40, 80):
+            s.doStep(i * 0.05, 0.05)
+            again.append(s.getReal(vrs))
+        assert again == later
+        s.freeFMUstate(state)
