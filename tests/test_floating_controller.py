@@ -129,6 +129,7 @@ def test_rosco_accepts_the_floating_discon():
 def test_the_ssp_carries_the_discon_the_rotor_runs(tmp_path, fmus):
     spec = ssp.SystemSpec("baseline", wind=13.0, **OC4)
     files = ssp.write_system(spec, tmp_path / "FloatingTurbine_baseline.ssp", fmus=fmus)
+    assert ssp.check_ssp(files.ssp) == []
     with zipfile.ZipFile(files.ssp) as z:
         carried = z.read(ssp.DISCON_FILE).decode()
     assert (files.fmu_dir / Path(ssp.DISCON_FILE).name).read_text() == carried
