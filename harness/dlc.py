@@ -281,6 +281,10 @@ def _figures(out: Path, per_speed) -> list[Path]:
     v = [ps["wind_speed_m_per_s"] for ps in per_speed]
     styles = dict(zip(_lc.CONFIGS, ("k-o", "C0-s", "C3--^")))
     names = sorted({n for ps in per_speed for c in _lc.CONFIGS for n in ps["fatigue"][c]})
+    # loads that are 0 throughout (fairlead tensions of linear mooring) are named, not drawn
+    zero = [n for n in names if all(ps["fatigue"][c][n]["del"] == 0 for ps in per_speed
+                                    for c in _lc.CONFIGS if n in ps["fatigue"][c])]
+    names = [n for n in names if n not in zero]
     paths = []
     if names:
         fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.4 * len(names) + 0.6),
@@ -297,6 +301,8 @@ def _figures(out: Path, per_speed) -> list[Path]:
             ax.set_title(f"{name.replace('_', ' ')} (m = {m:g}, 1 Hz)", fontsize=9)
             ax.legend(fontsize=7)
         axes[-1, 0].set_xlabel("mean wind speed at hub height $U$ (m/s)")
+        fig.suptitle("damage-equivalent loads per wind speed" + (
+            f"\n(0 throughout, not drawn: {', '.join(zero)})" if zero else ""), fontsize=9)
         fig.tight_layout()
         path = out / "del_vs_wind.png"
         with _files.atomic_path(path) as tmp:
