@@ -19,8 +19,11 @@ import pytest
 
 psutil = pytest.importorskip("psutil")
 
+# still water: the damper values are given (a load case tunes them only for a sea state)
 LC_ARGS = ["--wind", "9", "--ti", "0.08", "--duration", "200", "--transient", "10",
-           "--seeds", "1", "--mass-ratio", "0.03", "--quiet"]
+           "--seeds", "1", "--mass-ratio", "0.03", "--tmd-k", "2.8e4", "--tmd-c", "2.1e4",
+           "--tid-k", "2.8e4", "--tid-c", "2.1e4", "--tid-b", "2e5", "--tid-kd", "1e5",
+           "--quiet"]
 STUDY_ARGS = ["--backend", "exact", "--no-verify", "--mass-ratios", "0.03", "--quiet"]
 
 
