@@ -468,9 +468,10 @@ def pareto_figure(rows, title: str):
                     label="optima of the weighted objective")
     ax.plot([0.0], [0.0], "ks", ms=7, label=f"baseline (no dampers): "
             f"σ$_\\mathrm{{heave}}$ = {hb:.4g} m, σ$_\\mathrm{{pitch}}$ = {pb:.4g} deg", zorder=3)
-    for r in (rows[0], rows[-1]):
+    # the ends of the front, labelled on their outer sides (w = 0 reduces heave least)
+    for r, dx, ha in ((rows[0], 7, "left"), (rows[-1], -7, "right")):
         ax.annotate(f"w = {r['weight_heave']:g}", (r["heave_change_pct"], r["pitch_change_pct"]),
-                    fontsize=8, xytext=(-7, 0), textcoords="offset points", ha="right",
+                    fontsize=8, xytext=(dx, 0), textcoords="offset points", ha=ha,
                     va="center")
     span = 100.0 * PARETO_MIN_SPAN
     ax.set_xlim(*_padded(x + [0.0], span))
