@@ -24,7 +24,7 @@ _need_rosco()
 def _lc(**kw):
     from harness.loadcase import LoadCase
 
-    args = dict(wind=9.0, ti=0.08, hs=2.0, tp=8.0, duration=40.0, transient=10.0, seeds=2,
+    args = dict(wind=9.0, ti=0.08, hs=2.0, tp=8.0, duration=30.0, transient=10.0, seeds=2,
                 mass_ratio=0.03, tmd={"k": 3e4, "c": 2e4},
                 tid={"k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5})
     args.update(kw)
@@ -75,7 +75,8 @@ def test_the_del_is_harness_fatigue_applied_to_the_case_csv(two_runs):
                 keep = t >= lc["transient"] - 1e-9
                 per_seed.append(damage_equivalent_load(cols[name][keep], m_of[group],
                                                        lc["duration"] - lc["transient"]))
-            assert per_seed[0] != per_seed[1]  # two seeds, two records
+            if not name.startswith("fairlead_tension"):  # 0 with linear mooring
+                assert per_seed[0] != per_seed[1]  # two seeds, two records
             want = lifetime_del(per_seed, np.ones(2), m_of[group])
             got = saved["fatigue"][config][name]
             assert got["del"] == want and got["wohler_exponent"] == m_of[group]
@@ -84,11 +85,15 @@ def test_the_del_is_harness_fatigue_applied_to_the_case_csv(two_runs):
             assert saved["max_abs"][config][name] == peak
         for name, f in saved["fatigue"][config].items():
             base = saved["fatigue"]["baseline"].get(name)
-            if base:
+            if base and base["del"] > 0:
                 assert f["del_reduction_pct"] == pytest.approx(
                     100 * (1 - f["del"] / base["del"]), rel=1e-12)
-    # strokes and damper forces of the damper configurations are among the extremes
+    # strokes and damper forces of the damper configurations are among the extremes, the
+    # tower-base moment (thrust x about 100 m) of every configuration
     assert {"stroke_2", "damper_force_2"} <= set(saved["max_abs"]["tmd"])
+    if "tower_base_moment" in saved["fatigue"]["baseline"]:
+        assert saved["max_abs"]["baseline"]["tower_base_moment"] > 1e7
+        assert saved["fatigue"]["tmd"]["tower_base_moment"]["del_reduction_pct"] is not None
     # the damper force's DEL is below its largest range: 1 Hz cycles of a ~10 s load
     f = saved["fatigue"]["tmd"]["damper_force_2"]["del"]
     assert 0 < f < 2 * saved["max_abs"]["tmd"]["damper_force_2"]
@@ -106,7 +111,7 @@ def test_the_wohler_exponent_is_overridable(two_runs):
     for m in (3.0, 5.0):
         got = case_loads(lc, out / "cases" / "tmd_seed1.csv", {"damper": m})
         assert got["del"]["damper_force_3"]["del"] == damage_equivalent_load(
-            cols["damper_force_3"][keep], m, 30.0)
+            cols["damper_force_3"][keep], m, 20.0)
     assert case_loads(lc, out / "cases" / "tmd_seed1.csv", {"damper": 3.0})["del"][
         "damper_force_3"]["del"] != case_loads(lc, out / "cases" / "tmd_seed1.csv")["del"][
         "damper_force_3"]["del"]
