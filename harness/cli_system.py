@@ -372,7 +372,8 @@ def add_parsers(subparsers) -> None:
     for config, names in (("tmd", ("k", "c")), ("tid", ("k", "c", "b", "kd"))):
         for n in names:
             lc.add_argument(f"--{config}-{n}", type=float, dest=f"{config}_{n}",
-                            metavar=n.upper(), help=f"{config.upper()} {n} (SI)")
+                            metavar=n.upper(), help=f"{config.upper()} {n} (SI; default: "
+                            "the sea optimum of the case's sea state, refused in still water)")
     add_case_flags(lc)
     lc.set_defaults(func=cmd_loadcase)
 
