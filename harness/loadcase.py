@@ -399,6 +399,18 @@ def resolve(lc: LoadCase, out: Path | None = None, progress=print) -> tuple[Load
     return res.checked(), how
 
 
+def _check_folder_settings(out: Path, given: dict) -> None:
+    settings = Path(out) / SETTINGS_FILE
+    if settings.exists():
+        try:
+            old = json.loads(settings.read_text()).get("given")
+        except (OSError, ValueError, AttributeError):
+            old = None
+        if old != given:
+            raise FloatdampInputError("--out", str(out), "a folder of this load case (it holds "
+                                      "cases of other settings: use another --out)")
+
+
 def prepare(lc: LoadCase, out: Path, progress=print, given: dict | None = None,
             how: dict | None = None, fmu_dir: Path | None = None) -> dict:
     """Build the FMUs once (``fmu_dir``, default ``DIR/fmus``) and write one SSP system per
@@ -411,11 +423,8 @@ def prepare(lc: LoadCase, out: Path, progress=print, given: dict | None = None,
     mine = {"given": _settings(lc) if given is None else given, "used": _settings(lc),
             "how": how or {}}
     mine = json.loads(json.dumps(mine))
-    if settings.exists():
-        if json.loads(settings.read_text()).get("given") != mine["given"]:
-            raise FloatdampInputError("--out", str(out), "a folder of this load case (it holds "
-                                      "cases of other settings: use another --out)")
-    else:
+    _check_folder_settings(out, mine["given"])
+    if not settings.exists():
         _files.write_text(settings, json.dumps(mine, indent=1))
     fmu_dir = out / "fmus" if fmu_dir is None else Path(fmu_dir)
     systems, fmus = {}, {}
@@ -495,6 +504,7 @@ def run(lc: LoadCase, out, workers: int = 1, scheduler: str | None = None,
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise FloatdampInputError("--out", str(out), "a folder (it is a file)")
+    _check_folder_settings(out, given)  # before any tuning: a refusal costs nothing
     used, how = resolve(lc, out, progress)
     pool = _executor(workers, scheduler, field="--scheduler")
     try:
