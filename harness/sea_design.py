@@ -372,6 +372,22 @@ def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model=
     # on the coarse grid (GRID_LEVELS)
     best, fbest, _ = search(obj, names, start, box,
                             max_evals=TID_RIDGE_EVALS if config == "tid" else None)
+    if config == "tid" and not obj.exhausted:
+        # The TID contains the TMD: kd rigid and b at its floor leave k and c acting between
+        # the column top and the mass. Searched also from the TMD optimum embedded so, the
+        # TID's optimum is never worse than the TMD's (from a decay-tuned start the search
+        # can stop on a ridge far from the stiff springs a sea asks for).
+        tmd = optimize_sea("tmd", mass_ratio, states, weights=weights, model=model,
+                           options=options, hydro=hydro, max_stroke=max_stroke,
+                           budget=budget, progress=progress)
+        embedded = dict(tmd["parameters"], b=box["b"][0] * 1.0001, kd=box["kd"][1] / 1.0001)
+        tmd_evaluations = tmd["evaluations"]
+        if math.isfinite(obj(embedded)):
+            best2, f2, _ = search(obj, names, embedded, box, max_evals=TID_RIDGE_EVALS)
+            if f2 < fbest:
+                best, fbest = best2, f2
+    else:
+        tmd_evaluations = 0
     level_of_search = [c.level for c in obj.cases]
     drag = bool(opts.get("drag"))
     outer = 0
@@ -399,7 +415,8 @@ def optimize_sea(config: str, mass_ratio: float, states, *, weights=None, model=
         stds = obj.evaluate(best)
     fbest = obj.value(stds)
     return {"config": config, "mass_ratio": mass_ratio, "objective": fbest,
-            "parameters": best, "evaluations": obj.evaluations, "on_bound": on_bounds(best, box),
+            "parameters": best, "evaluations": obj.evaluations + tmd_evaluations,
+            "on_bound": on_bounds(best, box),
             "bounds": {n: list(box[n]) for n in names}, "weights": obj.weights,
             "budget_exhausted": obj.exhausted, "max_evaluations": budget,
             "max_stroke_m": max_stroke, "drag_relinearisations": outer,

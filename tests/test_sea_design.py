@@ -114,3 +114,13 @@ def test_pareto_figure_shows_the_baseline_and_does_not_exaggerate_a_tiny_span():
     assert any("(deg)" in s for s in labels) and any("(m)" in s for s in labels)
     assert any("heave weight w" in s for s in labels)
     assert "μ" in ax.get_title() and "mu" not in ax.get_title()
+
+
+def test_the_tid_sea_optimum_is_never_worse_than_the_tmds():
+    # the TID holds the TMD (kd rigid, b at its floor): its optimum in the same sea is at
+    # least as good (it was 0.2 % worse when the search started from the decay-tuned point)
+    state = [SeaState(3.0, 9.0)]
+    tmd = optimize_sea("tmd", 0.05, state, model="oc4")
+    tid = optimize_sea("tid", 0.05, state, model="oc4")
+    assert tid["objective"] <= tmd["objective"] * (1 + 1e-9)
+    assert tid["evaluations"] > tmd["evaluations"]
