@@ -13,6 +13,17 @@ REFERENCE = Path(os.environ.get("FLOATDAMP_REFERENCE",
 OC4_VOLUME = 13917.0
 
 
+def need_rosco() -> None:
+    """Skip the calling test module without ROSCO's files (the message names
+    ``floatdamp install-rosco``)."""
+    from floatdamp.aero.rotor import installed_rosco_files
+
+    try:
+        installed_rosco_files()
+    except FileNotFoundError as exc:
+        pytest.skip(str(exc), allow_module_level=True)
+
+
 def wamit_prefix():
     prefix = REFERENCE / "marin_semi"
     if not prefix.with_suffix(".1").exists():

@@ -5,22 +5,14 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from floatdamp.errors import FloatdampInputError
 
 
-def _need_rosco():
-    from floatdamp.aero.rotor import installed_rosco_files
+from conftest import need_rosco
 
-    try:
-        installed_rosco_files()
-    except FileNotFoundError as exc:
-        pytest.skip(str(exc), allow_module_level=True)
-
-
-_need_rosco()
+need_rosco()
 
 DAMPERS = ["--mass-ratio", "0.03", "--tmd-k", "3e4", "--tmd-c", "2e4", "--tid-k", "3e4",
            "--tid-c", "2e4", "--tid-b", "2e5", "--tid-kd", "1e5"]

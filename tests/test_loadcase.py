@@ -9,16 +9,9 @@ import pytest
 
 
 
-def _need_rosco():
-    from floatdamp.aero.rotor import installed_rosco_files
+from conftest import need_rosco
 
-    try:
-        installed_rosco_files()
-    except FileNotFoundError as exc:  # names `floatdamp install-rosco`
-        pytest.skip(str(exc), allow_module_level=True)
-
-
-_need_rosco()
+need_rosco()
 
 ARGS = ["--wind", "9", "--ti", "0.08", "--hs", "2", "--tp", "8", "--duration", "40",
         "--transient", "10", "--seeds", "2", "--mass-ratio", "0.03"]

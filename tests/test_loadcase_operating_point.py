@@ -8,16 +8,9 @@ import pytest
 from floatdamp.errors import FloatdampInputError
 
 
-def _need_rosco():
-    from floatdamp.aero.rotor import installed_rosco_files
+from conftest import need_rosco
 
-    try:
-        installed_rosco_files()
-    except FileNotFoundError as exc:
-        pytest.skip(str(exc), allow_module_level=True)
-
-
-_need_rosco()
+need_rosco()
 
 
 def _case(**kw):
