@@ -417,7 +417,6 @@ def prepare(lc: LoadCase, out: Path, progress=print, given: dict | None = None,
     case (``DIR/systems/<case>/``); returns case name -> ssp path. ``given``: the settings
     as the user gave them (:func:`resolve`), compared with the folder's."""
     from harness.ssp import PLATFORM, ROTOR, WIND, write_system
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
 
     settings = out / SETTINGS_FILE
     mine = {"given": _settings(lc) if given is None else given, "used": _settings(lc),
