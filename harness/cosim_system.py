@@ -547,27 +547,14 @@ class _Slave:
         self.exposed = set()       # vrs read after every call
 
     def _callbacks(self):
-        from ctypes import byref
+        from harness.fmu_runner import _callbacks, register_logger
 
-        from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE,
-                               fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                               fmi2CallbackLoggerTYPE, free)
+        register_logger(self.name, self)
+        return _callbacks()
 
-        def logger(_env, _name, status, _category, message):
-            if status >= 1:
-                self.messages.append(message.decode("utf-8", "replace"))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:  # fmpy's proxy formats the printf-style message
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(byref(cb))
-        except Exception:  # noqa: BLE001 - then the raw format string is logged
-            pass
-        return cb
+    def log_message(self, status: int, text: str) -> None:
+        if status >= 1:
+            self.messages.append(text)
 
     def call(self, what: str, fn, *args, **kwargs):
         """An FMI call; RuntimeError with the FMU's last messages if it fails."""

@@ -16,16 +16,28 @@ from pathlib import Path
 import numpy as np
 
 # fmpy's variadic logger proxy keeps a single target function per process, so one module
-# logger receives every FMU message and dispatches it by instance name.
-_RUNNERS: "weakref.WeakValueDictionary[str, FMURunner]" = weakref.WeakValueDictionary()
+# logger receives every FMU message and dispatches it by instance name. Every fmpy host in
+# this process takes its callbacks from :func:`_callbacks` and registers here: re-pointing
+# the proxy at a logger of its own would leave the others' messages to a freed callback.
+_RUNNERS: "weakref.WeakValueDictionary[str, object]" = weakref.WeakValueDictionary()
+_SINKS: list = []   # module-level callables (status, text) that receive every message
 _COUNTER = itertools.count()
 _CALLBACKS = None
 
 
+def register_logger(instance_name: str, receiver) -> None:
+    """Route the messages of ``instance_name`` to ``receiver.log_message(status, text)``
+    (held weakly)."""
+    _RUNNERS[instance_name] = receiver
+
+
 def _dispatch(env, name, status, category, message):
+    text = message.decode(errors="replace") if message else ""
     runner = _RUNNERS.get(name.decode(errors="replace") if name else "")
     if runner is not None:
-        runner.messages.append(message.decode(errors="replace") if message else "")
+        runner.log_message(status, text)
+    for sink in _SINKS:
+        sink(status, text)
 
 
 def _callbacks():
@@ -70,12 +82,15 @@ class FMURunner:
         self._unzip = extract(str(self.path))
         self.messages: list[str] = []
         self.instance_name = f"{instance_name}#{next(_COUNTER)}"  # unique: logs route by it
-        _RUNNERS[self.instance_name] = self
+        register_logger(self.instance_name, self)
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzip,
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=self.instance_name)
         self.slave.instantiate(callbacks=_callbacks(), loggingOn=True)
         self._closed = False
+
+    def log_message(self, status: int, text: str) -> None:
+        self.messages.append(text)
 
     def _call(self, fn, *args):
         from fmpy.fmi1 import FMICallException

@@ -62,19 +62,18 @@ CATEGORIES = ("logStatusError", "logStatusDiscard", "logStatusWarning", "logStat
 _MESSAGES: list[tuple[int, str]] = []  # (status, text) logged since the last check
 
 
+def _record(status, text):
+    _MESSAGES.append((status, text))
+
+
 class Binding:
     """The FMI 2.0 co-simulation functions of one FMU through ctypes, returning raw statuses
     (no exceptions), with a logger that records every message."""
 
     def __init__(self, fmu: Path, workdir: Path):
-        from ctypes import (CDLL, POINTER, byref, c_char_p, c_double, c_int, c_size_t,
-                            c_uint, c_void_p)
+        from ctypes import CDLL, POINTER, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 
         from fmpy import read_model_description
-        from fmpy.fmi1 import calloc, free
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy.logging import addLoggerProxy
 
         self.md = read_model_description(str(fmu))
         self.name = self.md.coSimulation.modelIdentifier
@@ -88,18 +87,14 @@ class Binding:
         self.vr = {v.name: v for v in self.vars}
         self.by_type = {t: [v for v in self.vars if v.type == t]
                         for t in ("Real", "Integer", "Boolean", "String")}
-        # fmpy's logger proxy has one target per process: all bindings share one list
+        # fmpy's logger proxy has one target per process: the harness's, which hands every
+        # message to this module's sink (a logger of our own would dangle when a binding dies)
+        from harness import fmu_runner
+
         self.messages = _MESSAGES
-
-        def logger(env, name, status, category, message):
-            _MESSAGES.append((status, message.decode(errors="replace") if message else ""))
-
-        self.cbs = fmi2CallbackFunctions()
-        self.cbs.logger = fmi2CallbackLoggerTYPE(logger)
-        self.cbs.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.cbs.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self.cbs))
-        self._keep = (logger, self.cbs.logger)
+        if _record not in fmu_runner._SINKS:
+            fmu_runner._SINKS.append(_record)
+        self.cbs = fmu_runner._callbacks()
 
         vr_p, st_p = POINTER(c_uint), POINTER(c_void_p)
 
