@@ -202,6 +202,7 @@ def waves_header(table) -> list[str]:
              f"#define WAVE_GAMMA_HI {_c_double(waves.GAMMA_RANGE[1])}",
              f"#define WAVE_SIMPSON_N {int(simpson_n)} /* waves._simpson's fixed rule */",
              f"#define WAVE_SUBSTEP {_c_double(cosim.WAVE_SUBSTEP)}",
+             f"#define MAX_STEP {_c_double(cosim.MAX_STEP)} /* s: engine.cosim.MAX_STEP */",
              f"#define WAVE_DEPTH {_c_double(OC4.water_depth)}",
              f"#define WAVE_G {_c_double(OC4.g)}",
              f"#define HYD_SOURCE {_c_string(str(table.attrs.get('source', '?')))}"]

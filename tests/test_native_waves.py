@@ -348,10 +348,12 @@ def test_failed_step_in_waves_leaves_no_trace(wave_dir):
 
 
 def test_a_huge_step_in_waves_is_refused(runners):
-    """More than 100000 sub-steps (native bound, 5000 s) is refused at once; the instance
-    steps on."""
+    """A step beyond the FMU's bound (engine.cosim.MAX_STEP = 100 s, before the sub-step
+    cap is reached) is refused at once; the instance steps on."""
+    from floatdamp.engine.cosim import MAX_STEP
+
     r = runners["baseline"]
     s = _start(r, REGULAR, 0, 0.1)
-    assert "at most 5000 s" in refused(r, s.doStep, 0.0, 1e6)
+    assert f"at most {MAX_STEP:g} s" in refused(r, s.doStep, 0.0, 1e6)
     s.doStep(0.0, 0.1)
     s.reset()

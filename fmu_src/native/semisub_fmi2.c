@@ -80,7 +80,7 @@
 #define N_CACHE 4
 #define MAX_SUBSTEPS 100000
 #ifndef MAX_STEP /* floatdamp.engine.cosim.MAX_STEP, s: harness/native.py writes it to model.h */
-#define MAX_STEP 100.0
+#error "model.h must define MAX_STEP"
 #endif
 #define MD_NDOF (3 * MD_NLINES)
 
