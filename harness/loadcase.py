@@ -221,12 +221,9 @@ def aero_damping(wind: float, rotor: str = "operating", peak_shaving: bool = Tru
     rotor (feathered)."""
     if rotor != "operating":
         return 0.0
-    from floatdamp.aero import rotor as aero
+    from harness.ssp import steady_rotor
 
-    files = aero.installed_rosco_files()
-    settings = aero.ControllerSettings.from_discon(aero.DisconFile.read(files.discon))
-    r = aero.Rotor(aero.PerformanceTables.read(files.performance))
-    omega, pitch, _ = aero.operating_point(r, settings, wind, peak_shaving)
+    r, omega, pitch = steady_rotor(wind, peak_shaving)
     dv = 0.05
     return float((r.loads(omega, pitch, wind + dv)[0] - r.loads(omega, pitch, wind - dv)[0])
                  / (2 * dv))

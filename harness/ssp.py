@@ -295,20 +295,27 @@ def _integer(field_name: str, value, lo: int, hi: int) -> int:
 
 
 # --------------------------------------------------------------------------- physics of the start
-def steady_thrust(wind: float, peak_shaving: bool = True, rotor: str = "operating") -> float:
-    """Rotor thrust (N) at ROSCO's steady operating point for ``wind`` (m/s), hub at rest
-    (peak shaving on as the Rotor5MW default): from
-    :func:`floatdamp.aero.rotor.operating_point` and the quasi-steady loads of the ROSCO
-    Cp/Ct/Cq surfaces (the pitch-loop tuning does not move the steady point). 0 for a parked
-    or idling rotor (feathered: no aerodynamic load, :mod:`floatdamp.aero.rotor`)."""
-    if rotor != "operating":
-        return 0.0
+def steady_rotor(wind: float, peak_shaving: bool = True):
+    """ROSCO's steady operating point for ``wind`` (m/s), hub at rest (peak shaving on as
+    the Rotor5MW default): ``(rotor, rotor speed rad/s, blade pitch rad)`` from
+    :func:`floatdamp.aero.rotor.operating_point` on the ROSCO Cp/Ct/Cq surfaces (the
+    pitch-loop tuning does not move the steady point)."""
     from floatdamp.aero import rotor as aero
 
     files = aero.installed_rosco_files()
     settings = aero.ControllerSettings.from_discon(aero.DisconFile.read(files.discon))
     r = aero.Rotor(aero.PerformanceTables.read(files.performance))
     omega, pitch, _ = aero.operating_point(r, settings, wind, peak_shaving)
+    return r, omega, pitch
+
+
+def steady_thrust(wind: float, peak_shaving: bool = True, rotor: str = "operating") -> float:
+    """Rotor thrust (N) at :func:`steady_rotor`'s operating point, from the quasi-steady
+    loads. 0 for a parked or idling rotor (feathered: no aerodynamic load,
+    :mod:`floatdamp.aero.rotor`)."""
+    if rotor != "operating":
+        return 0.0
+    r, omega, pitch = steady_rotor(wind, peak_shaving)
     return float(r.loads(omega, pitch, wind)[0])
 
 
