@@ -160,10 +160,27 @@ def _damper_flags(args) -> dict:
     return out
 
 
+def run_reported(compute, interrupted) -> tuple[int | None, dict | None]:
+    """``compute()`` with the case commands' reporting: ``(None, summary)``, or the exit
+    status after one line on stderr (2 bad input or missing ROSCO, 1 a failed run, 130
+    Ctrl-C with ``interrupted()`` saying what is kept)."""
+    try:
+        return None, compute()
+    except FloatdampInputError as exc:
+        return _bad(exc), None
+    except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
+        return _fail(str(exc)), None
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted: {interrupted()}", file=sys.stderr)
+        return 130, None
+    except RuntimeError as exc:
+        return _fail(" ".join(str(exc).split())[:600], 1), None
+
+
 def cmd_loadcase(args) -> int:
     from harness import loadcase as lcmod
 
-    try:
+    def compute():
         check_pool_flags(args)
         dampers = _damper_flags(args)
         if args.study:
@@ -180,19 +197,17 @@ def cmd_loadcase(args) -> int:
                             mass_ratio=args.mass_ratio, tmd=dampers["tmd"], tid=dampers["tid"],
                             **case_options(args))
         progress = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
-        summary = lcmod.run(lc, Path(args.out), workers=args.workers or 1,
-                            scheduler=args.scheduler, progress=progress)
-    except FloatdampInputError as exc:
-        return _bad(exc)
-    except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
-        return _fail(str(exc))
-    except KeyboardInterrupt:
+        return lcmod.run(lc, Path(args.out), workers=args.workers or 1,
+                         scheduler=args.scheduler, progress=progress)
+
+    def interrupted():
         done = len(list((Path(args.out) / "cases").glob("*.json")))
-        print(f"{PROG}: interrupted: {done} cases saved in {Path(args.out) / 'cases'}; rerun "
-              "the same command to resume", file=sys.stderr)
-        return 130
-    except RuntimeError as exc:
-        return _fail(" ".join(str(exc).split())[:600], 1)
+        return (f"{done} cases saved in {Path(args.out) / 'cases'}; rerun the same command "
+                "to resume")
+
+    status, summary = run_reported(compute, interrupted)
+    if status is not None:
+        return status
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0

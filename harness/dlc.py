@@ -328,10 +328,10 @@ def _figures(out: Path, per_speed) -> list[Path]:
 
 # ---------------------------------------------------------------- command line
 def cmd_dlc(args) -> int:
-    from harness.cli_system import (_bad, _damper_flags, _del_cell, _fail, case_options,
-                                    check_pool_flags)
+    from harness.cli_system import (_damper_flags, _del_cell, case_options, check_pool_flags,
+                                    run_reported)
 
-    try:
+    def compute():
         check_pool_flags(args)
         dampers = _damper_flags(args)
         dls = DesignLoadSet(
@@ -341,18 +341,13 @@ def cmd_dlc(args) -> int:
             tmd=dampers["tmd"], tid=dampers["tid"], scatter=args.scatter,
             weibull_k=args.weibull_k, weibull_mean=args.weibull_mean, **case_options(args))
         progress = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
-        summary = run(dls, Path(args.out), workers=args.workers or 1,
-                      scheduler=args.scheduler, progress=progress)
-    except FloatdampInputError as exc:
-        return _bad(exc)
-    except FileNotFoundError as exc:
-        return _fail(str(exc))
-    except KeyboardInterrupt:
-        print("floatdamp: interrupted: the finished cases are saved; rerun the same command "
-              "to resume", file=sys.stderr)
-        return 130
-    except RuntimeError as exc:
-        return _fail(" ".join(str(exc).split())[:600], 1)
+        return run(dls, Path(args.out), workers=args.workers or 1,
+                   scheduler=args.scheduler, progress=progress)
+
+    status, summary = run_reported(
+        compute, lambda: "the finished cases are saved; rerun the same command to resume")
+    if status is not None:
+        return status
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
