@@ -190,7 +190,8 @@ def test_regular_wave_response_equals_the_frequency_domain_rao(table, omega):
     for j in range(3):
         assert abs(measured[j] - rao[j]) < 0.02 * abs(rao[j]), (j, measured[j], rao[j])
     # and the elevation output is the regular wave at the origin
-    assert s.outputs[-1] == pytest.approx(H / 2 * math.cos(omega * t[-1]), abs=1e-9)
+    elevation = s.outputs[s.output_names.index("wave_elevation")]
+    assert elevation == pytest.approx(H / 2 * math.cos(omega * t[-1]), abs=1e-9)
 
 
 def test_host_steps_longer_than_the_wave_substep_give_the_same_response(table):
