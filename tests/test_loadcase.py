@@ -13,8 +13,12 @@ from conftest import need_rosco
 
 need_rosco()
 
+# damper values given: the sea-optimum default has tests of its own
+# (tests/test_loadcase_operating_point.py)
 ARGS = ["--wind", "9", "--ti", "0.08", "--hs", "2", "--tp", "8", "--duration", "40",
-        "--transient", "10", "--seeds", "2", "--mass-ratio", "0.03"]
+        "--transient", "10", "--seeds", "2", "--mass-ratio", "0.03",
+        "--tmd-k", "120000", "--tmd-c", "8000", "--tid-k", "120000", "--tid-c", "8000",
+        "--tid-b", "2000", "--tid-kd", "1000"]
 
 
 def _cli(*args, cwd=None, timeout=900):
