@@ -150,10 +150,26 @@ def check_pool_flags(args) -> None:
         raise FloatdampInputError("--workers", args.workers, "an integer >= 1")
 
 
+def _damped_tunables():
+    """``(config, its damper parameters)`` of the damped configurations (the model's table)."""
+    from floatdamp.dynamics.model import TUNABLES
+
+    return [(config, names) for config, names in TUNABLES.items() if names]
+
+
+def add_damper_flags(parser, default: str) -> None:
+    """``--tmd-k`` ... ``--tid-kd`` (SI), their default described by ``default``."""
+    for config, names in _damped_tunables():
+        for n in names:
+            parser.add_argument(f"--{config}-{n}", type=float, dest=f"{config}_{n}",
+                                metavar=n.upper(), help=f"{config.upper()} {n} (SI; default: "
+                                f"{default})")
+
+
 def _damper_flags(args) -> dict:
     """``{"tmd": {...}, "tid": {...}}`` from --tmd-*/--tid-* (None where not given)."""
     out = {}
-    for config, names in (("tmd", ("k", "c")), ("tid", ("k", "c", "b", "kd"))):
+    for config, names in _damped_tunables():
         given = {n: getattr(args, f"{config}_{n}") for n in names
                  if getattr(args, f"{config}_{n}") is not None}
         out[config] = given or None
@@ -384,11 +400,7 @@ def add_parsers(subparsers) -> None:
                     dest="study_test", help="which optimum of the study to take (default: pitch)")
     lc.add_argument("--mass-ratio", type=float, dest="mass_ratio", metavar="MU",
                     help="damper mass ratio")
-    for config, names in (("tmd", ("k", "c")), ("tid", ("k", "c", "b", "kd"))):
-        for n in names:
-            lc.add_argument(f"--{config}-{n}", type=float, dest=f"{config}_{n}",
-                            metavar=n.upper(), help=f"{config.upper()} {n} (SI; default: "
-                            "the sea optimum of the case's sea state, refused in still water)")
+    add_damper_flags(lc, "the sea optimum of the case's sea state, refused in still water")
     add_case_flags(lc)
     lc.set_defaults(func=cmd_loadcase)
 

@@ -371,7 +371,7 @@ def cmd_dlc(args) -> int:
 
 
 def add_parser(subparsers) -> None:
-    from harness.cli_system import add_case_flags
+    from harness.cli_system import add_case_flags, add_damper_flags
     from harness.cosim_system import MAX_STEP
 
     help_ = ("design load set of normal operation (IEC 61400-3 DLC 1.2 manner): NTM class B "
@@ -400,11 +400,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--native", action="store_true", help="native C platform FMUs")
     p.add_argument("--mass-ratio", type=float, dest="mass_ratio", metavar="MU",
                    help="damper mass ratio")
-    for config, names in (("tmd", ("k", "c")), ("tid", ("k", "c", "b", "kd"))):
-        for n in names:
-            p.add_argument(f"--{config}-{n}", type=float, dest=f"{config}_{n}",
-                           metavar=n.upper(), help=f"{config.upper()} {n} (SI; default: the "
-                           "sea optimum of each wind speed's sea state)")
+    add_damper_flags(p, "the sea optimum of each wind speed's sea state")
     add_case_flags(p)
     p.set_defaults(func=cmd_dlc)
 
