@@ -30,10 +30,17 @@ Measuring the sea, not the start:
   pitch), the longest over the three configurations, at most half the duration. The paper
   model at 11.4 m/s: surge mode 115 s, zeta 5.8 %, e-folding 313 s, so 940 s (450 s for a
   900 s case);
+* in waves the platform also starts in its linear steady-state response to the sea
+  (``wave_steady_start``, :mod:`harness.ssp`), so the sea does not switch on as a step;
 * drift check (:func:`drift_check`): the std of surge, heave and pitch over the first and the
   second half of the window, means over the seeds, must agree within
   :data:`DRIFT_TOLERANCE` = 5 % of their mean, else a warning in the table and in
-  ``loadcase.json`` (``warnings``, ``drift``);
+  ``loadcase.json`` (``warnings``, ``drift``). In waves the halves are compared after taking
+  out the sea's own change between them: the record of a random sea is not the same in both
+  halves (seed 1, Hs 2 m, Tp 10 s, 225 s halves: the elevation std differs by 22 %), so the
+  second half's std is scaled by the ratio of the halves of the platform's linear
+  steady-state response to the same sea (:func:`sea_halves`, no transient by construction);
+  ``sea_change_pct`` is that reference's own change;
 * damper values not given: the sea optimum of :func:`harness.sea_design.optimize_sea` for the
   case's sea state and mass ratio (still water: refused); the values used, and where they
   came from, are in ``loadcase.json`` (``load_case``, ``how``).
@@ -598,15 +605,44 @@ def case_loads(lc: LoadCase, csv_path, wohler: dict | None = None) -> dict:
     return {"del": dels, "max_abs": extremes, "halves_std": drift}
 
 
-def drift_check(halves: list[tuple]) -> dict:
+def sea_halves(lc: "LoadCase", config: str, seed: int) -> dict | None:
+    """Per drift signal the std over the two halves of the window of the platform's linear
+    steady-state response to the case's sea record (:func:`floatdamp.dynamics.spectral.
+    sea_record`, drag linearised for the sea, sampled at 0.25 s: the sea's components lie
+    below 3.1 rad/s); None in still water. It has no start transient, so the ratio of its
+    halves is the sea's own change between them."""
+    if lc.hs == 0:
+        return None
+    from floatdamp.dynamics.spectral import sea_record
+
+    spec = lc.spec(config, seed).checked()
+    t = np.arange(lc.transient, lc.duration, 0.25)
+    y = sea_record(config, hs=spec.hs, tp=spec.tp, seed=spec.wave_seed, times=t,
+                   **spec.platform_options())
+    half = lc.transient + (lc.duration - lc.transient) / 2
+    return {sig: (float(np.std(y[t < half, i])), float(np.std(y[t >= half, i])))
+            for i, sig in enumerate(DRIFT_SIGNALS)}  # surge, heave, pitch of the CG
+
+
+def drift_check(halves: list[tuple], sea: list[tuple] | None = None) -> dict:
     """First- and second-half std (means over the seeds) and whether they agree within
-    :data:`DRIFT_TOLERANCE` of their mean."""
+    :data:`DRIFT_TOLERANCE` of their mean. ``sea``: the halves of :func:`sea_halves` per
+    seed; the second half is then compared after scaling it by the sea's ratio of the first
+    half to the second (``change_pct`` is that corrected change, ``sea_change_pct`` the
+    sea's own)."""
     a = float(np.mean([h[0] for h in halves]))
     b = float(np.mean([h[1] for h in halves]))
+    out = {"first_half_std": a, "second_half_std": b}
+    if sea:
+        a_ref = float(np.mean([h[0] for h in sea]))
+        b_ref = float(np.mean([h[1] for h in sea]))
+        if a_ref > 0 and b_ref > 0:
+            out["sea_change_pct"] = 200.0 * (b_ref - a_ref) / (a_ref + b_ref)
+            b = b * a_ref / b_ref
     mean = 0.5 * (a + b)
-    change = 100.0 * (b - a) / mean if mean > 0 else 0.0
-    return {"first_half_std": a, "second_half_std": b, "change_pct": change,
-            "ok": abs(b - a) <= DRIFT_TOLERANCE * mean}
+    out["change_pct"] = 100.0 * (b - a) / mean if mean > 0 else 0.0
+    out["ok"] = abs(b - a) <= DRIFT_TOLERANCE * mean
+    return out
 
 
 def summarise(lc: LoadCase, out: Path, how: dict | None = None) -> dict:
@@ -646,11 +682,15 @@ def summarise(lc: LoadCase, out: Path, how: dict | None = None) -> dict:
     extremes = {c: {n: float(max(ld["max_abs"][n] for ld in loads[c]))
                     for n in set.intersection(*(set(ld["max_abs"]) for ld in loads[c]))}
                 for c in CONFIGS}
-    drift = {c: {sig: drift_check([ld["halves_std"][sig] for ld in loads[c]])
+    seas = {c: [sea_halves(lc, c, s) for s in range(1, lc.seeds + 1)] for c in CONFIGS}
+    drift = {c: {sig: drift_check([ld["halves_std"][sig] for ld in loads[c]],
+                                  [h[sig] for h in seas[c] if h is not None] or None)
                  for sig in DRIFT_SIGNALS} for c in CONFIGS}
     warnings = [f"{c} {sig}: std {d['first_half_std']:.4g} over the first half of the window, "
-                f"{d['second_half_std']:.4g} over the second ({d['change_pct']:+.1f} %, beyond "
-                f"{100 * DRIFT_TOLERANCE:g} %): not settled or too short a window"
+                f"{d['second_half_std']:.4g} over the second ({d['change_pct']:+.1f} %"
+                + (f" after the sea's own {d['sea_change_pct']:+.1f} %" if "sea_change_pct" in d
+                   else "") + f", beyond {100 * DRIFT_TOLERANCE:g} %): not settled or too "
+                "short a window"
                 for c in CONFIGS for sig, d in drift[c].items() if not d["ok"]]
     from harness.cosim_system import UNITS
 

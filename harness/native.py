@@ -75,6 +75,7 @@ _ROLE_NAMES = ("mass_ratio", "k", "c", "b", "kd", "hydro_omega", "x1_0", "z1_0",
                "M_pitch", "F_hub", "surge", "heave", "pitch", "surge_velocity", "heave_velocity",
                "pitch_velocity", "stroke_2", "damper_force_2", "hub_surge", "hub_velocity",
                "wave_model", "wave_height", "wave_period", "wave_gamma", "wave_seed",
+               "wave_steady_start",
                "wave_elevation", "tower_base_moment", "fairlead_tension_1")
 #: mechanics parameters that build_model in semisub_fmi2.c computes (P_<NAME> indices)
 _PARAMETER_NAMES = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",

@@ -48,7 +48,10 @@ transient (``floatdamp cosim --transient``). ``start="equilibrium"`` sets the pl
 initial surge, heave and pitch to the static response of the linear model to the steady
 thrust at the mean wind (hub at rest): ``K q = F_in (T, 0, l T)`` with the lever
 ``l = hub_height - zG`` (the damper coordinates start at rest; with MoorDyn the linear model
-uses the quasi-static catenary stiffness, so the start is close to, not at, equilibrium).
+uses the quasi-static catenary stiffness, so the start is close to, not at, equilibrium);
+in waves it also sets the platform FMU's ``wave_steady_start``, so the platform starts in its
+linear steady-state response to the sea (velocities, dampers and radiation memory included)
+instead of at rest in a sea switched on as a step, which kicks the lightly damped surge mode.
 Note: the Wind FMU reports its default 8 m/s until it is initialised, and an engine's
 initialisation passes that value to the rotor, so for other mean winds the rotor starts at the
 8 m/s operating point and the thrust settles within the first seconds.
@@ -241,14 +244,19 @@ class SystemSpec:
     def name(self) -> str:
         return f"{SYSTEM_NAME}_{self.config}"
 
-    def platform_model(self):
-        """The core's SemisubModel of this platform (linear model for the static start)."""
-        from floatdamp.dynamics.model import SemisubModel, model_options
+    def platform_options(self) -> dict:
+        """The core's SemisubModel options of this platform (model preset, mooring, dampers)."""
+        from floatdamp.dynamics.model import model_options
 
-        opts = model_options(self.model, mooring=self.mooring)
         kw = {n: getattr(self, n) for n in ("mass_ratio", "k", "c", "b", "kd")
               if getattr(self, n) is not None}
-        return SemisubModel(self.config, **kw, **opts)
+        return {**model_options(self.model, mooring=self.mooring), **kw}
+
+    def platform_model(self):
+        """The core's SemisubModel of this platform (linear model for the static start)."""
+        from floatdamp.dynamics.model import SemisubModel
+
+        return SemisubModel(self.config, **self.platform_options())
 
 
 def tp_range(gamma: float | None = None, hydro=None) -> tuple[float, float]:
@@ -410,12 +418,35 @@ def static_response(model, hub_force: float):
 
     Linear model about rest: ``K q = F_in u`` with ``u = (F, 0, l F)`` about the CG,
     ``l = hub_height - zG`` (the lever of :mod:`floatdamp.engine.cosim`'s F_hub on the
-    linearised pose), over all active coordinates (dampers included)."""
+    linearised pose), over all active coordinates (dampers included). With the catenary or
+    MoorDyn lines the lines' load is the quasi-static catenary's at the pose, not its
+    linearisation at rest (which is 15 % off in surge at the 7 m offset of rated thrust and
+    would start a metre-sized surge swing), and the thrust's moment follows the pitched pose
+    (``Platform.hub_load``): ``K_hyd q = F_in (hub load(theta) + mooring load(q))``,
+    solved from the linear answer."""
     import numpy as np
+
+    from floatdamp.dynamics.model import NONLINEAR_MOORINGS
 
     lin = model.linear()
     lever = model.platform.hub_height - model.platform.zG
     q = np.linalg.solve(lin.K, lin.F @ np.array([hub_force, 0.0, lever * hub_force]))
+    if model.mooring in NONLINEAR_MOORINGS and hub_force != 0.0:
+        from scipy.optimize import fsolve
+
+        from floatdamp.hydrodynamics.mooring import QuasiStaticCatenary
+
+        base, lines = model._linear_system(model.K_hyd), QuasiStaticCatenary(model.platform)
+
+        def residual(x):
+            load = np.asarray(model.platform.hub_load(hub_force, x[2])) + lines.load(x[:3])
+            return base.K @ x - base.F @ load
+
+        sol, _info, ok, msg = fsolve(residual, q, xtol=1e-12, full_output=True)
+        if ok != 1:
+            raise RuntimeError(f"the static equilibrium under {hub_force:g} N thrust was not "
+                               f"found: {msg}")
+        q = sol
     return float(q[0]), float(q[1]), float(q[2])
 
 
@@ -478,17 +509,15 @@ def build_fmus(spec: SystemSpec, out_dir) -> dict[str, Path]:
 
 
 # --------------------------------------------------------------------------- parameter set
-def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariable]]):
-    """component -> {name: value} of the parameter set, checked against the FMUs.
+def platform_values(spec: SystemSpec, names=None) -> dict:
+    """{name: value} of the platform FMU's parameters for ``spec`` (unchecked). ``names``: the
+    platform FMU's variable names (default: the engine's table for ``spec.config``); raises
+    FloatdampInputError for a sea state an FMU without wave parameters cannot take."""
+    if names is None:
+        from floatdamp.engine.variables import variables_for
 
-    ``variables``: component -> its FMU variables. Raises FloatdampInputError for a sea state
-    the platform FMU cannot take (no wave parameters yet) and RuntimeError for an FMU that
-    lacks a variable the system needs."""
-    pf = variables[PLATFORM]
-    values = {WIND: {"mean_wind_speed": spec.wind, "turbulence_intensity": spec.ti,
-                     "wind_seed": spec.wind_seed},
-              ROTOR: rotor_parameters(spec), PLATFORM: {}}
-    p = values[PLATFORM]
+        names = {v.name for v in variables_for(spec.config)}
+    p = {}
     for name in ("mass_ratio", "k", "c", "b", "kd"):
         if getattr(spec, name) is not None:
             p[name] = getattr(spec, name)
@@ -497,8 +526,7 @@ def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariabl
     p["mooring_model"] = MOORINGS.index(spec.mooring)
     if spec.config != "baseline":
         p["ballast_compensation"] = spec.model == "oc4"
-    has_waves = all(n in pf for n in WAVE_VARIABLES)
-    if has_waves:
+    if all(n in names for n in WAVE_VARIABLES):
         p["wave_model"] = JONSWAP if spec.hs > 0 else 0
         if spec.hs > 0:
             p.update(wave_height=spec.hs, wave_period=spec.tp, wave_seed=spec.wave_seed)
@@ -510,6 +538,20 @@ def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariabl
         x, z, th = static_response(spec.platform_model(),
                                    steady_thrust(spec.wind, spec.peak_shaving, spec.rotor))
         p.update(x1_0=x, z1_0=z, theta1_0=th)
+        if spec.hs > 0 and "wave_steady_start" in names:
+            p["wave_steady_start"] = True
+    return p
+
+
+def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariable]]):
+    """component -> {name: value} of the parameter set, checked against the FMUs.
+
+    ``variables``: component -> its FMU variables. Raises FloatdampInputError for a sea state
+    the platform FMU cannot take (no wave parameters yet) and RuntimeError for an FMU that
+    lacks a variable the system needs."""
+    values = {WIND: {"mean_wind_speed": spec.wind, "turbulence_intensity": spec.ti,
+                     "wind_seed": spec.wind_seed},
+              ROTOR: rotor_parameters(spec), PLATFORM: platform_values(spec, variables[PLATFORM])}
     for comp, vals in values.items():
         for name in vals:
             var = variables[comp].get(name)

@@ -137,26 +137,26 @@ def test_the_operating_point_start_removes_the_thrust_transient(tmp_path, fmus):
     assert swing["equilibrium"] < 0.1 * swing["rest"]
 
 
-# Measured (native FMUs, seed 1, baseline, window 450-900 s): the wave field is switched on
-# at t = 0 with the platform at rest, which kicks the surge mode (period 115 s, e-folding
-# ~450 s with the rotor's damping) to about 2 m std in the first 150 s (0.06 m in still
-# water), so the surge std of the two halves differs by 34 % (paper: 0.898 / 0.617 m) and
-# 40 % (oc4 catenary: 0.696 / 0.462 m), pitch by 15 % and 16 %. Fixing it needs the platform
-# FMU to start in its wave response (initial positions and velocities of the linear
-# steady-state response to the realised wave at t = 0) or a wave ramp: not in this
-# harness's reach. strict: the test turns red when that lands, to drop this mark.
-@pytest.mark.xfail(strict=True, reason="the wave switch-on transient of the surge mode "
-                   "outlasts a 900 s case (platform FMU starts at rest in the waves)")
+# The sea is a random record: its elevation std over the window's halves (225 s each) is
+# 0.451 and 0.562 m for seed 1 (22 %), so the halves are compared with the sea's own change
+# taken out (harness.loadcase.sea_halves). Measured, native FMUs, seed 1: started at rest in a
+# sea switched on at t = 0 the surge halves differed by 34 % (paper) and 40 % (oc4 catenary);
+# the start in the steady wave response and at the catenary's own equilibrium removed it.
+# The paper model runs the floating controller here: the land tuning is negatively damped
+# at rated (its pitch std grows from 0.18 to 0.44 deg over the 900 s: test_floating_controller).
 @pytest.mark.parametrize("model, mooring", [("paper", "linear"), ("oc4", "catenary")])
 def test_a_case_started_at_the_operating_point_has_settled_halves(tmp_path, fmus, model,
                                                                   mooring):
     """Issue 18: surge and pitch std over the first and the second half of the window agree
-    within 5 % (900 s, Hs 2 m, Tp 10 s, 11.4 m/s, steady wind, baseline)."""
-    from harness.loadcase import resolve
+    within 5 % (900 s, Hs 2 m, Tp 10 s, 11.4 m/s, steady wind, baseline), the sea's own
+    change between the halves taken out."""
+    from harness.loadcase import drift_check, resolve, sea_halves
 
-    lc = _case(model=model, mooring=mooring, native=True)
+    lc = _case(model=model, mooring=mooring, native=True, controller="floating")
     used, _ = resolve(lc, None, progress=lambda m: None)
     halves = _run_baseline(used, fmus, tmp_path)["halves_std"]
+    sea = sea_halves(used, "baseline", 1)
+    assert drift_check([sea["surge"]])["change_pct"] > 10.0  # the record itself changes
     for sig in ("surge", "pitch"):
-        a, b = halves[sig]
-        assert abs(b - a) <= 0.05 * 0.5 * (a + b), (sig, a, b)
+        d = drift_check([halves[sig]], [sea[sig]])
+        assert d["ok"], (sig, halves[sig], sea[sig], d)

@@ -135,6 +135,54 @@ def test_moordyn_in_waves_matches_python(runners):
     assert_agree(a, b, outs, tol=1e-8)
 
 
+def python_steady_run(config, values, n, dt, outputs, t0):
+    p = PlatformStepper(config, HYDRO)
+    for name, value in values.items():
+        assert p.set(name, value) is None
+    assert p.initialize(t0) is None
+    idx = [p.output_names.index(o) for o in outputs]
+    out = np.empty((n, len(outputs)))
+    for i in range(n):
+        assert p.step(t0 + i * dt, dt) is None
+        out[i] = [p.outputs[j] for j in idx]
+    return p, out
+
+
+@pytest.mark.parametrize("config, values", [
+    ("baseline", {**JONSWAP, "mooring_model": 1}),
+    ("tmd", {**JONSWAP, **OC4_DRAG, "ballast_compensation": True, **DAMPER}),
+    ("tid", {**JONSWAP, "radiation_model": 1, "mooring_model": 3, **DAMPER}),
+], ids=["linear", "drag-cummins", "catenary"])
+def test_wave_steady_start_matches_python(runners, config, values):
+    """wave_steady_start at a start time that is not 0: the state the native FMU solves for
+    (its own complex solves) equals the Python engine's, so every output agrees to 1e-9."""
+    values = {**values, "wave_steady_start": True}
+    outs = outputs_of(config)
+    a = simulate_with(runners[config], values, 50, 0.1, outs, t0=37.3)
+    _, b = python_steady_run(config, values, 50, 0.1, outs, 37.3)
+    assert_agree(a, b, outs)
+
+
+def test_wave_steady_start_is_the_steady_state_of_the_linear_model():
+    """On the linear model (linear mooring, no drag) the platform started in its steady wave
+    response stays on it: surge, heave and pitch equal the frequency-domain record
+    sum_j Re(x_j e^{i w_j t}) over 300 s to 1e-3 of their range (the load held at sub-step
+    mid-points: about 2e-4). Started at rest the same sea kicks the surge mode (110 s) off
+    that record by more than half its range."""
+    values = {**JONSWAP, "mooring_model": 1, "radiation_model": 1}
+    outs = ("surge", "heave", "pitch")
+    n, dt, t0 = 3000, 0.1, 12.0
+    t = t0 + dt * np.arange(1, n + 1)
+    deviation = {}
+    for steady in (True, False):
+        p, got = python_steady_run("baseline", {**values, "wave_steady_start": steady}, n, dt,
+                                   outs, t0)
+        record = p.steady_wave_response(t)[:, :3]
+        deviation[steady] = np.abs(got - record).max(axis=0) / np.ptp(record, axis=0)
+    assert np.all(deviation[True] < 1e-3), deviation[True]
+    assert deviation[False][0] > 0.5, deviation[False]
+
+
 def test_the_water_velocity_enters_the_drag(runners):
     """The agreement with drag above is not that of two models ignoring the water velocity:
     the Python engine without it (its kinematics removed) moves otherwise by more than

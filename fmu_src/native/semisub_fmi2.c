@@ -1996,6 +1996,56 @@ static int prepare_stepping(State *s, Sea *sea, char *why, size_t len)
     return 0;
 }
 
+/* Add to the full state y the linear steady-state response to the sea at time t
+ * (PlatformStepper._steady_wave_state): per component x_j = (i w_j I - A)^-1 B F_j, solved as
+ * the real system [-A, -w I; w I, -A] (Re x_j, Im x_j) = (B Re F_j, B Im F_j), summed as
+ * Re(x_j e^{i w_j t}). A is the linear model about rest (Alin: linear mooring only). 0 on
+ * success, -1 if a system is singular or memory runs out. */
+static int steady_wave_state(const State *s, const Sea *sea, double t, double *y)
+{
+    const int nx = s->nx, n2 = 2 * nx;
+    double *M = (double *)malloc(sizeof(double) * (size_t)(n2 * n2 + n2 + 2 * nx));
+    double *rhs, *x;
+    int i, j, a, ok = 0;
+    if (M == NULL) {
+        return -1;
+    }
+    rhs = M + n2 * n2;
+    x = rhs + n2;
+    memset(x, 0, sizeof(double) * (size_t)nx);
+    for (j = 0; j < sea->n && ok == 0; j++) {
+        const double w = sea->omega[j], c = cos(w * t), sn = sin(w * t);
+        memset(M, 0, sizeof(double) * (size_t)(n2 * n2));
+        for (i = 0; i < nx; i++) {
+            for (a = 0; a < nx; a++) {
+                M[i * n2 + a] = -s->Alin[i * nx + a];
+                M[(nx + i) * n2 + nx + a] = -s->Alin[i * nx + a];
+            }
+            M[i * n2 + nx + i] = -w;
+            M[(nx + i) * n2 + i] = w;
+            rhs[i] = rhs[nx + i] = 0.0;
+            for (a = 0; a < NU; a++) {
+                rhs[i] += s->Blin[i * NU + a] * sea->Fr[j][a];
+                rhs[nx + i] += s->Blin[i * NU + a] * sea->Fi[j][a];
+            }
+        }
+        ok = gauss_solve(n2, M, 1, rhs);
+        for (i = 0; i < nx && ok == 0; i++) {
+            x[i] += rhs[i] * c - rhs[nx + i] * sn;
+        }
+    }
+    if (ok == 0) {
+        double yw[NY];
+        memset(yw, 0, sizeof yw);
+        full_from_linear(s, x, yw);
+        for (i = 0; i < NY; i++) {
+            y[i] += yw[i];
+        }
+    }
+    free(M);
+    return ok;
+}
+
 /* ------------------------------------------------------------------ MoorDyn per instance */
 /* The library and the private directory, loaded on first use. */
 static int md_open(Component *c, char *why, size_t len)
@@ -2827,7 +2877,24 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     s->k.y[2] = s->k.val[VR_THETA1_0];
     s->k.h = 0.01;
     memset(s->md_tension, 0, sizeof s->md_tension);
-    if (prepare_stepping(s, c->sea, why, sizeof why) != 0 ||
+    if (prepare_stepping(s, c->sea, why, sizeof why) != 0) {
+        return fail(c, "initialisation failed: %s; the instance stays in initialisation mode",
+                    why);
+    }
+    if (s->k.val[VR_WAVE_STEADY_START] != 0.0 && s->sea != NULL && s->sea->n > 0) {
+        double out[N_OUT];
+        if (steady_wave_state(s, s->sea, s->k.time, s->k.y) != 0) {
+            return fail(c, "initialisation failed: wave_steady_start: the linear model's "
+                        "response to the sea could not be solved; the instance stays in "
+                        "initialisation mode");
+        }
+        if (compute_outputs(s, s->k.time, NULL, out) != 0) {
+            return fail(c, "initialisation failed: %s is not finite at the initial state; the "
+                        "instance stays in initialisation mode", bad_output(out));
+        }
+        commit_outputs(s, out);
+    }
+    if (
         (s->moordyn && md_start(c, s, s->md_tension, why, sizeof why) != 0) ||
         (s->catenary && catenary_start(s, why, sizeof why) != 0)) {
         return fail(c, "initialisation failed: %s; the instance stays in initialisation mode",

@@ -424,6 +424,36 @@ def _solve(config, hs, tp, gamma, table, platform, band, level, drag, drag_tol, 
             "element_coefficients": c.tolist()}
 
 
+def sea_record(config: str = "baseline", *, hs: float, tp: float, seed: int, times,
+               gamma: float = JONSWAP_GAMMA, hydro=None, platform: Platform = OC4,
+               **options) -> np.ndarray:
+    """(len(times), 3) surge (m), heave (m) and pitch (rad) of the CG: the steady-state
+    response of the linearised model to the realised JONSWAP sea of ``seed`` (the record the
+    FMUs draw, :class:`~floatdamp.hydrodynamics.waves.Sea`), the drag linearised for the
+    sea's spectrum as in :func:`sea_response`. No start transient by construction: the
+    reference of a time-domain record in the same sea. ``options`` as for
+    :func:`sea_response`."""
+    table = as_table(hydro)
+    options = dict(options)
+    drag = bool(options.pop("drag", False))
+    options.pop("linearized", None)
+    sea = Sea(2, hs, tp, gamma, seed, omega_range=table.frequency_range,
+              depth=platform.water_depth, g=platform.g)
+    w = sea.omega
+    load = table.excitation(w, platform)
+    extra = None
+    if drag:
+        res = sea_response(config, hs=hs, tp=tp, gamma=gamma, hydro=table, platform=platform,
+                           drag=True, **options)
+        extra, f_drag = DragElements(w, platform).linear(np.asarray(res["element_coefficients"]))
+        load = load + f_drag
+    model = SemisubModel(config, linearized=True, hydro=table, platform=platform,
+                         extra_damping=extra, **options)
+    q = receptance(model, w, load)[:, :3] * (sea.amplitude * np.exp(1j * sea.phase))[:, None]
+    t = np.atleast_1d(np.asarray(times, float))
+    return (np.exp(1j * np.outer(t, w)) @ q).real
+
+
 #: Columns of :func:`response_amplitude_operators` per point: (name, unit, row of q).
 RAO_POINTS = ("cg", "swl")
 

@@ -270,11 +270,44 @@ class PlatformStepper:
         self.close_mooring()  # the outputs below must not read a former instance's lines
         self.time = float(start_time)
         self.h = 0.01
+        if self.values.get("wave_steady_start") and self._excitation is not None:
+            y0 = y0 + self._steady_wave_state(self.time)
         self._set_full_state(y0)
         msg = self._start_mooring()
         if msg is None and self.mooring is not None:
             self._update_outputs(self._inputs())  # with the lines' tensions
         return msg
+
+    def steady_wave_amplitudes(self) -> np.ndarray:
+        """(N, n_state) complex full-state amplitudes of the linear steady-state response to
+        the sea (after :meth:`initialize`): per component ``x_j = (i w_j I - A)^-1 B F_j``,
+        the response being ``Re(sum_j x_j e^{i w_j t})``. The linear model is the one about
+        rest with the linear mooring only (``K_hyd``): drag has no linear part there, and
+        the nonlinear moorings' stiffness, left out, moves the wave-frequency response by
+        about (w_surge / w)^2, under 3 % at the lowest wave frequency of a JONSWAP with
+        Tp = 20 s. The native FMUs do the same (``steady_wave_state``)."""
+        if self._excitation is None:
+            return np.zeros((0, self.model.n_state), complex)
+        lin = self.model._linear_system(self.model.K_hyd)
+        A, B = lin.state_space()
+        eye = np.eye(A.shape[0])
+        F = self._excitation._F  # (N, 3): load = Re(F_j e^{i w_j t})
+        X = np.array([np.linalg.solve(1j * w * eye - A, B @ f)
+                      for w, f in zip(self.sea.omega, F)])
+        return np.array([full_state(self.model, x.real) + 1j * full_state(self.model, x.imag)
+                         for x in X])
+
+    def steady_wave_response(self, times, amplitudes=None) -> np.ndarray:
+        """(len(times), n_state) full state of the linear steady-state response to the sea
+        at ``times`` (s): what ``wave_steady_start`` starts from."""
+        X = self.steady_wave_amplitudes() if amplitudes is None else amplitudes
+        t = np.atleast_1d(np.asarray(times, float))
+        if len(X) == 0:
+            return np.zeros((len(t), self.model.n_state))
+        return (np.exp(1j * np.outer(t, self.sea.omega)) @ X).real
+
+    def _steady_wave_state(self, t: float) -> np.ndarray:
+        return self.steady_wave_response([t])[0]
 
     def _start_mooring(self) -> str | None:
         """A fresh mooring at the current pose (MoorDyn or catenary mooring only)."""

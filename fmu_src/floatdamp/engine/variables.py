@@ -123,6 +123,11 @@ TABLE: tuple[Variable, ...] = (
     Variable("wave_seed", "parameter", "fixed", "Integer", "", 1,
              "JONSWAP random seed (frequencies inside their bins and phases)", ALL, 0,
              2147483647),
+    Variable("wave_steady_start", "parameter", "fixed", "Boolean", "", False,
+             "start in the linear steady-state response to the sea at the start time "
+             "(positions, velocities, dampers, radiation memory; added to x1_0, z1_0, "
+             "theta1_0; drag and nonlinear mooring stiffness left out), so the waves do not "
+             "switch on as a step"),
     # -- platform properties (the study's Table 1)
     _platform("m1", "kg", "system mass, platform plus turbine"),
     _platform("J1", "kg.m2", "system pitch inertia about the CG"),
