@@ -92,7 +92,15 @@ def fmu_script(config: str, core_package: str) -> str:
 
 
 def build_fmu(config: str, out_dir=DEFAULT_OUT, hydro=None) -> Path:
-    """Build ``out_dir/<ModelName>.fmu`` for one configuration; returns its path."""
+    """Build ``out_dir/<ModelName>.fmu`` for one configuration; returns its path (a copy
+    from :mod:`harness.fmu_cache` when nothing it is built from changed)."""
+    from harness.fmu_cache import cached_build, python_key
+
+    return cached_build(MODEL_NAMES[config], ["python", config, core_tag(hydro), *python_key()],
+                        out_dir, lambda folder: _build_fmu(config, folder, hydro))
+
+
+def _build_fmu(config: str, out_dir, hydro=None) -> Path:
     name = MODEL_NAMES[config]
     tag = core_tag(hydro)
     core_package = f"{name.lower()}_core_{tag}"
@@ -118,6 +126,15 @@ def build_fmu(config: str, out_dir=DEFAULT_OUT, hydro=None) -> Path:
 
 def build_force_source(out_dir=DEFAULT_OUT) -> Path:
     """Build ``out_dir/HarmonicForce.fmu``, a small load source for two-FMU systems."""
+    from harness.fmu_cache import cached_build, python_key
+
+    src = CORE_DIR.parent / "harmonic_force_fmu.py"
+    key = ["force", hashlib.sha256(src.read_bytes() + GUARD_SOURCE.read_bytes()).hexdigest(),
+           *python_key()]
+    return cached_build("HarmonicForce", key, out_dir, _build_force_source)
+
+
+def _build_force_source(out_dir) -> Path:
     src = CORE_DIR.parent / "harmonic_force_fmu.py"
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)

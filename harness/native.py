@@ -513,7 +513,19 @@ def _moordyn_license() -> Path | None:
 
 
 def build_native_fmu(config: str, out_dir, hydro=None) -> Path:
-    """Generate, compile (gcc, warnings as errors) and zip one native FMU."""
+    """Generate, compile (gcc, warnings as errors) and zip one native FMU (a copy from
+    :mod:`harness.fmu_cache` when its sources, data and compiler are unchanged)."""
+    from importlib import metadata
+
+    from harness.fmu_cache import cached_build, compiler_key
+
+    key = ["native", config, native_tag(hydro), metadata.version("fmpy"),
+           metadata.version("moordyn"), *compiler_key(CFLAGS + LDLIBS)]
+    return cached_build(MODEL_NAMES[config], key, out_dir,
+                        lambda folder: _build_native_fmu(config, folder, hydro))
+
+
+def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
     from floatdamp.hydrodynamics.mooring import write_moordyn_input
 
     name = MODEL_NAMES[config]

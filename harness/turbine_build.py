@@ -64,6 +64,17 @@ def _script(template: Path, core_package: str) -> str:
 
 
 def _build(name: str, template: Path, out_dir, extra_files=(), add_resources=None) -> Path:
+    """``out_dir/<name>.fmu`` (a copy from :mod:`harness.fmu_cache` when nothing it is built
+    from changed)."""
+    from harness.build import GUARD_SOURCE
+    from harness.fmu_cache import cached_build, python_key
+
+    key = ["turbine", _tag(template, [*extra_files, GUARD_SOURCE]), *python_key()]
+    return cached_build(name, key, out_dir, lambda folder: _build_uncached(
+        name, template, folder, extra_files, add_resources))
+
+
+def _build_uncached(name: str, template: Path, out_dir, extra_files, add_resources) -> Path:
     tag = _tag(template, extra_files)
     core_package = f"{name.lower()}_core_{tag}"
     out_dir = Path(out_dir).resolve()

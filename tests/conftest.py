@@ -13,6 +13,23 @@ REFERENCE = Path(os.environ.get("FLOATDAMP_REFERENCE",
 OC4_VOLUME = 13917.0
 
 
+def pytest_configure(config):
+    """One FMU cache per test session (harness.fmu_cache), not the user's: the session
+    builds each FMU once, whatever the user's cache holds; CLI subprocesses inherit it."""
+    import tempfile
+
+    if "FLOATDAMP_FMU_CACHE" not in os.environ:
+        config._fmu_cache = tempfile.TemporaryDirectory(prefix="floatdamp_test_fmus_")
+        os.environ["FLOATDAMP_FMU_CACHE"] = config._fmu_cache.name
+
+
+def pytest_unconfigure(config):
+    cache = getattr(config, "_fmu_cache", None)
+    if cache is not None:
+        os.environ.pop("FLOATDAMP_FMU_CACHE", None)
+        cache.cleanup()
+
+
 def need_rosco() -> None:
     """Skip the calling test module without ROSCO's files (the message names
     ``floatdamp install-rosco``)."""
