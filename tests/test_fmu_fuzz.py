@@ -28,7 +28,8 @@ compensation, the nonlinear path), so the radiation memory, the held drag load a
 MoorDyn lines (their library, rollback and serialised state) are fuzzed too.
 
 The native FMUs are also fuzzed built with ``-fsanitize=address,undefined`` (and
-``-fno-sanitize-recover``), where any report aborts the worker.
+``-fno-sanitize-recover``), where any report aborts the worker
+(``test_fmu_fuzz_sanitized.py``); the turbine FMUs in ``test_fmu_fuzz_turbine.py``.
 
 Run a worker by hand: ``python tests/test_fmu_fuzz.py <first seed> <sessions> FMU...``.
 """
@@ -36,9 +37,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import random
-import shutil
 import subprocess
 import sys
 import time
@@ -602,71 +601,6 @@ def test_python_fmus_survive_random_sessions(fmu_dir):
     # the same session generator and number of sessions as the native FMUs
     fmus = sorted(fmu_dir.glob("Semisub*.fmu"))
     _assert_clean(_run_batches(fmus, SESSIONS), SESSIONS)
-
-
-TURBINE_SESSIONS = 1000  # per turbine FMU
-
-
-@pytest.fixture(scope="module")
-def turbine_fmus(tmp_path_factory):
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
-
-    out = tmp_path_factory.mktemp("turbine_fmus")
-    return [build_rotor_fmu(out), build_wind_fmu(out)]
-
-
-def test_turbine_fmus_survive_random_sessions(turbine_fmus):
-    # Rotor5MW (ROSCO in a private library copy per instance) and Wind, alternately
-    _assert_clean(_run_batches(turbine_fmus, 2 * TURBINE_SESSIONS, timeout=400),
-                  2 * TURBINE_SESSIONS)
-
-
-def _sanitizer_runtime():
-    """Path of gcc's ASan runtime if gcc builds with -fsanitize=address,undefined."""
-    if shutil.which("gcc") is None:
-        return None
-    probe = subprocess.run(["gcc", "-fsanitize=address,undefined", "-x", "c", "-", "-o",
-                            os.devnull], input="int main(void){return 0;}", text=True,
-                           capture_output=True)
-    if probe.returncode != 0:
-        return None
-    lib = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
-                         text=True).stdout.strip()
-    return lib if os.path.isabs(lib) and os.path.exists(lib) else None
-
-
-SANITIZE = ["-std=c99", "-O1", "-g", "-fPIC", "-shared", "-fno-omit-frame-pointer",
-            "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
-
-
-def test_sanitized_native_fmus_survive_random_sessions(native_dir, tmp_path):
-    runtime = _sanitizer_runtime()
-    if runtime is None:
-        pytest.skip("gcc without AddressSanitizer/UBSan")
-    from harness.native import LDLIBS, fmi_headers_dir
-
-    fmus, builds = [], []
-    for fmu in sorted(native_dir.glob("Semisub*.fmu")):  # the three compile side by side
-        name = fmu.stem
-        root = tmp_path / name
-        with zipfile.ZipFile(fmu) as z:
-            z.extractall(root)
-        so = root / "binaries" / "linux64" / f"{name}.so"
-        builds.append((name, root, subprocess.Popen(
-            ["gcc", *SANITIZE, f"-I{root / 'sources'}", f"-I{fmi_headers_dir()}",
-             *map(str, sorted((root / "sources").glob("*.c"))), "-o", str(so), *LDLIBS])))
-    for name, root, proc in builds:
-        assert proc.wait() == 0, f"sanitized build of {name} failed"
-        out = tmp_path / f"{name}.fmu"
-        with zipfile.ZipFile(out, "w") as z:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    z.write(path, path.relative_to(root).as_posix())
-        fmus.append(out)
-    env = dict(os.environ, LD_PRELOAD=runtime,
-               ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:halt_on_error=1",
-               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
-    _assert_clean(_run_batches(fmus, SESSIONS, env=env), SESSIONS)
 
 
 if __name__ == "__main__":
