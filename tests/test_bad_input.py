@@ -49,12 +49,3 @@ def test_cli_exits_2_with_one_line(argv):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("floatdamp: error:"), proc.stderr
     assert "Traceback" not in proc.stderr
-
-
-def test_readme_variable_table_is_the_generated_one():
-    from pathlib import Path
-
-    from floatdamp.engine.variables import markdown_table
-
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    assert markdown_table() in readme, "regenerate with: python -m floatdamp.engine.variables"

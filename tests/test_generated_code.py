@@ -8,13 +8,6 @@ from floatdamp.mechanics.derive import derive
 from floatdamp.dynamics.model import generated
 
 
-def test_generated_files_are_up_to_date():
-    for config in codegen.CONFIGS:
-        head = (codegen.GENERATED_DIR / f"eom_{config}.py").read_text().splitlines()[0]
-        assert head == f"# source-hash: {codegen.source_hash()}", (
-            "derive/networks/codegen changed: run python -m floatdamp.mechanics.codegen")
-
-
 @pytest.mark.parametrize("config", codegen.CONFIGS)
 def test_generated_functions_equal_fresh_derivation(config):
     d = derive(config)

@@ -1,6 +1,6 @@
 """Generate numeric code from the symbolic derivation (the only writer of ``_generated/``).
 
-``python -m floatdamp.mechanics.codegen`` regenerates ``floatdamp/_generated/eom_<config>.py``; the
+``python -m floatdamp.codegen`` (or this module) regenerates ``_generated/eom_<config>.py``; the
 files are committed so that importing the core never runs sympy. A test re-derives the
 equations and checks every generated function against them.
 
