@@ -12,9 +12,13 @@ Measured in this run:
   TMD and the TID and the systems) and its cases on 2 workers;
 * the ratio of a case's time inside the set (2 at a time on 2 cores) to the case alone.
 
-Extrapolation: ``builds + 11 x (set-up per wind speed) + ceil(33 / workers) x (time of a
-slot of ``workers`` cases in the set) x 3600 / duration``; the case time scales with the
-simulated time (fixed steps).
+* the same case alone at the full 3600 s: a case has a fixed start-up (Python, the FMUs,
+  the turbulence record; about 2.3 s) besides its steps, so the reduced case's time does not
+  scale with the simulated time (measured: 300 s in 6.3 s, 600 s in 8.8 s).
+
+Extrapolation: ``builds + 11 x (set-up per wind speed) + ceil(33 / workers) x (the full case
+alone) x (slot / alone at the reduced duration)``. ``floatdamp dlc`` itself, run in full, is
+the final word (README gives its measured time).
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ import time
 from pathlib import Path
 
 TARGET_S = 1800.0
+FULL_DURATION = 3600.0
 FULL_SPEEDS = 11
 CONFIGS = 3
 
@@ -89,17 +94,21 @@ def main(argv=None) -> int:
         lcmod.run_case(str(ssp), str(tmp / "alone" / "c.json"), str(tmp / "alone" / "c.csv"),
                        used.duration, used.step, used.transient)
         t_alone = time.perf_counter() - t1
+        t1 = time.perf_counter()
+        lcmod.run_case(str(ssp), str(tmp / "alone" / "f.json"), str(tmp / "alone" / "f.csv"),
+                       FULL_DURATION, used.step, used.transient)
+        t_full = time.perf_counter() - t1
 
-    scale = 3600.0 / args.duration
     full = (t_build + FULL_SPEEDS * t_setup / len(speeds)
-            + math.ceil(FULL_SPEEDS * CONFIGS / args.workers) * per_slot * scale)
+            + math.ceil(FULL_SPEEDS * CONFIGS / args.workers) * t_full * per_slot / t_alone)
     print(f"reduced set: wind speeds {', '.join(f'{v:g}' for v in speeds)} m/s x {CONFIGS} "
           f"configurations, {args.duration:g} s, native, catenary, {args.workers} workers")
     print(f"  FMU builds {t_build:.1f} s; set-up per wind speed (sea optimisation of TMD and "
           f"TID, systems) {t_setup / len(speeds):.1f} s")
     print(f"  {n_cases} cases in {t_cases:.1f} s on {args.workers} workers: {per_slot:.1f} s "
           f"per slot of {args.workers} cases; one case alone {t_alone:.1f} s (ratio slot / "
-          f"alone {per_slot / t_alone:.2f})")
+          f"alone {per_slot / t_alone:.2f}); the case alone at {FULL_DURATION:g} s "
+          f"{t_full:.1f} s")
     print(f"extrapolated: floatdamp dlc --wind-speeds 4:24:2 --seeds 1 --duration 3600 --native "
           f"--mooring catenary: {full:.0f} s = {full / 60:.1f} min (target {TARGET_S / 60:.0f} "
           f"min: {'met' if full <= TARGET_S else 'NOT met'}; {full / TARGET_S:.2f} x target)")

@@ -423,7 +423,7 @@ def static_response(model, hub_force: float):
     linearisation at rest (which is 15 % off in surge at the 7 m offset of rated thrust and
     would start a metre-sized surge swing), and the thrust's moment follows the pitched pose
     (``Platform.hub_load``): ``K_hyd q = F_in (hub load(theta) + mooring load(q))``,
-    solved from the linear answer."""
+    solved by Newton from the linear answer."""
     import numpy as np
 
     from floatdamp.dynamics.model import NONLINEAR_MOORINGS
@@ -432,21 +432,23 @@ def static_response(model, hub_force: float):
     lever = model.platform.hub_height - model.platform.zG
     q = np.linalg.solve(lin.K, lin.F @ np.array([hub_force, 0.0, lever * hub_force]))
     if model.mooring in NONLINEAR_MOORINGS and hub_force != 0.0:
-        from scipy.optimize import fsolve
-
         from floatdamp.hydrodynamics.mooring import QuasiStaticCatenary
 
         base, lines = model._linear_system(model.K_hyd), QuasiStaticCatenary(model.platform)
-
-        def residual(x):
-            load = np.asarray(model.platform.hub_load(hub_force, x[2])) + lines.load(x[:3])
-            return base.K @ x - base.F @ load
-
-        sol, _info, ok, msg = fsolve(residual, q, xtol=1e-12, full_output=True)
-        if ok != 1:
-            raise RuntimeError(f"the static equilibrium under {hub_force:g} N thrust was not "
-                               f"found: {msg}")
-        q = sol
+        # Newton on K_hyd q = F_in load(q): the lines' tangent stiffness at the pose (central
+        # differences, QuasiStaticCatenary.stiffness) and the thrust moment's d/dtheta
+        for _ in range(50):
+            load = np.asarray(model.platform.hub_load(hub_force, q[2])) + lines.load(q[:3])
+            dload = -lines.stiffness(q[:3])
+            dload[2, 2] -= lever * math.sin(q[2]) * hub_force
+            J = base.K - base.F @ dload @ base.F.T
+            step = np.linalg.solve(J, base.F @ load - base.K @ q)
+            q = q + step
+            if np.max(np.abs(step)) < 1e-10:
+                break
+        else:
+            raise RuntimeError(f"the static equilibrium under {hub_force:g} N thrust did not "
+                               "converge in 50 Newton steps")
     return float(q[0]), float(q[1]), float(q[2])
 
 

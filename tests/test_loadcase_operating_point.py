@@ -109,6 +109,35 @@ def fmus(tmp_path_factory):
             PLATFORM: build_native_fmu("baseline", d)}
 
 
+def test_the_catenary_equilibrium_under_thrust_holds_still(fmus):
+    """The platform FMU alone (oc4, catenary lines, still water) under the steady rated
+    thrust at its hub: started at harness.ssp.static_response (the lines' own load at the
+    offset) it stays within a centimetre over 200 s; started at the linear answer (the
+    lines' stiffness at rest) it swings by more than half a metre."""
+    from harness.fmu_runner import FMURunner
+    from harness.ssp import PLATFORM, SystemSpec, static_response, steady_thrust
+    from test_native import simulate_with
+
+    thrust = steady_thrust(11.4)
+    model = SystemSpec("baseline", model="oc4", mooring="catenary").checked().platform_model()
+    lin = model.linear()
+    lever = model.platform.hub_height - model.platform.zG
+    q_lin = np.linalg.solve(lin.K, lin.F @ np.array([thrust, 0.0, lever * thrust]))[:3]
+    runner = FMURunner(fmus[PLATFORM], "catenary_statics")
+    swing = {}
+    try:
+        for name, start in (("nonlinear", static_response(model, thrust)), ("linear", q_lin)):
+            values = {"radiation_model": 1, "viscous_drag": True, "mooring_model": 3,
+                      "F_hub": thrust, "x1_0": start[0], "z1_0": start[1],
+                      "theta1_0": start[2]}
+            out = simulate_with(runner, values, 2000, 0.1, ("surge", "pitch"))
+            swing[name] = float(np.ptp(out[:, 0]))
+    finally:
+        runner.close()
+    assert swing["nonlinear"] < 0.01, swing
+    assert swing["linear"] > 0.5, swing
+
+
 def _run_baseline(lc, fmus, folder):
     from harness.loadcase import case_loads, run_case
     from harness.ssp import write_system
