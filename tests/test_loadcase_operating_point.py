@@ -109,6 +109,32 @@ def fmus(tmp_path_factory):
             PLATFORM: build_native_fmu("baseline", d)}
 
 
+@pytest.mark.parametrize("config", ["baseline", "tmd", "tid"])
+def test_the_static_equilibrium_with_catenary_lines_balances_every_load(config):
+    """Every configuration, cut-in to cut-out thrust: at static_response the hydrostatics
+    and springs balance the thrust on the pitched pose and the lines' own load (the TID and
+    low winds stalled scipy's fsolve before)."""
+    from floatdamp.hydrodynamics.mooring import QuasiStaticCatenary
+    from harness.ssp import SystemSpec, static_response, steady_thrust
+
+    damper = {"tmd": {"mass_ratio": 0.05, "k": 3e4, "c": 2e4},
+              "tid": {"mass_ratio": 0.05, "k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5}}
+    model = SystemSpec(config, mooring="catenary", **damper.get(config, {})).checked() \
+        .platform_model()
+    base, lines = model._linear_system(model.K_hyd), QuasiStaticCatenary(model.platform)
+    for wind in (4.0, 8.0, 11.4, 16.0, 24.0):
+        thrust = steady_thrust(wind)
+        x, z, th = static_response(model, thrust)
+        load = np.asarray(model.platform.hub_load(thrust, th)) + lines.load((x, z, th))
+        f, K, p = base.F @ load, base.K, np.array([x, z, th])
+        # the damper coordinates (rows 3..) balance their own springs; then the platform's
+        K_dd, K_dp, K_pd = K[3:, 3:], K[3:, :3], K[:3, 3:]
+        q_d = np.linalg.solve(K_dd, f[3:] - K_dp @ p) if len(f) > 3 else np.zeros(0)
+        residual = K[:3, :3] @ p + K_pd @ q_d - f[:3]
+        assert np.abs(residual).max() < 1e-6 * np.abs(f[:3]).max(), (wind, residual)
+        assert x > 0.5 and th > 0.0
+
+
 def test_the_catenary_equilibrium_under_thrust_holds_still(fmus):
     """The platform FMU alone (oc4, catenary lines, still water) under the steady rated
     thrust at its hub: started at harness.ssp.static_response (the lines' own load at the
