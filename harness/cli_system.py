@@ -264,9 +264,9 @@ def cmd_loadcase(args) -> int:
 def add_operation_flags(p) -> None:
     """--controller, --peak-shaving/--no-peak-shaving, --rotor (SystemSpec fields)."""
     p.add_argument("--controller", choices=("land", "floating"), default=None,
-                   help="blade-pitch tuning: land (ROSCO's shipped file) or floating (pitch "
-                        "loop below the platform pitch mode, floating feedback; default: "
-                        "floating with oc4, land with paper)")
+                   help="blade-pitch tuning: floating (default: pitch loop below the "
+                        "platform pitch mode, floating feedback) or land (ROSCO's shipped "
+                        "file, negatively damped above rated on the platform)")
     p.add_argument("--peak-shaving", action=argparse.BooleanOptionalAction, default=True,
                    dest="peak_shaving", help="ROSCO's peak shaving (default: on)")
     p.add_argument("--rotor", choices=("operating", "parked", "idling"), default="operating",

@@ -577,7 +577,7 @@ def fatigue_signals(names) -> dict:
     return out
 
 
-def case_loads(lc: LoadCase, csv_path, wohler: dict | None = None) -> dict:
+def case_loads(lc: LoadCase, csv_path, wohler: dict | None = None, record=None) -> dict:
     """From one case's CSV (window ``t >= transient``): per fatigue signal its DEL (1 Hz
     equivalent over the window, :func:`harness.fatigue.damage_equivalent_load`) and its
     Woehler exponent; per extreme signal the largest |x|; per drift signal the std of the
@@ -586,7 +586,7 @@ def case_loads(lc: LoadCase, csv_path, wohler: dict | None = None) -> dict:
     from harness.fatigue import damage_equivalent_load
 
     wohler = wohler_exponents(wohler if wohler is not None else lc.wohler)
-    t, series = read_csv(csv_path)
+    t, series = record if record is not None else read_csv(csv_path)  # record: read_csv's
     keep = t >= lc.transient - 1e-9
     window = float(lc.duration - lc.transient)
     dels = {}
@@ -652,8 +652,13 @@ def summarise(lc: LoadCase, out: Path, how: dict | None = None) -> dict:
 
     stats = {c: [_read_case(out, case_name(c, s))["statistics"] for s in range(1, lc.seeds + 1)]
              for c in CONFIGS}
-    loads = {c: [case_loads(lc, out / "cases" / f"{case_name(c, s)}.csv")
-                 for s in range(1, lc.seeds + 1)] for c in CONFIGS}
+    from harness.cosim_system import read_csv
+
+    # each case's record read once (a one-hour case is 50 MB of CSV) for loads and spectra
+    records = {(c, s): read_csv(out / "cases" / f"{case_name(c, s)}.csv")
+               for c in CONFIGS for s in range(1, lc.seeds + 1)}
+    loads = {c: [case_loads(lc, None, record=records[c, s]) for s in range(1, lc.seeds + 1)]
+             for c in CONFIGS}
     table = {}
     for c in CONFIGS:
         table[c] = {sig: {"mean": float(np.mean([st[sig]["mean"] for st in stats[c]])),
@@ -729,7 +734,7 @@ def summarise(lc: LoadCase, out: Path, how: dict | None = None) -> dict:
                 peak = float(max(max(abs(st[sig]["min"]), abs(st[sig]["max"])) for st in stats[c]))
                 strokes[c][sig] = {"std_m": std, "max_abs_m": peak}
                 w.writerow([c, sig[-1], repr(std), repr(peak)])
-    psd = _spectra(lc, out)
+    psd = _spectra(lc, out, records)
     figures = _figures(lc, out, psd)
     summary = {"load_case": asdict(lc), "how": how or {}, "statistics": table,
                "fatigue": fatigue, "max_abs": extremes,
@@ -741,7 +746,7 @@ def summarise(lc: LoadCase, out: Path, how: dict | None = None) -> dict:
     return summary
 
 
-def _spectra(lc: LoadCase, out: Path) -> dict:
+def _spectra(lc: LoadCase, out: Path, records: dict | None = None) -> dict:
     """config -> {"omega": (n,), "pitch": (n,), "heave": (n,)} Welch PSDs (per rad/s; deg^2
     s/rad and m^2 s/rad), averaged over the seeds; also written to psd.csv."""
     from scipy.signal import welch
@@ -752,7 +757,8 @@ def _spectra(lc: LoadCase, out: Path) -> dict:
     for c in CONFIGS:
         acc = {}
         for s in range(1, lc.seeds + 1):
-            t, series = read_csv(out / "cases" / f"{case_name(c, s)}.csv")
+            t, series = (records[c, s] if records is not None else
+                         read_csv(out / "cases" / f"{case_name(c, s)}.csv"))
             keep = t >= lc.transient - 1e-9
             dt = float(np.median(np.diff(t)))
             n = int(keep.sum())

@@ -152,7 +152,9 @@ class SystemSpec:
         start: ``"rest"`` or ``"equilibrium"`` (module docstring).
         controller: ``"land"`` (ROSCO's shipped DISCON.IN) or ``"floating"`` (pitch loop
             below the platform pitch mode with floating feedback, :func:`rotor_parameters`);
-            None: ``"floating"`` with oc4, ``"land"`` with paper.
+            None: ``"floating"`` with either model (the land tuning makes the platform
+            pitch mode negatively damped above rated: in the paper model's design load
+            set at 14 m/s its pitch std reached 9.9 deg).
         peak_shaving: ROSCO's PS_Mode (on as shipped).
         rotor: ``"operating"``, ``"parked"`` or ``"idling"`` (:mod:`floatdamp.aero.rotor`).
     """
@@ -186,7 +188,7 @@ class SystemSpec:
         check_choice("--config", self.config, ("baseline", "tmd", "tid"))
         check_choice("--model", self.model, MODELS)
         check_choice("--start", self.start, ("rest", "equilibrium"))
-        controller = self.controller or ("floating" if self.model == "oc4" else "land")
+        controller = self.controller or "floating"
         check_choice("--controller", controller, CONTROLLERS)
         check_choice("--rotor", self.rotor, ROTOR_STATES)
         if not isinstance(self.peak_shaving, bool):

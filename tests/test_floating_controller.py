@@ -75,9 +75,9 @@ def _run(folder: Path, fmus, wind: float, controller: str, stop: float,
 
 
 # ------------------------------------------------------------------ the DISCON.IN
-def test_controller_default_follows_the_model():
+def test_controller_default_is_the_floating_tuning_for_either_model():
     assert ssp.SystemSpec("baseline", model="oc4").checked().controller == "floating"
-    assert ssp.SystemSpec("baseline").checked().controller == "land"
+    assert ssp.SystemSpec("baseline").checked().controller == "floating"
     with pytest.raises(ssp.FloatdampInputError, match="--controller"):
         ssp.SystemSpec("baseline", controller="hywind").checked()
 

@@ -197,8 +197,6 @@ def test_the_operating_point_start_removes_the_thrust_transient(tmp_path, fmus):
 # taken out (harness.loadcase.sea_halves). Measured, native FMUs, seed 1: started at rest in a
 # sea switched on at t = 0 the surge halves differed by 34 % (paper) and 40 % (oc4 catenary);
 # the start in the steady wave response and at the catenary's own equilibrium removed it.
-# The paper model runs the floating controller here: the land tuning is negatively damped
-# at rated (its pitch std grows from 0.18 to 0.44 deg over the 900 s: test_floating_controller).
 @pytest.mark.parametrize("model, mooring", [("paper", "linear"), ("oc4", "catenary")])
 def test_a_case_started_at_the_operating_point_has_settled_halves(tmp_path, fmus, model,
                                                                   mooring):
@@ -207,7 +205,7 @@ def test_a_case_started_at_the_operating_point_has_settled_halves(tmp_path, fmus
     change between the halves taken out."""
     from harness.loadcase import drift_check, resolve, sea_halves
 
-    lc = _case(model=model, mooring=mooring, native=True, controller="floating")
+    lc = _case(model=model, mooring=mooring, native=True)
     used, _ = resolve(lc, None, progress=lambda m: None)
     halves = _run_baseline(used, fmus, tmp_path)["halves_std"]
     sea = sea_halves(used, "baseline", 1)
