@@ -193,8 +193,10 @@ def _steady_rotor_speed(wind):
 def test_steady_wind_pushes_the_platform_downwind(tmp_path, turbine_fmus, fmu_dir):
     """8 m/s steady wind, platform starting at rest: the thrust comes on as a step, the
     platform surges and pitches downwind and oscillates about its static offset (a damped
-    step response stays within twice the static value)."""
-    files = ssp.write_system(ssp.SystemSpec("baseline", wind=8.0),
+    step response stays within twice the static value). The land tuning: ROSCO's floating
+    feedback (the default controller) acts on the nacelle velocity in every region, so
+    this start from rest would pitch the blades by up to 1.8 deg below rated."""
+    files = ssp.write_system(ssp.SystemSpec("baseline", wind=8.0, controller="land"),
                              tmp_path / "FloatingTurbine_baseline.ssp",
                              fmus=_fmus(turbine_fmus, fmu_dir, "baseline"))
     s = _cosim(files.ssp, 60, 0)["statistics"]
