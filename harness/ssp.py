@@ -47,8 +47,8 @@ point, so the thrust comes on as a step and the first several hundred seconds ar
 transient (``floatdamp cosim --transient``). ``start="equilibrium"`` sets the platform's
 initial surge, heave and pitch to the static response of the linear model to the steady
 thrust at the mean wind (hub at rest): ``K q = F_in (T, 0, l T)`` with the lever
-``l = hub_height - zG`` (the damper coordinates start at rest; with MoorDyn the linear model
-uses the quasi-static catenary stiffness, so the start is close to, not at, equilibrium);
+``l = hub_height - zG`` (the damper coordinates start at rest; with the catenary or MoorDyn
+lines the lines' own quasi-static load at the offset, :func:`static_response`);
 in waves it also sets the platform FMU's ``wave_steady_start``, so the platform starts in its
 linear steady-state response to the sea (velocities, dampers and radiation memory included)
 instead of at rest in a sea switched on as a step, which kicks the lightly damped surge mode.
@@ -422,8 +422,8 @@ def static_response(model, hub_force: float):
     ``l = hub_height - zG`` (the lever of :mod:`floatdamp.engine.cosim`'s F_hub on the
     linearised pose), over all active coordinates (dampers included). With the catenary or
     MoorDyn lines the lines' load is the quasi-static catenary's at the pose, not its
-    linearisation at rest (which is 15 % off in surge at the 7 m offset of rated thrust and
-    would start a metre-sized surge swing), and the thrust's moment follows the pitched pose
+    linearisation at rest (which puts oc4 at 7.89 m instead of 6.80 m under the rated thrust
+    and starts a 2 m surge swing), and the thrust's moment follows the pitched pose
     (``Platform.hub_load``): ``K_hyd q = F_in (hub load(theta) + mooring load(q))``,
     solved by Newton from the linear answer."""
     import numpy as np
@@ -436,7 +436,7 @@ def static_response(model, hub_force: float):
     if model.mooring in NONLINEAR_MOORINGS and hub_force != 0.0:
         from floatdamp.hydrodynamics.mooring import QuasiStaticCatenary
 
-        base, lines = model._linear_system(model.K_hyd), QuasiStaticCatenary(model.platform)
+        base, lines = model.held_load_system(), QuasiStaticCatenary(model.platform)
         # Newton on K_hyd q = F_in load(q): the lines' tangent stiffness at the pose (central
         # differences, QuasiStaticCatenary.stiffness) and the thrust moment's d/dtheta
         for _ in range(50):

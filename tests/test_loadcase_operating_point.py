@@ -121,7 +121,7 @@ def test_the_static_equilibrium_with_catenary_lines_balances_every_load(config):
               "tid": {"mass_ratio": 0.05, "k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5}}
     model = SystemSpec(config, mooring="catenary", **damper.get(config, {})).checked() \
         .platform_model()
-    base, lines = model._linear_system(model.K_hyd), QuasiStaticCatenary(model.platform)
+    base, lines = model.held_load_system(), QuasiStaticCatenary(model.platform)
     for wind in (4.0, 8.0, 11.4, 16.0, 24.0):
         thrust = steady_thrust(wind)
         x, z, th = static_response(model, thrust)

@@ -365,9 +365,10 @@ class SemisubModel:
             self._linear_mech = bool(same)
         return self._linear_mech
 
-    def _held_load_system(self) -> LinearSystem:
-        """The model with its loads held: :meth:`linear` without the mooring's
-        linearisation (the mooring is one of the held loads on the nonlinear path)."""
+    def held_load_system(self) -> LinearSystem:
+        """The model with its loads held: :meth:`linear` without the nonlinear moorings'
+        linearisation (the mooring is one of the held loads on the nonlinear path), cached;
+        also the model of the steady wave start and of the equilibrium under thrust."""
         if self._held_system is None:
             self._held_system = self._linear_system(self.K_hyd)
         return self._held_system
@@ -380,7 +381,7 @@ class SemisubModel:
         zero-order-hold step of the held-load system instead (equal to it within the
         tolerance, one matrix product instead of six right-hand sides per sub-step)."""
         if self.linear_mechanics:
-            Ad, Bd = self._held_load_system().discretize(dt)
+            Ad, Bd = self.held_load_system().discretize(dt)
             x = Ad @ active_state(self, y) + Bd @ np.asarray(u, float)
             if not np.all(np.isfinite(x)):
                 raise StepFailure("non-finite state in the nonlinear model")

@@ -282,13 +282,13 @@ class PlatformStepper:
         """(N, n_state) complex full-state amplitudes of the linear steady-state response to
         the sea (after :meth:`initialize`): per component ``x_j = (i w_j I - A)^-1 B F_j``,
         the response being ``Re(sum_j x_j e^{i w_j t})``. The linear model is the one about
-        rest with the linear mooring only (``K_hyd``): drag has no linear part there, and
-        the nonlinear moorings' stiffness, left out, moves the wave-frequency response by
-        about (w_surge / w)^2, under 3 % at the lowest wave frequency of a JONSWAP with
-        Tp = 20 s. The native FMUs do the same (``steady_wave_state``)."""
+        rest with the linear mooring only (``SemisubModel.held_load_system``): drag has no
+        linear part there, and the nonlinear moorings' stiffness, left out, moves the
+        wave-frequency response by about (w_surge / w)^2, under 3 % at the lowest wave
+        frequency of a JONSWAP with Tp = 20 s. The native FMUs do the same (``steady_wave_state``)."""
         if self._excitation is None:
             return np.zeros((0, self.model.n_state), complex)
-        lin = self.model._linear_system(self.model.K_hyd)
+        lin = self.model.held_load_system()
         A, B = lin.state_space()
         eye = np.eye(A.shape[0])
         F = self._excitation._F  # (N, 3): load = Re(F_j e^{i w_j t})
