@@ -48,6 +48,7 @@ import pytest
 
 SESSIONS = 1002  # per FMU kind, spread over the three configurations
 WORKERS = 2
+CALL_HANG_S = 60.0  # one FMI call longer than this counts as a hang
 SEED = 20261216
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
@@ -340,7 +341,10 @@ class Session:
         st = self.check(f"doStep({t!r}, {dt!r})", self.b.do_step(self.c, t, dt, 1),
                         changed=True)
         took = time.perf_counter() - t0
-        if took > 10.0 or (dt >= 1e3 and took > 1.0):  # a huge step is refused at once
+        # A hang, not a slow call: a step's work is bounded by MAX_SUBSTEPS, and a stiff
+        # nonlinear case (c = 4.7e11 N s/m, doStep 3 s) reaches that bound in 5 s under
+        # ASan here and in 10.6 s on a CI machine. A huge step is refused before any work.
+        if took > CALL_HANG_S or (dt >= 1e3 and took > 1.0):
             self.problems.append(f"doStep({t!r}, {dt!r}) took {took:.1f} s")
         if st == OK:
             self.t = t + dt
