@@ -30,7 +30,7 @@ from pathlib import Path
 
 from floatdamp.dynamics.exact import FreeDecayRMS
 from floatdamp.dynamics.simulate import DT, DURATION, decay_initial_offsets
-from floatdamp.engine.variables import MODEL_NAMES
+from floatdamp.engine.variables import MODEL_NAMES, model_name
 from floatdamp.errors import FloatdampInputError, check_choice
 
 BACKENDS = ("exact", "core", "fmu", "native")
@@ -92,7 +92,7 @@ class FMUBackend:
         self.options = dict(options or {})
 
     def fmu_path(self, config) -> Path:
-        return self.build_dir / f"{MODEL_NAMES[config]}.fmu"
+        return self.build_dir / f"{model_name(config)}.fmu"
 
     def runner(self, config):
         return _runner(str(self.fmu_path(config).resolve()))
@@ -211,7 +211,7 @@ class CoreBackend:
         from floatdamp.dynamics.model import SemisubModel
 
         return SemisubModel(config, mass_ratio=mass_ratio if config != "baseline" else None,
-                            omega=omega, hydro=self.hydro, **self.options, **(params or {}))
+                            omega=omega, hydro=self.hydro, params=params, **self.options)
 
     def trajectory(self, config, test, mass_ratio, omega, params=None):
         from floatdamp.dynamics.simulate import free_decay
@@ -356,7 +356,7 @@ def ensure_fmus(backend, configs=None, progress=None) -> list[Path]:
         return []
     say = progress or (lambda msg: print(msg, file=sys.stderr, flush=True))
     kind = "native" if native else "Python"
-    say(f"floatdamp: building the {kind} FMUs {', '.join(MODEL_NAMES[c] for c in todo)} "
+    say(f"floatdamp: building the {kind} FMUs {', '.join(model_name(c) for c in todo)} "
         f"into {folder} (first use; about {20 if native else 5} s each)")
     _runner.cache_clear()
     try:

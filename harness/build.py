@@ -33,7 +33,9 @@ from xml.etree import ElementTree
 
 import floatdamp
 from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
-from floatdamp.engine.variables import MODEL_NAMES
+from floatdamp.engine.variables import model_name
+from floatdamp.mechanics.codegen import network_module, network_module_name
+from floatdamp.mechanics.networks import NETWORKS, fingerprint, network
 from harness import files
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
@@ -80,11 +82,16 @@ def fmu_script(config: str, core_package: str) -> str:
     if marker not in src:
         raise RuntimeError(f"{_template_path()} lost its CORE_PACKAGE line")
     src = src.replace(marker, f'CORE_PACKAGE = "{core_package}"', 1)
-    name = MODEL_NAMES[config]
+    name = model_name(config)
     tag_line = 'STATE_TAG = "floatdamp-dev"'
     if tag_line not in src:
         raise RuntimeError(f"{_template_path()} lost its STATE_TAG line")
     src = src.replace(tag_line, f'STATE_TAG = "{core_package}"', 1)
+    net = network(config)
+    if net is not None and config not in NETWORKS:  # a network file: registered at import
+        text = Path(net.source).read_text(encoding="utf-8")
+        src += ("\n\n_networks = importlib.import_module(CORE_PACKAGE + '.mechanics.networks')\n"
+                f"_networks.register(_networks.parse_network({text!r}, {Path(net.source).name!r}))\n")
     src += (f"\n\nclass {name}(SemisubSlave):\n"
             f'    """{name}: FMI 2.0 co-simulation unit built by floatdamp build."""\n\n'
             f'    config = "{config}"\n')
@@ -96,12 +103,13 @@ def build_fmu(config: str, out_dir=DEFAULT_OUT, hydro=None) -> Path:
     from :mod:`harness.fmu_cache` when nothing it is built from changed)."""
     from harness.fmu_cache import cached_build, python_key
 
-    return cached_build(MODEL_NAMES[config], ["python", config, core_tag(hydro), *python_key()],
+    return cached_build(model_name(config), ["python", config, fingerprint(config),
+                                             core_tag(hydro), *python_key()],
                         out_dir, lambda folder: _build_fmu(config, folder, hydro))
 
 
 def _build_fmu(config: str, out_dir, hydro=None) -> Path:
-    name = MODEL_NAMES[config]
+    name = model_name(config)
     tag = core_tag(hydro)
     core_package = f"{name.lower()}_core_{tag}"
     out_dir = Path(out_dir).resolve()
@@ -112,6 +120,11 @@ def _build_fmu(config: str, out_dir, hydro=None) -> Path:
         shutil.copytree(CORE_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nc",
                                                                      "*.npz"))
         as_table(hydro).to_npz(pkg / "data" / SHIPPED_TABLE.name)
+        if config not in NETWORKS and config != "baseline":
+            # a network file's equations, generated here: the FMU needs no sympy at run time
+            module = network_module(network(config))
+            shutil.copy(module.__file__, pkg / "mechanics" / "_generated" /
+                        f"{network_module_name(network(config))}.py")
         script = tmp / f"{name.lower()}_fmu_{tag}.py"
         script.write_text(fmu_script(config, core_package))
         raw = tmp / "raw"

@@ -30,6 +30,13 @@ FIELD_FLAGS = {
     **{f"{p} ({c})": f"--{p}" for p in ("k", "c", "b", "kd") for c in ("tmd", "tid")},
 }
 DAMPER_UNITS = {"k": "N/m", "c": "N s/m", "b": "kg", "kd": "N/m"}
+
+
+def _unit(name: str) -> str:
+    """The unit of a damper parameter (built in or from a network file)."""
+    from floatdamp.mechanics.networks import unit_of
+
+    return unit_of(name)
 DAMPER_HELP = {"k": "damper spring, column top to mass", "c": "damper dashpot (TMD: top to "
                "mass; TID: top to the intermediate point)", "b": "TID inerter, top to the "
                "intermediate point, > 0", "kd": "TID series spring, intermediate point to mass"}
@@ -111,13 +118,28 @@ def validate(args) -> None:
     """Check every option of ``args`` against its range and against the other options;
     raises FloatdampInputError naming the option as typed."""
     from floatdamp.dynamics.model import MASS_RATIO_RANGE, TUNABLES
-    from floatdamp.errors import check_range
+    from floatdamp.errors import FloatdampInputError, check_range
 
     cmd = args.command
     config = getattr(args, "config", None)
     hydro = getattr(args, "hydro", None)
     table = _check_hydro(hydro) if hydro is not None else None
     # damper values: only those the configuration has, in their physical range
+    params = getattr(args, "params", None) or {}
+    if params:
+        from floatdamp.dynamics.model import check_damper
+
+        names = TUNABLES[config]
+        for name, v in params.items():
+            if name not in names:
+                _refuse(f"--param {name}", v, f"a parameter of {config}: "
+                        + (", ".join(names) if names else "none (the baseline has no damper)"))
+            if getattr(args, name, None) is not None and name in DAMPER_UNITS:
+                _refuse(f"--param {name}", v, f"one value per parameter (--{name} is given)")
+            try:
+                check_damper(config, name, v)
+            except FloatdampInputError as exc:
+                _refuse(f"--param {name}", v, exc.allowed)
     for name in ("k", "c", "b", "kd"):
         v = getattr(args, name, None)
         if v is None:
@@ -338,7 +360,7 @@ def _write_atomic_csv(flag: str, path: Path, columns: dict) -> None:
 
 
 def cmd_sea(args) -> int:
-    from floatdamp.dynamics.model import DEFAULT_OMEGA, DEFAULT_PARAMETERS, TUNABLES
+    from floatdamp.dynamics.model import DEFAULT_OMEGA
     from floatdamp.dynamics.spectral import (OUTPUT_POINTS, response_amplitude_operators,
                                              sea_response)
     from floatdamp.errors import FloatdampInputError
@@ -358,7 +380,7 @@ def cmd_sea(args) -> int:
     except FloatdampInputError as exc:
         raise _named_sea_error(exc, _sea_flags_text(args.hs, args.tp, args.gamma),
                                args) from None
-    params = {n: kwargs.get(n, DEFAULT_PARAMETERS[n]) for n in TUNABLES[args.config]}
+    params = _damper_values(args.config, kwargs)
     omega = None if cummins else kwargs.get("omega", DEFAULT_OMEGA)
     res.update(model=args.model, mass_ratio=kwargs.get("mass_ratio"),
                parameters=_unit_keys(params), omega_rad_s=omega,
@@ -377,7 +399,7 @@ def cmd_sea(args) -> int:
                 res["drag_iterations"] else "") + ")"]
     if params:
         lines.append(f"  dampers: mu = {res['mass_ratio']:g}, " + ", ".join(
-            f"{k} = {v:g} {DAMPER_UNITS[k]}" for k, v in params.items()))
+            f"{k} = {v:g} {_unit(k)}" for k, v in params.items()))
     lines.append("  standard deviations:")
     lines += [f"  {k:28s} {v:.6g}" + (f"  ({OUTPUT_POINTS[k]})" if k in OUTPUT_POINTS
                                        and k.startswith("surge") else "")
@@ -403,7 +425,20 @@ def _model_kwargs(args) -> dict:
             v = getattr(args, name, None)
             if v is not None:
                 kw[name] = v
+        if getattr(args, "params", None):
+            kw["params"] = dict(args.params)
     return kw
+
+
+def _damper_values(config: str, kw: dict) -> dict:
+    """Every damper value of ``config``: the network's defaults, then the values typed
+    (``--k`` ... and ``--param``) as :func:`_model_kwargs` holds them."""
+    from floatdamp.mechanics.networks import defaults
+
+    values = defaults(config)
+    values.update({n: kw[n] for n in ("k", "c", "b", "kd") if n in kw})
+    values.update(kw.get("params", {}))
+    return values
 
 
 # ---------------------------------------------------------------- decay / optimize
@@ -452,11 +487,12 @@ def _backend(args, configs):
 def _typed_dampers(args) -> str:
     typed = [f"--{n} {getattr(args, n):g}" for n in ("k", "c", "b", "kd")
              if getattr(args, n, None) is not None]
+    typed += [f"--param {n}={v:g}" for n, v in (getattr(args, "params", None) or {}).items()]
     return ", ".join(typed)
 
 
 def cmd_decay(args) -> int:
-    from floatdamp.dynamics.model import DEFAULT_PARAMETERS, TUNABLES, SemisubModel
+    from floatdamp.dynamics.model import SemisubModel
     from harness.backends import AGREEMENT, agrees_with_exact
     from harness.fmu_runner import FMURunError
     from harness.study import RMS_UNIT, rms_units
@@ -467,8 +503,8 @@ def cmd_decay(args) -> int:
     if cummins and args.omega is not None:
         _refuse("--omega", args.omega, NO_OMEGA_CUMMINS)
     omega = _omega_for(args, args.test)  # with Cummins unused by the model, passed along
-    params = {n: kw.get(n, DEFAULT_PARAMETERS[n]) for n in TUNABLES[args.config]}
-    SemisubModel(args.config, mass_ratio=mu, omega=omega, hydro=args.hydro, **params)
+    params = _damper_values(args.config, kw)
+    SemisubModel(args.config, mass_ratio=mu, omega=omega, hydro=args.hydro, params=params)
     backend = _backend(args, (args.config,))
     try:
         rms = backend.rms(args.config, args.test, mu, omega, params)
@@ -556,7 +592,7 @@ def _sea_result_lines(res) -> list[str]:
     lines = [f"{res['config']} mu = {res['mass_ratio']:g}: sea objective {res['objective']:.6g} "
              f"(1 = baseline; {res['evaluations']} evaluations, weights "
              f"{res['weights']})",
-             "  " + ", ".join(f"{k} = {v:.6g} {DAMPER_UNITS[k]}"
+             "  " + ", ".join(f"{k} = {v:.6g} {_unit(k)}"
                               for k, v in res["parameters"].items())]
     if res.get("budget_exhausted"):
         lines.append(f"  the search stopped at its budget of {res['max_evaluations']} "
@@ -773,7 +809,7 @@ def cmd_optimize(args) -> int:
     opt = optimize_cell(args.config, args.test, mu, omega, backend, hydro=args.hydro,
                         with_cross_check=args.cross_check)
     unit = RMS_UNIT[args.test]
-    box = search_bounds(mu)
+    box = search_bounds(mu, config=args.config)
     flags = on_bounds(opt.parameters, box)
     res = {"config": args.config, "test": args.test, "backend": backend.name,
            "model": args.model, "options": _model_options(args),
@@ -785,7 +821,7 @@ def cmd_optimize(args) -> int:
            "hydro": _hydro_name(args.hydro)}
     lines = [f"{args.config} {args.test}, mu = {mu:g}, omega = {omega:.4f} rad/s "
              f"({backend.name} backend, {opt.evaluations} evaluations)",
-             "  " + ", ".join(f"{k} = {v:.6g} {DAMPER_UNITS[k]}"
+             "  " + ", ".join(f"{k} = {v:.6g} {_unit(k)}"
                               for k, v in opt.parameters.items()),
              f"  RMS = {res['rms']:.6g} {unit} (baseline {res['baseline_rms']:.6g} {unit}), "
              f"reduction {opt.reduction_pct:.2f} %"]
@@ -793,20 +829,21 @@ def cmd_optimize(args) -> int:
         name, side = f.split(":")
         lo, hi = box[name]
         lines.append(f"  {name} is on the {side} search bound of [{lo:g}, {hi:g}] "
-                     f"{DAMPER_UNITS[name]}: the optimum may lie beyond it")
+                     f"{_unit(name)}: the optimum may lie beyond it")
     from harness.design_metrics import optimum_metrics
 
     d = optimum_metrics(args.config, args.test, mu, omega, opt.parameters,
                         options=_model_options(args), hydro=args.hydro, backend=backend,
                         rms=lambda p: backend.rms(args.config, args.test, mu, omega, p))
     res["design"] = d
-    tm, mis = d["tuned_mode"], d["mistuning_rms_change_pct"]
+    tm, mis = d["tuned_mode"], d.get("mistuning_rms_change_pct", {})
     lines += [f"  stroke: max {d['stroke_max_m']:.3g} m, RMS {d['stroke_rms_m']:.3g} m (free "
               f"stroke in the column {d['free_stroke_m']:.3g} m"
               + (", EXCEEDED" if d["exceeds_free_stroke"] else "") + f"); peak damper force "
               f"{d['damper_force_max_N']:.3g} N",
               f"  tuned mode: T = {tm['period_s']:.3f} s, zeta = {tm['damping_ratio']:.3g}; "
-              f"RMS change with k -10 %: {mis['k-10%']:+.2f} %, k +10 %: {mis['k+10%']:+.2f} %"]
+              + ("RMS change with " + ", ".join(f"{k[:-4]} {k[-4:-1]} %: {v:+.2f} %"
+                                                 for k, v in mis.items()) if mis else "")]
     if opt.cross_check:
         cc = dict(opt.cross_check)
         cc["rms"] = rms_units(args.test, cc["rms"])
@@ -869,7 +906,12 @@ def cmd_build(args) -> int:
     from harness.backends import record_build
 
     out = Path(args.out)
-    configs = tuple(dict.fromkeys(args.config or MODEL_NAMES))
+    own = []
+    if args.networks:
+        from floatdamp.mechanics.networks import load_network
+
+        own = [load_network(path).name for path in args.networks]
+    configs = tuple(dict.fromkeys((args.config or ([] if own else list(MODEL_NAMES))) + own))
     folder = out / "native" if args.native else out
     created = [p for p in (out, folder) if not p.exists()]
     say = (lambda m: None) if args.quiet else print
@@ -887,7 +929,7 @@ def cmd_build(args) -> int:
             from harness.build import build_all, build_force_source
 
             paths = build_all(folder, configs=configs, hydro=args.hydro, progress=say)
-            if args.config is None:
+            if args.config is None and not own:
                 say(f"built {build_force_source(folder)}")
         record_build(folder, paths, auto=False, hydro=args.hydro)
     except RuntimeError as exc:  # a failed pythonfmu or gcc run: its first line
@@ -920,11 +962,20 @@ def _parents() -> dict:
 
     for name, choices in (("config", ("baseline", "tmd", "tid")), ("damped", ("tmd", "tid"))):
         p = parent(name)
-        p.add_argument("--config", required=True, choices=choices,
+        g = p.add_mutually_exclusive_group(required=True)
+        g.add_argument("--config", choices=choices,
                        help="baseline (no damper), tmd (tuned mass damper) or tid (tuned "
                             "inerter damper) in each offset column"
                             if len(choices) == 3 else "tmd (tuned mass damper) or tid "
                             "(tuned inerter damper) in each offset column")
+        g.add_argument("--network", metavar="FILE",
+                       help="instead of --config: your own damper network, a TOML file of "
+                            "springs, dashpots and inerters (README, 'Damper networks')")
+    p = parent("params")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="a damper value by name (SI, the unit its network file gives), "
+                        "repeatable; the names of --network FILE's parameters, or k, c, b, kd "
+                        "(default: the network's defaults)")
     p = parent("mass_ratio")
     p.add_argument("--mass-ratio", type=float, dest="mass_ratio", metavar="MU",
                    help="total damper mass / platform mass, in [0, 0.5]; 0 freezes the "
@@ -1037,15 +1088,19 @@ def build_parser() -> argparse.ArgumentParser:
     bu.add_argument("--config", nargs="+", choices=("baseline", "tmd", "tid"),
                     help="build only these platform FMUs (default: all three and "
                          "HarmonicForce)")
+    bu.add_argument("--network", action="append", dest="networks", metavar="FILE",
+                    help="build the platform FMU of this damper network file (TOML, README "
+                         "'Damper networks'), named Semisub<Name in CamelCase>; repeatable, "
+                         "with or instead of --config")
     bu.set_defaults(func=cmd_build)
 
     mo = command("modes", "natural periods and damping ratios of the linear model",
-                 parents=("config", "mass_ratio", "dampers", "omega", "model", "hydro",
+                 parents=("config", "mass_ratio", "dampers", "params", "omega", "model", "hydro",
                           "json"))
     mo.set_defaults(func=cmd_modes)
 
     de = command("decay", "one free decay and its RMS",
-                 parents=("config", "test", "mass_ratio", "dampers", "omega", "model",
+                 parents=("config", "test", "mass_ratio", "dampers", "params", "omega", "model",
                           "backend", "hydro", "json", "quiet"))
     de.add_argument("--csv", metavar="FILE",
                     help="write the time series (time_s, surge_m, heave_m, pitch_deg and the "
@@ -1055,7 +1110,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     se = command("sea", "standard deviations in a JONSWAP sea, frequency domain (linearised "
                  "model; drag by stochastic equivalent linearisation)",
-                 parents=("config", "mass_ratio", "dampers", "omega", "model", "hydro", "json"))
+                 parents=("config", "mass_ratio", "dampers", "params", "omega", "model", "hydro", "json"))
     se.add_argument("--hs", type=float, required=True, help="significant wave height (m)")
     se.add_argument("--tp", type=float, required=True, help="peak period (s)")
     se.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement, [1, 7]")
@@ -1197,8 +1252,32 @@ def _append_side_by_side(out: Path, rows) -> None:
         fh.write("\n".join(lines) + "\n")
 
 
+def _resolve_network(args) -> None:
+    """``--network FILE``: load, check and register the network, whose name becomes
+    ``args.config``; ``--param NAME=VALUE`` ... into ``args.params``."""
+    if getattr(args, "network", None) is not None:
+        from floatdamp.mechanics.networks import load_network
+
+        args.config = load_network(args.network).name
+    params = {}
+    for text in getattr(args, "param", None) or []:
+        name, sep, value = text.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            _refuse("--param", text, "NAME=VALUE (a damper parameter's name and its value)")
+        if name in params:
+            _refuse(f"--param {name}", text, "one value per parameter (given twice)")
+        try:
+            params[name] = float(value)
+        except ValueError:
+            _refuse(f"--param {name}", value.strip(), "a real number")
+    if hasattr(args, "param"):
+        args.params = params
+
+
 def main(argv=None) -> int:
     from floatdamp.errors import FloatdampInputError
+    from floatdamp.mechanics.networks import NetworkFileError
     from harness.fmu_runner import FMURunError
 
     parser = build_parser()
@@ -1207,8 +1286,11 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
+        _resolve_network(args)
         validate(args)
         return args.func(args)
+    except NetworkFileError as exc:
+        return _fail(str(exc))
     except FloatdampInputError as exc:
         flag = FIELD_FLAGS.get(exc.field, exc.field)
         return _fail(f"{flag} = {exc.value!r} is not allowed: expected {exc.allowed}")

@@ -38,7 +38,9 @@ def spec_from_args(args):
                       mooring=args.mooring, mass_ratio=args.mass_ratio, k=args.k, c=args.c,
                       b=args.b, kd=args.kd, wind=args.wind, ti=args.ti,
                       wind_seed=args.wind_seed, hs=args.hs, tp=args.tp,
-                      wave_seed=args.wave_seed, start=args.start, **operation_fields(args))
+                      wave_seed=args.wave_seed, start=args.start,
+                      params=tuple((getattr(args, "params", None) or {}).items()),
+                      **operation_fields(args))
     return spec.checked()
 
 
@@ -311,8 +313,15 @@ def add_parsers(subparsers) -> None:
     help_ = "write the floating turbine (Wind, Rotor5MW, platform) as an SSP 1.0 archive " \
             "and an OspSystemStructure.xml"
     s = subparsers.add_parser("system", help=help_, description=help_)
-    s.add_argument("--config", required=True, choices=("baseline", "tmd", "tid"),
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--config", choices=("baseline", "tmd", "tid"),
                    help="platform: baseline, tmd or tid")
+    g.add_argument("--network", metavar="FILE",
+                   help="instead of --config: the platform with your own damper network, a "
+                        "TOML file (README, 'Damper networks')")
+    s.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="a damper value by name (SI), repeatable: --network FILE's parameters "
+                        "(or k, c, b, kd)")
     s.add_argument("--native", action="store_true", help="native C platform FMU (default: "
                    "Python)")
     s.add_argument("--model", choices=("paper", "oc4"), default="paper",

@@ -8,8 +8,10 @@ robustness to mistuning, and whether the damper fits in its column.
 * Tuned mode: of the damped system's modes (coefficients at the cell's frequency), the one
   with the largest share of kinetic energy in the damper coordinates that also moves the
   tested DOF (:func:`floatdamp.dynamics.modes.mode_shares`), with its period and damping ratio.
-* Mistuning: the RMS with the spring ``k`` 10 % softer and 10 % stiffer, as a change of the
-  reduction in percentage points (the robustness users ask about first).
+* Mistuning: the RMS with the tuning spring (``k``; in a network file the spring from the
+  column top to the mass, :func:`~floatdamp.mechanics.networks.main_spring`) 10 % softer
+  and 10 % stiffer, as a change of the reduction in percentage points (the robustness
+  users ask about first).
 * Column fit: the stroke room of the OC4 upper column. The damper hangs from the column top
   (z = +12 m) in the upper column, whose inside runs down to the base column's top at
   z = -14 m (Robertson et al. 2014): 26 m. The mass at rest sits ``L_mass0`` below the top, so
@@ -24,6 +26,7 @@ import math
 import numpy as np
 
 from floatdamp.dynamics.model import SemisubModel
+from floatdamp.mechanics.networks import main_spring
 from floatdamp.platform import OC4
 
 UPPER_COLUMN_TOP_Z = 12.0
@@ -51,7 +54,7 @@ def optimum_metrics(config: str, test: str, mass_ratio: float, omega: float, par
     strokes, forces = sig["strokes"], sig["damper_forces"]
     lin = SemisubModel(config, mass_ratio=mass_ratio, omega=omega, hydro=hydro,
                        linearized=True, **{k: v for k, v in (options or {}).items()
-                                           if k != "drag"}, **params).linear()
+                                           if k != "drag"}, params=params).linear()
     periods, zetas, V = lin.modes()
     dof = 1 if test == "heave" else 2
     best, best_score = 0, -1.0
@@ -68,10 +71,11 @@ def optimum_metrics(config: str, test: str, mass_ratio: float, omega: float, par
            "damper_force_max_N": float(np.max(np.abs(forces))),
            "tuned_mode": tuned, "free_stroke_m": free_stroke(OC4)}
     out["exceeds_free_stroke"] = out["stroke_max_m"] > out["free_stroke_m"]
-    if rms is not None:
+    spring = main_spring(config)
+    if rms is not None and spring is not None:
         base = rms(params)
         out["mistuning_rms_change_pct"] = {}
-        for label, f in (("k-10%", 1 - MISTUNING), ("k+10%", 1 + MISTUNING)):
-            out["mistuning_rms_change_pct"][label] = float(
-                100.0 * (rms(dict(params, k=params["k"] * f)) - base) / base)
+        for sign, f in (("-", 1 - MISTUNING), ("+", 1 + MISTUNING)):
+            out["mistuning_rms_change_pct"][f"{spring}{sign}10%"] = float(
+                100.0 * (rms(dict(params, **{spring: params[spring] * f})) - base) / base)
     return out

@@ -25,11 +25,13 @@ import numpy as np
 
 from floatdamp.dynamics.model import NONLINEAR_MOORINGS, SemisubModel, TUNABLES
 from floatdamp.errors import FloatdampInputError
+from floatdamp.mechanics.networks import NETWORKS, builtin_equivalent, network
 from floatdamp.platform import OC4
 from harness.patternsearch import pattern_search
 
-#: The widest search box (SI): several decades around any plausible tuning.
-BOUNDS = {"k": (1e1, 1e7), "c": (1e1, 1e7), "b": (1e1, 1e9), "kd": (1e1, 1e9)}
+#: The built-in networks' search box (SI, from their files): several decades around any
+#: plausible tuning.
+BOUNDS = {p.name: (p.lower, p.upper) for net in NETWORKS.values() for p in net.specs}
 #: Largest inertance of one column's inerter relative to that column's damper mass m_d.
 #: Built inerters reach a specific inertance (inertance / device mass) of the order of 100
 #: (above 90 for the rack-and-pinion prototype of Madhamshetty and Manimala, Machines 6(3)
@@ -53,13 +55,20 @@ ON_BOUND_DECADES = 4 * MESH_TOL
 AGREEMENT = 1e-4
 
 
-def search_bounds(mass_ratio: float, platform=OC4) -> dict:
-    """The search box ``{name: (lo, hi)}`` (SI) of a cell with this mass ratio: the wide
-    :data:`BOUNDS` with the inerter's upper bound at ``INERTANCE_RATIO_MAX * m_d``
-    (``m_d = mass_ratio * m1 / 3``, one column's damper mass)."""
-    box = dict(BOUNDS)
-    b_hi = min(BOUNDS["b"][1], INERTANCE_RATIO_MAX * platform.damper_mass(mass_ratio))
-    box["b"] = (min(BOUNDS["b"][0], b_hi / 1e3), b_hi)
+def search_bounds(mass_ratio: float, platform=OC4, config: str | None = None) -> dict:
+    """The search box ``{name: (lo, hi)}`` (SI) of a cell with this mass ratio: the bounds
+    of ``config``'s network file (default: the built-ins', :data:`BOUNDS`), every inerter's
+    upper bound at most ``INERTANCE_RATIO_MAX * m_d`` (``m_d = mass_ratio * m1 / 3``, one
+    column's damper mass) and its lower bound at most a thousandth of that."""
+    nets = NETWORKS.values() if config is None else [network(config)]
+    box, m_d = {}, platform.damper_mass(mass_ratio)
+    for net in nets:
+        for p in net.specs:
+            lo, hi = p.lower, p.upper
+            if net.kind_of(p.name) == "inerter":
+                hi = min(hi, INERTANCE_RATIO_MAX * m_d)
+                lo = min(lo, hi / 1e3)
+            box[p.name] = (lo, hi)
     return box
 
 
@@ -198,9 +207,52 @@ PROBE_EVALS = (1500, 500)
 
 def _strategy(config, test, mass_ratio, omega, objective, hydro, tmd_start):
     """The full search (starting points, probes, polish) on one objective.
-    Returns (parameters, rms, evaluations)."""
+    Returns (parameters, rms, evaluations).
+
+    A network file equivalent to a built-in (the same elements between the same nodes,
+    other names) is searched by the built-in's strategy in its own bounds; any other network
+    from its declared defaults and, when it has a spring and a dashpot from the column top
+    to the mass, also from Den Hartog's tuning of those two."""
+    box = search_bounds(mass_ratio, config=config)
     names = TUNABLES[config]
-    box = search_bounds(mass_ratio)
+    if config not in NETWORKS:
+        same = builtin_equivalent(network(config))
+        if same is not None:
+            builtin, rename = same  # built-in parameter -> this network's
+            back = {v: k for k, v in rename.items()}
+            p, fval, n = _builtin_strategy(
+                builtin, test, mass_ratio, omega,
+                lambda q: objective({rename[k]: v for k, v in q.items()}), hydro,
+                None if tmd_start is None else {back.get(k, k): v for k, v in
+                                                tmd_start.items()},
+                {k: box[v] for k, v in rename.items()})
+            return {rename[k]: v for k, v in p.items()}, fval, n
+        return _generic_strategy(config, test, mass_ratio, omega, objective, hydro, box)
+    return _builtin_strategy(config, test, mass_ratio, omega, objective, hydro, tmd_start,
+                             {n: box[n] for n in names})
+
+
+def _generic_strategy(config, test, mass_ratio, omega, objective, hydro, box):
+    net = network(config)
+    names = net.parameters
+    starts = [{p.name: p.default for p in net.specs}]
+    top_mass = {e.kind: e.parameter for e in net.elements if {e.a, e.b} == {"top", "mass"}
+                and e.kind in ("spring", "dashpot")}
+    if len(top_mass) == 2:
+        dh = den_hartog_start(test, mass_ratio, omega, hydro)
+        starts.append(dict(starts[0], **{top_mass["spring"]: dh["k"],
+                                         top_mass["dashpot"]: dh["c"]}))
+    best_p, best_f, evals = None, math.inf, 0
+    for s in starts:
+        p, fval, n = search(objective, names, s, box)
+        evals += n
+        if fval < best_f:
+            best_p, best_f = p, fval
+    return best_p, best_f, evals
+
+
+def _builtin_strategy(config, test, mass_ratio, omega, objective, hydro, tmd_start, box):
+    names = TUNABLES[config]
     if config == "tmd":
         return search(objective, names, den_hartog_start(test, mass_ratio, omega, hydro), box)
     m_d = OC4.damper_mass(mass_ratio)
@@ -287,6 +339,7 @@ def optimize_cell(config: str, test: str, mass_ratio: float, omega: float, backe
     from harness.backends import ExactBackend
 
     names = TUNABLES[config]
+    box = search_bounds(mass_ratio, config=config)
     options = dict(getattr(backend, "options", {}) or {})
     nonlinear = _needs_nonlinear(options)
     if nonlinear:
@@ -294,9 +347,13 @@ def optimize_cell(config: str, test: str, mass_ratio: float, omega: float, backe
     else:
         exact = backend if backend.name == "exact" else ExactBackend(hydro, options)
     exact_obj = exact.objective(config, test, mass_ratio, omega)
-    if config == "tid" and tmd_start is None:
+    like = config if config in NETWORKS else (builtin_equivalent(network(config)) or [None])[0]
+    if like == "tid" and tmd_start is None:
         tmd_start = _strategy("tmd", test, mass_ratio, omega,
                               exact.objective("tmd", test, mass_ratio, omega), hydro, None)[0]
+        if config != "tid":  # in this network's names
+            rename = builtin_equivalent(network(config))[1]
+            tmd_start = {rename[k]: v for k, v in tmd_start.items()}
     best_p, best_f, evals = _strategy(config, test, mass_ratio, omega, exact_obj, hydro,
                                       tmd_start)
     if nonlinear:
@@ -306,13 +363,13 @@ def optimize_cell(config: str, test: str, mass_ratio: float, omega: float, backe
         best_f = backend.rms(config, test, mass_ratio, omega, best_p)
     elif backend.name != "exact":
         best_p, best_f, evals = search(backend.objective(config, test, mass_ratio, omega),
-                                       names, best_p, search_bounds(mass_ratio))
+                                       names, best_p, box)
     if baseline_rms is None:
         baseline_rms = backend.rms("baseline", test, None, omega)
     result = Optimum(config, test, mass_ratio, omega, best_p, best_f, baseline_rms, evals,
                      backend.name)
     if with_cross_check:
-        result.cross_check = cross_check(exact_obj, names, search_bounds(mass_ratio))
+        result.cross_check = cross_check(exact_obj, names, box)
         result.cross_check["agrees"] = bool(
             result.cross_check["rms"] >= best_f * (1 - AGREEMENT))
     return result

@@ -138,7 +138,7 @@ class SystemSpec:
     """What ``floatdamp system`` writes (SI units; wind in m/s, sea state in m and s).
 
     Attributes:
-        config: ``"baseline"``, ``"tmd"`` or ``"tid"``.
+        config: ``"baseline"``, ``"tmd"``, ``"tid"`` or a network loaded from a file.
         native: use the native C platform FMU instead of the Python one.
         model: ``"paper"`` (constant radiation, no drag) or ``"oc4"`` (Cummins radiation,
             Morison drag, MoorDyn mooring, ballast compensation).
@@ -146,6 +146,8 @@ class SystemSpec:
             model (a turbine under thrust needs a mooring: without one the mean thrust drives
             the platform downwind without bound), ``"moordyn"`` with oc4.
         mass_ratio, k, c, b, kd: damper values (None: the core's defaults).
+        params: further damper values by name, ``((name, value), ...)`` (a network file's
+            parameters; ``--param NAME=VALUE``).
         wind: mean wind speed at hub height (m/s); ti: turbulence intensity; wind_seed.
         hs, tp, wave_seed: JONSWAP significant height (m, 0 still water), peak period (s),
             seed.
@@ -168,6 +170,7 @@ class SystemSpec:
     c: float | None = None
     b: float | None = None
     kd: float | None = None
+    params: tuple = ()
     wind: float = 8.0
     ti: float = 0.0
     wind_seed: int = 1
@@ -185,7 +188,9 @@ class SystemSpec:
         from floatdamp.dynamics.model import DEFAULT_PARAMETERS, TUNABLES
         from floatdamp.engine.variables import variables_for
 
-        check_choice("--config", self.config, ("baseline", "tmd", "tid"))
+        from floatdamp.mechanics.networks import defaults, known_configs
+
+        check_choice("--config", self.config, known_configs())
         check_choice("--model", self.model, MODELS)
         check_choice("--start", self.start, ("rest", "equilibrium"))
         controller = self.controller or "floating"
@@ -197,15 +202,24 @@ class SystemSpec:
         check_choice("--mooring", mooring, MOORINGS)
         damper = {}
         names = ("mass_ratio",) + TUNABLES[self.config] if self.config != "baseline" else ()
-        for name in ("mass_ratio", "k", "c", "b", "kd"):
-            value = getattr(self, name)
-            flag = "--" + name.replace("_", "-")
+        given = {n: (f"--{n}".replace("_", "-"), getattr(self, n))
+                 for n in ("mass_ratio", "k", "c", "b", "kd")}
+        for name, value in self.params:
+            if given.get(name, (None, None))[1] is not None:
+                raise FloatdampInputError(f"--param {name}", value, f"one value per parameter "
+                                          f"(--{name} is given)")
+            given[name] = (f"--param {name}", value)
+        for name in names:
+            given.setdefault(name, (f"--param {name}", None))
+        start = dict(defaults(self.config), mass_ratio=DEFAULT_PARAMETERS["mass_ratio"])
+        for name, (flag, value) in given.items():
             if name not in names:
                 if value is not None:
                     raise FloatdampInputError(flag, value, f"no value: --config {self.config} "
-                                              "has no such damper parameter")
+                                              "has no such damper parameter (it has "
+                                              + (", ".join(names) or "none") + ")")
                 continue
-            value = DEFAULT_PARAMETERS[name] if value is None else value
+            value = start[name] if value is None else value
             # the range the platform FMU declares (its modelDescription is made from this
             # table): a value it would refuse at initialisation is refused here
             var = {v.name: v for v in variables_for(self.config)}[name]
@@ -238,9 +252,11 @@ class SystemSpec:
                              int(sea["wave_seed"].max))
         if hs > 0.0:
             check_sea(hs, tp, seed=wave_seed)
-        return replace(self, mooring=mooring, controller=controller, wind=wind, ti=ti, wind_seed=seed, hs=hs, tp=tp,
-                       wave_seed=wave_seed, **{n: damper.get(n) for n in
-                                                ("mass_ratio", "k", "c", "b", "kd")})
+        builtin = ("mass_ratio", "k", "c", "b", "kd")
+        return replace(self, mooring=mooring, controller=controller, wind=wind, ti=ti,
+                       wind_seed=seed, hs=hs, tp=tp, wave_seed=wave_seed,
+                       params=tuple((n, v) for n, v in damper.items() if n not in builtin),
+                       **{n: damper.get(n) for n in builtin})
 
     @property
     def name(self) -> str:
@@ -252,6 +268,8 @@ class SystemSpec:
 
         kw = {n: getattr(self, n) for n in ("mass_ratio", "k", "c", "b", "kd")
               if getattr(self, n) is not None}
+        if self.params:
+            kw["params"] = dict(self.params)
         return {**model_options(self.model, mooring=self.mooring), **kw}
 
     def platform_model(self):
@@ -525,6 +543,7 @@ def platform_values(spec: SystemSpec, names=None) -> dict:
     for name in ("mass_ratio", "k", "c", "b", "kd"):
         if getattr(spec, name) is not None:
             p[name] = getattr(spec, name)
+    p.update(spec.params)
     p["radiation_model"] = 1 if spec.model == "oc4" else 0
     p["viscous_drag"] = spec.model == "oc4"
     p["mooring_model"] = MOORINGS.index(spec.mooring)

@@ -33,6 +33,7 @@ import math
 import os
 import signal
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,7 +42,26 @@ import numpy as np
 from floatdamp.errors import FloatdampInputError
 
 #: Damper parameters (FMU variable names, SI) -> file columns / JSON keys with their unit.
-PARAMETER_KEYS = {"k": "k_N_per_m", "c": "c_N_s_per_m", "b": "b_kg", "kd": "kd_N_per_m"}
+class _ParameterKeys(Mapping):
+    """``PARAMETER_KEYS[name]``: a damper parameter's key in results, its name and SI unit
+    (``k_N_per_m``, ``c_N_s_per_m``, ``b_kg``; a network file's parameters alike). Iterates
+    over the built-in parameters."""
+
+    def __getitem__(self, name):
+        from floatdamp.mechanics.networks import unit_of
+
+        return f"{name}_" + unit_of(name).replace(" ", "_").replace("/", "_per_")
+
+    def __iter__(self):
+        from floatdamp.mechanics.networks import NETWORKS
+
+        return iter(dict.fromkeys(p for net in NETWORKS.values() for p in net.parameters))
+
+    def __len__(self):
+        return sum(1 for _ in self)
+
+
+PARAMETER_KEYS = _ParameterKeys()
 #: Unit of the user-facing RMS per test.
 RMS_UNIT = {"heave": "m", "pitch": "deg"}
 #: What a designer checks of each optimum (harness.design_metrics), from its decay.

@@ -21,13 +21,17 @@ def pytest_configure(config):
     if "FLOATDAMP_FMU_CACHE" not in os.environ:
         config._fmu_cache = tempfile.TemporaryDirectory(prefix="floatdamp_test_fmus_")
         os.environ["FLOATDAMP_FMU_CACHE"] = config._fmu_cache.name
+    if "FLOATDAMP_EOM_CACHE" not in os.environ:  # networks' equations derived in the run
+        config._eom_cache = tempfile.TemporaryDirectory(prefix="floatdamp_test_eom_")
+        os.environ["FLOATDAMP_EOM_CACHE"] = config._eom_cache.name
 
 
 def pytest_unconfigure(config):
-    cache = getattr(config, "_fmu_cache", None)
-    if cache is not None:
-        os.environ.pop("FLOATDAMP_FMU_CACHE", None)
-        cache.cleanup()
+    for attr, var in (("_fmu_cache", "FLOATDAMP_FMU_CACHE"), ("_eom_cache", "FLOATDAMP_EOM_CACHE")):
+        cache = getattr(config, attr, None)
+        if cache is not None:
+            os.environ.pop(var, None)
+            cache.cleanup()
 
 
 def need_rosco() -> None:

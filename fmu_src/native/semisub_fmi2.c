@@ -1496,6 +1496,7 @@ static int build_model(State *s, char *why, size_t len)
             return -1;
         }
     }
+    memset(s->p, 0, sizeof s->p); /* damper values this network does not have stay 0 */
     s->p[P_M1] = m_body;
     s->p[P_J1] = J_body;
     s->p[P_J_DAMPER] = Jd;
@@ -1504,10 +1505,9 @@ static int build_model(State *s, char *why, size_t len)
     s->p[P_LZ] = Lz;
     s->p[P_L_MASS0] = Lm;
     s->p[P_L_INTER0] = value_or(s, VR_L_INTER0, DEF_L_INTER0);
-    s->p[P_K] = value_or(s, VR_K, 0.0);
-    s->p[P_C] = value_or(s, VR_C, 0.0);
-    s->p[P_B] = value_or(s, VR_B, 0.0);
-    s->p[P_KD] = value_or(s, VR_KD, 0.0);
+    for (i = 0; i < N_NET_PARAM; i++) { /* the network's own values (model.h) */
+        s->p[NET_PARAM_P[i]] = s->k.val[NET_PARAM_VR[i]];
+    }
     s->p[P_ZP] = zP;
     s->zG = value_or(s, VR_ZG, DEF_ZG);
     s->memory = s->k.val[VR_RADIATION_MODEL] == 1.0;

@@ -56,9 +56,9 @@ from .simulate import DT, DURATION, decay_initial_offsets
 #: link: a stiff spring, a massless node, a locking dashpot. From a state at rest it is
 #: excited to order ``(lam_slow / lam)^2 < 1e-11``.
 FAST_RATE = 1e3
-#: A TID series spring stiffer than KD_RIGID times the damper mass (s^-2; a link frequency
-#: above 1000 rad/s, 3000 times the platform's) is a rigid link: the RMS is then within
-#: 1e-7 of its kd -> inf limit (a TMD with the inerter b in parallel). Stiffer values are
+#: A series spring (the TID's kd: mass to a massless node) stiffer than KD_RIGID times the
+#: damper mass (s^-2; a link frequency above 1000 rad/s, 3000 times the platform's) is a
+#: rigid link: the RMS is then within 1e-7 of its kd -> inf limit (a TMD with the inerter b in parallel). Stiffer values are
 #: refused: the linear matrices hold ``k + kd`` in one coefficient, so k would be lost to
 #: round-off (relative error eps kd / (m_d omega^2), 1e-7 at kd = 1e14 N/m).
 KD_RIGID = 1e6
@@ -69,22 +69,34 @@ MODAL_ERROR = 1e-8
 MODAL_TRUST = 1e6
 
 
+def series_springs(model: SemisubModel) -> tuple[str, ...]:
+    """The springs of ``model``'s network that join the damper mass to a massless node
+    (the TID's kd): the ones :data:`KD_RIGID` bounds."""
+    net = model.network
+    if net is None:
+        return ()
+    return tuple(dict.fromkeys(
+        e.parameter for e in net.elements if e.kind == "spring"
+        and {e.a, e.b} & {"mass"} and {e.a, e.b} & set(net.massless_nodes)))
+
+
 def kd_max(model: SemisubModel) -> float:
-    """Largest accepted TID series spring (N/m) of ``model``, see :data:`KD_RIGID`."""
-    if model.config != "tid" or model.mass_ratio == 0:
+    """Largest accepted series spring (N/m) of ``model``, see :data:`KD_RIGID`."""
+    if not series_springs(model) or model.mass_ratio == 0:
         return np.inf
     return KD_RIGID * model.p[model.eom.PARAMETERS.index("m_damper")]
 
 
-def check_kd(model: SemisubModel, kd=None) -> None:
-    """Refuse a series spring ``kd`` (default: the model's) above :func:`kd_max`."""
-    kd = model.damper.get("kd") if kd is None else kd
-    if kd is not None and kd > kd_max(model):
-        m_d = model.p[model.eom.PARAMETERS.index("m_damper")]
-        raise FloatdampInputError(
-            "kd (tid)", kd, f"[0, {kd_max(model):.3g}] N/m with a damper mass of "
-            f"{m_d:.4g} kg: a stiffer series spring is a rigid link (its limit is "
-            "reached to 1e-7 there) that the linear model cannot resolve")
+def check_kd(model: SemisubModel, params: dict | None = None) -> None:
+    """Refuse a series spring (``params``' or the model's) above :func:`kd_max`."""
+    for name in series_springs(model):
+        kd = (params or {}).get(name, model.damper.get(name))
+        if kd is not None and kd > kd_max(model):
+            m_d = model.p[model.eom.PARAMETERS.index("m_damper")]
+            raise FloatdampInputError(
+                f"{name} ({model.config})", kd, f"[0, {kd_max(model):.3g}] N/m with a damper "
+                f"mass of {m_d:.4g} kg: a stiffer series spring is a rigid link (its limit is "
+                "reached to 1e-7 there) that the linear model cannot resolve")
 
 
 class FreeDecayRMS:
@@ -143,7 +155,7 @@ class FreeDecayRMS:
         kw = dict(t.damper)
         kw.update(params)
         return SemisubModel(t.config, mass_ratio=t.mass_ratio if t.config != "baseline"
-                            else None, omega=t.omega, hydro=t.hydro, **self._options, **kw)
+                            else None, omega=t.omega, hydro=t.hydro, params=kw, **self._options)
 
     def matrices(self, params: dict | None = None):
         """``(M, C, K)`` over the symmetric active coordinates at ``params``."""
@@ -163,13 +175,12 @@ class FreeDecayRMS:
         return descriptor_pencil(*self.matrices(params), self.template.memory)
 
     def kd_max(self) -> float:
-        """Largest accepted TID series spring (N/m), see :data:`KD_RIGID`."""
+        """Largest accepted series spring (N/m), see :data:`KD_RIGID`."""
         return kd_max(self.template)
 
     def __call__(self, params: dict | None = None) -> float:
         self.evaluations += 1
-        kd = (params or {}).get("kd", self.template.damper.get("kd"))
-        check_kd(self.template, kd)
+        check_kd(self.template, params)
         M, C, K = self.matrices(params)
         ix = np.ix_(self._keep, self._keep)
 

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Mapping
 
 import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
@@ -63,21 +64,38 @@ from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
 from ..mechanics.integrate import StepFailure, advance
 from ..mechanics.linear import LinearSystem
-from ..mechanics.networks import CONFIGS, NETWORKS
+from ..mechanics import networks as _networks
+from ..mechanics.networks import CONFIGS, NETWORKS, known_configs
 from ..platform import OC4, Platform
 
 #: Allowed mass-ratio range (total damper mass / m1).
 MASS_RATIO_RANGE = (0.0, 0.5)
-#: Tunable damper parameters per configuration, in optimiser order.
-TUNABLES = {"baseline": (), "tmd": ("k", "c"), "tid": ("k", "c", "b", "kd")}
-#: Units of the tunables.
-UNITS = {"k": "N/m", "c": "N s/m", "b": "kg", "kd": "N/m"}
+
+
+class _Tunables(Mapping):
+    """``TUNABLES[config]``: the tunable damper parameters of a configuration (built in or
+    loaded from a network file), in optimiser order."""
+
+    def __getitem__(self, config):
+        return _networks.tunables(config)
+
+    def __iter__(self):
+        return iter(known_configs())
+
+    def __len__(self):
+        return len(known_configs())
+
+
+TUNABLES = _Tunables()
+#: Units of the built-in tunables.
+UNITS = {p.name: p.unit for net in NETWORKS.values() for p in net.specs}
 #: Default frequency for constant coefficients (rad/s): the baseline heave resonance, where
 #: the heave decay lives (see :func:`floatdamp.dynamics.modes.resonant_omega`).
 DEFAULT_OMEGA = 0.363
 #: Default damper parameters (used when not given): a TMD tuned by Den Hartog's rule to the
 #: heave resonance for mu = 0.05, and a TID with a unit-order inerter and series spring.
-DEFAULT_PARAMETERS = {"mass_ratio": 0.05, "k": 2.8e4, "c": 2.1e4, "b": 2.0e5, "kd": 1.0e5}
+DEFAULT_PARAMETERS = {"mass_ratio": 0.05, **{p.name: p.default for net in NETWORKS.values()
+                                              for p in net.specs}}
 RADIATION_MODELS = ("constant", "cummins")
 MOORING_MODELS = ("none", "linear", "moordyn", "catenary")
 #: Mooring models that are nonlinear loads of the pose (their decays take the nonlinear path).
@@ -100,28 +118,36 @@ def model_options(model: str = "paper", **overrides) -> dict:
 
 
 def generated(config: str):
-    """The generated equations module of ``config``."""
-    check_choice("config", config, CONFIGS)
-    return importlib.import_module(f"{__package__.rsplit('.', 1)[0]}.mechanics._generated.eom_{config}")
+    """The generated equations module of ``config``: committed for the built-ins, derived
+    once into a cache for a network loaded from a file."""
+    check_choice("config", config, known_configs())
+    if config in CONFIGS:
+        return importlib.import_module(
+            f"{__package__.rsplit('.', 1)[0]}.mechanics._generated.eom_{config}")
+    from ..mechanics.codegen import network_module
+
+    return network_module(_networks.network(config))
 
 
 def check_damper(config: str, name: str, value) -> float:
-    """Validate one tunable: finite, >= 0 (b > 0: the TID's intermediate point needs
-    inertance, b = 0 makes its mass matrix singular)."""
-    if name == "b":
-        return check_range(f"{name} ({config})", value, 0.0, math.inf, lo_open=True,
-                           hi_open=True)
-    return check_range(f"{name} ({config})", value, 0.0, math.inf, hi_open=True)
+    """Validate one tunable: finite, >= 0; > 0 for an inerter that gives a massless node
+    its only inertia (the TID's b: at 0 its mass matrix is singular)."""
+    net = _networks.network(config)
+    positive = net is not None and net.sole_inertance(name)
+    return check_range(f"{name} ({config})", value, 0.0, math.inf, lo_open=positive,
+                       hi_open=True)
 
 
 class SemisubModel:
     """The semisubmersible with its dampers, ready to simulate.
 
     Args:
-        config: ``"baseline"``, ``"tmd"`` or ``"tid"``.
+        config: ``"baseline"``, ``"tmd"``, ``"tid"`` or the name of a network loaded from a
+            file (:func:`floatdamp.mechanics.networks.load_network`).
         mass_ratio: total damper mass / m1, in [0, 0.5] (ignored for the baseline).
         k, c, b, kd: damper values (N/m, N s/m, kg, N/m), the same in every column;
-            missing ones take :data:`DEFAULT_PARAMETERS`.
+            missing ones take the network's defaults.
+        params: damper values by name (any network's parameters; with k, c, b, kd).
         omega: frequency (rad/s) of the constant hydrodynamic coefficients
             (``radiation="constant"`` only).
         radiation: ``"constant"`` or ``"cummins"`` (module docstring).
@@ -141,20 +167,28 @@ class SemisubModel:
     """
 
     def __init__(self, config: str = "baseline", *, mass_ratio: float | None = None,
-                 k=None, c=None, b=None, kd=None, omega: float = DEFAULT_OMEGA,
+                 k=None, c=None, b=None, kd=None, params: dict | None = None,
+                 omega: float = DEFAULT_OMEGA,
                  radiation: str = "constant", drag: bool = False, mooring="none",
                  ballast_compensation: bool = False, hydro=None,
                  platform: Platform = OC4, extra_damping=None,
                  radiation_damping: bool = True, drag_coupling: str = "step",
                  linearized: bool = False):
-        self.config = check_choice("config", config, CONFIGS)
+        self.config = check_choice("config", config, known_configs())
+        self.network = _networks.network(config)
         self.eom = generated(config)
         self.platform = platform
-        given = {"k": k, "c": c, "b": b, "kd": kd}
-        self.damper = {}
-        for name in TUNABLES[config]:
-            value = DEFAULT_PARAMETERS[name] if given[name] is None else given[name]
-            self.damper[name] = check_damper(config, name, value)
+        given = {n: v for n, v in {"k": k, "c": c, "b": b, "kd": kd}.items() if v is not None}
+        given.update(params or {})
+        names = TUNABLES[config]
+        for name in given:
+            if name not in names:
+                raise FloatdampInputError(
+                    "parameter", name, f"a parameter of {config}: "
+                    + (", ".join(names) if names else "none (the baseline has no damper)"))
+        defaults = _networks.defaults(config)
+        self.damper = {name: check_damper(config, name, given.get(name, defaults[name]))
+                       for name in names}
         if config == "baseline":
             self.mass_ratio = 0.0
         else:

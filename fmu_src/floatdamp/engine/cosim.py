@@ -40,10 +40,10 @@ import numpy as np
 from ..errors import FloatdampInputError
 from ..hydrodynamics.hydro import as_table
 from ..mechanics.integrate import StepFailure
-from ..dynamics.model import SemisubModel, active_state, full_state
+from ..dynamics.model import TUNABLES, SemisubModel, active_state, full_state
 from ..hydrodynamics.waves import Sea, WaveExcitation, WaveKinematics
 from ..platform import Platform, tower_base_moment, tower_base_moment_linear
-from .variables import INPUTS, MODEL_NAMES, variables_for
+from .variables import INPUTS, model_name, variables_for
 from ..dynamics.model import MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS
 
 
@@ -68,7 +68,7 @@ class PlatformStepper:
 
     def __init__(self, config: str, hydro=None):
         self.config = config
-        self.model_name = MODEL_NAMES[config]
+        self.model_name = model_name(config)
         self.variables = {v.name: v for v in variables_for(config)}
         self.values = {name: v.start for name, v in self.variables.items()}
         self.hydro = as_table(hydro)
@@ -159,7 +159,7 @@ class PlatformStepper:
         return Platform(**kw)
 
     def _make_model(self) -> SemisubModel:
-        damper = {n: self.values[n] for n in ("k", "c", "b", "kd") if n in self.values}
+        damper = {n: self.values[n] for n in TUNABLES[self.config]}
         v = self.values
         return SemisubModel(self.config, mass_ratio=v.get("mass_ratio"),
                             omega=v["hydro_omega"],
@@ -167,7 +167,7 @@ class PlatformStepper:
                             drag=bool(v["viscous_drag"]),
                             mooring=MOORING_MODELS[int(v["mooring_model"])],
                             ballast_compensation=bool(v.get("ballast_compensation", False)),
-                            hydro=self.hydro, platform=self._platform(), **damper)
+                            hydro=self.hydro, platform=self._platform(), params=damper)
 
     def _make_sea(self) -> None:
         """The sea of the wave parameters, its excitation and its kinematics at the drag

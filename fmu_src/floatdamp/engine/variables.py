@@ -7,10 +7,11 @@ notation (``N.m``, ``kg.m2``). Loads are about the system CG in the conventions 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass, replace
 
-from ..dynamics.model import DEFAULT_OMEGA, DEFAULT_PARAMETERS, MASS_RATIO_RANGE
+from ..dynamics.model import DEFAULT_OMEGA, DEFAULT_PARAMETERS, MASS_RATIO_RANGE, TUNABLES
+from ..mechanics.networks import network
 from ..platform import OC4
 
 ALL = ("baseline", "tmd", "tid")
@@ -19,6 +20,9 @@ INF = math.inf
 
 #: Smallest mass_ratio the damped FMUs accept (see the mass_ratio row of TABLE).
 MASS_RATIO_FMU_MIN = 1e-4
+#: Largest dashpot and smallest sole inertance the FMUs accept (see the c row of TABLE).
+DASHPOT_FMU_MAX = 1e12
+INERTER_FMU_MIN = 1e-4
 #: FMU model names per configuration.
 MODEL_NAMES = {"baseline": "SemisubBaseline", "tmd": "SemisubTMD", "tid": "SemisubTID"}
 
@@ -82,9 +86,9 @@ TABLE: tuple[Variable, ...] = (
     # rather than return a wrong response. The exact backend accepts the whole range.
     Variable("c", "parameter", "tunable", "Real", "N.s/m", DEFAULT_PARAMETERS["c"],
              "damper dashpot (TMD: top to mass; TID: top to intermediate point)", DAMPED, 0.0,
-             1e12),
+             DASHPOT_FMU_MAX),
     Variable("b", "parameter", "tunable", "Real", "kg", DEFAULT_PARAMETERS["b"],
-             "inerter, top to intermediate point", ("tid",), 1e-4),
+             "inerter, top to intermediate point", ("tid",), INERTER_FMU_MIN),
     Variable("kd", "parameter", "tunable", "Real", "N/m", DEFAULT_PARAMETERS["kd"],
              "series spring, intermediate point to mass", ("tid",), 0.0),
     # -- hydrodynamics and initial conditions
@@ -185,8 +189,38 @@ TABLE: tuple[Variable, ...] = (
 
 
 def variables_for(config: str) -> tuple[Variable, ...]:
-    """The variables of one configuration, in value-reference order."""
-    return tuple(v for v in TABLE if config in v.configs)
+    """The variables of one configuration, in value-reference order. A network loaded from
+    a file has the TMD's variables with its own parameters in place of k and c, each
+    ranged by its element (:func:`network_variable`)."""
+    if config in ALL:
+        return tuple(v for v in TABLE if config in v.configs)
+    net = network(config)
+    own = tuple(network_variable(net, p) for p in net.specs)
+    rows = [v for v in TABLE if "tmd" in v.configs and v.name not in TUNABLES["tmd"]]
+    at = [v.name for v in rows].index("mass_ratio") + 1
+    return tuple(replace(v, configs=(config,)) for v in rows[:at]) + own + tuple(
+        replace(v, configs=(config,)) for v in rows[at:])
+
+
+def network_variable(net, spec) -> Variable:
+    """The FMU parameter of one network parameter: >= 0; a dashpot at most DASHPOT_FMU_MAX,
+    an inerter that is a node's only inertia at least INERTER_FMU_MIN (the built-ins' c and
+    b rows, whose reasons TABLE states)."""
+    kind = net.kind_of(spec.name)
+    lo = INERTER_FMU_MIN if net.sole_inertance(spec.name) else 0.0
+    hi = DASHPOT_FMU_MAX if kind == "dashpot" else INF
+    unit = spec.unit.replace(" ", ".")
+    return Variable(spec.name, "parameter", "tunable", "Real", unit, spec.default,
+                    spec.description or f"{kind} {spec.name} of network {net.name}",
+                    (net.name,), lo, hi)
+
+
+def model_name(config: str) -> str:
+    """The FMU model name of a configuration (``Semisub<Name in CamelCase>`` for a network
+    file)."""
+    if config in MODEL_NAMES:
+        return MODEL_NAMES[config]
+    return network(config).fmu_model_name()
 
 
 OUTPUTS = tuple(v.name for v in TABLE if v.causality == "output")

@@ -107,11 +107,58 @@ def render(d: Derivation) -> str:
 
 def source_hash() -> str:
     """Hash of the files the generated code is derived from."""
+    from .networks import BUILTIN_DIR
+
     here = Path(__file__).parent
     h = hashlib.sha256()
     for name in ("derive.py", "networks.py", "codegen.py"):
         h.update((here / name).read_bytes())
+    for path in sorted(BUILTIN_DIR.glob("*.toml")):
+        h.update(path.read_bytes())
     return h.hexdigest()[:16]
+
+
+def network_cache_dir() -> Path:
+    """Where the equations of users' networks are generated: ``FLOATDAMP_EOM_CACHE`` or
+    ``~/.cache/floatdamp/eom``."""
+    import os
+
+    root = os.environ.get("FLOATDAMP_EOM_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "floatdamp" / "eom"
+
+
+def network_module_name(net) -> str:
+    """Module name of a network's generated equations: its name and a hash of its
+    structure and of the code that derives it."""
+    key = hashlib.sha256(repr((net.name, net.structure(), source_hash())).encode()
+                         ).hexdigest()[:16]
+    return f"floatdamp_eom_{net.name}_{key}"
+
+
+def network_module(net):
+    """The generated equations module of a network that is not built in: derived and
+    written once per network structure (and version of this code), then imported from
+    :func:`network_cache_dir`."""
+    import importlib.util
+    import os
+    import sys
+
+    mod_name = network_module_name(net)
+    if mod_name in sys.modules:
+        return sys.modules[mod_name]
+    shipped = GENERATED_DIR / f"{mod_name}.py"  # carried by a Python FMU (harness.build)
+    out = network_cache_dir()
+    path = shipped if shipped.is_file() else out / f"{mod_name}.py"
+    if not path.is_file():
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = out / f".{mod_name}.{os.getpid()}.tmp"
+        tmp.write_text(f"# network: {net.source or net.name}\n" + render(derive(net)))
+        os.replace(tmp, path)  # atomic: parallel workers never import half a file
+    spec = importlib.util.spec_from_file_location(mod_name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    sys.modules[mod_name] = module
+    return module
 
 
 def generate(configs=CONFIGS, out_dir: Path = GENERATED_DIR) -> list[Path]:

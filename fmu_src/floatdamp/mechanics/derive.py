@@ -26,12 +26,20 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .networks import NETWORKS, DamperNetwork
+from .networks import DamperNetwork, network as network_of
 
 #: Platform and damper parameters, in the order of the generated code's parameter vector.
 PARAMETERS = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",
               "k", "c", "b", "kd", "zP")
 COLUMN_NAMES = ("2", "3", "4")
+
+
+def parameter_names(network: DamperNetwork | None) -> tuple[str, ...]:
+    """The generated code's parameter vector: :data:`PARAMETERS`, then the parameters of
+    ``network`` that it does not hold (a network file's own names)."""
+    extra = () if network is None else tuple(p for p in network.parameters
+                                             if p not in PARAMETERS)
+    return PARAMETERS + extra
 
 
 def column_tops(Lx, Lz):
@@ -84,8 +92,9 @@ def derive(config: str | DamperNetwork) -> Derivation:
     if isinstance(config, DamperNetwork):
         network, config = config, config.name
     else:
-        network = None if config == "baseline" else NETWORKS[config]
-    P = {name: sp.Symbol(name, real=True) for name in PARAMETERS}
+        network = network_of(config)
+    names_p = parameter_names(network)
+    P = {name: sp.Symbol(name, real=True) for name in names_p}
     x1, z1, th = sp.symbols("x1 z1 theta1", real=True)
     q = [x1, z1, th]
     names = ["x1", "z1", "theta1"]
@@ -136,7 +145,7 @@ def derive(config: str | DamperNetwork) -> Derivation:
                 if e.kind == "spring":
                     U += sp.Rational(1, 2) * p * s ** 2
                     f_e = p * s
-                elif e.kind == "damper":
+                elif e.kind == "dashpot":
                     R += sp.Rational(1, 2) * p * dt(s) ** 2
                     f_e = p * dt(s)
                 else:
@@ -161,5 +170,5 @@ def derive(config: str | DamperNetwork) -> Derivation:
     K0 = -f.jacobian(q).subs(rest_subs)
     C0 = -f.jacobian(qd).subs(rest_subs)
     M0, C0, K0 = (X.applyfunc(sp.simplify) for X in (M0, C0, K0))
-    return Derivation(config, q, qd, qdd, [P[n] for n in PARAMETERS], names, T, U, R, M,
+    return Derivation(config, q, qd, qdd, [P[n] for n in names_p], names, T, U, R, M,
                       f, M0, C0, K0, top_force, stroke)
