@@ -251,21 +251,24 @@ def _tag_of(path: Path, native: bool) -> str | None:
     return module.rsplit("_", 1)[-1]
 
 
-def expected_tag(native: bool, hydro=None) -> str:
-    """The tag of FMUs built now from ``hydro`` (None: the shipped dataset)."""
+def expected_tag(native: bool, hydro=None, config: str = "baseline") -> str:
+    """The tag of FMUs of ``config`` built now from ``hydro`` (None: the shipped dataset);
+    a network file's FMUs also carry a hash of the file's network."""
+    from floatdamp.mechanics.networks import tag_suffix
+
     if native:
         from harness.native import native_tag
 
-        return native_tag(hydro)
+        return native_tag(hydro) + tag_suffix(config)
     from harness.build import core_tag
 
-    return core_tag(hydro)
+    return core_tag(hydro) + tag_suffix(config)
 
 
-def fmu_is_current(path: Path, native: bool, hydro=None) -> bool:
-    """True when the FMU at ``path`` was built from this floatdamp (core, FMU sources) and
-    the ``hydro`` data: a stale FMU would silently give other numbers."""
-    return _tag_of(Path(path), native) == expected_tag(native, hydro)
+def fmu_is_current(path: Path, native: bool, hydro=None, config: str = "baseline") -> bool:
+    """True when the FMU at ``path`` was built from this floatdamp (core, FMU sources), the
+    ``hydro`` data and ``config``'s network: a stale FMU would silently give other numbers."""
+    return _tag_of(Path(path), native) == expected_tag(native, hydro, config)
 
 
 def _sha256(path: Path) -> str:
@@ -332,14 +335,13 @@ def ensure_fmus(backend, configs=None, progress=None) -> list[Path]:
     native, hydro = backend.native, backend.hydro
     configs = tuple(configs or MODEL_NAMES)
     manifest = read_manifest(folder)
-    want = expected_tag(native, hydro)
     todo = []
     for config in configs:
         path = backend.fmu_path(config)
         if not path.exists():
             todo.append(config)
             continue
-        if _tag_of(path, native) == want:
+        if _tag_of(path, native) == expected_tag(native, hydro, config):
             continue
         entry = manifest.get(path.name)
         ours = entry is not None and entry.get("auto") and entry.get("sha256") == _sha256(path)

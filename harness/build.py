@@ -35,7 +35,7 @@ import floatdamp
 from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
 from floatdamp.engine.variables import model_name
 from floatdamp.mechanics.codegen import network_module, network_module_name
-from floatdamp.mechanics.networks import NETWORKS, fingerprint, network
+from floatdamp.mechanics.networks import NETWORKS, fingerprint, network, tag_suffix
 from harness import files
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
@@ -110,7 +110,7 @@ def build_fmu(config: str, out_dir=DEFAULT_OUT, hydro=None) -> Path:
 
 def _build_fmu(config: str, out_dir, hydro=None) -> Path:
     name = model_name(config)
-    tag = core_tag(hydro)
+    tag = core_tag(hydro) + tag_suffix(config)
     core_package = f"{name.lower()}_core_{tag}"
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)

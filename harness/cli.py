@@ -857,11 +857,17 @@ def cmd_optimize(args) -> int:
 
 # ---------------------------------------------------------------- study
 def cmd_study(args) -> int:
+    from floatdamp.mechanics.networks import load_network
     from harness.study import read_rows, run_study
+
+    for path in args.networks or ():
+        load_network(path)  # a bad file is refused before any work
 
     kwargs = {}
     if args.mass_ratios:
         kwargs["mass_ratios"] = args.mass_ratios
+    if args.networks:
+        kwargs["networks"] = args.networks
     out = Path(args.out)
     if args.preset:
         if args.model != "paper" or args.omega_heave is not None or \
@@ -880,7 +886,10 @@ def cmd_study(args) -> int:
                          notice=(lambda m: None) if args.quiet else None, **kwargs)
     except KeyboardInterrupt:
         try:
-            n = len(read_rows(out / "study.csv"))
+            from harness.study import CONFIGS, study_columns
+
+            own = tuple(load_network(p).name for p in args.networks or ())
+            n = len(read_rows(out / "study.csv", study_columns(CONFIGS + own)))
         except Exception:
             n = 0
         print(f"floatdamp: interrupted: {n} cells saved in {out / 'study.csv'}; rerun the "
@@ -1147,6 +1156,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="mass ratios, each in (0, 0.5] (default: 0.01 0.03 0.05 0.07)")
     st.add_argument("--out", default="results", metavar="DIR",
                     help="output folder (one study per folder; rerun to resume)")
+    st.add_argument("--network", action="append", dest="networks", metavar="FILE",
+                    help="also study this damper network file (TOML, README 'Damper "
+                         "networks') in the same cells after the TMD and TID; repeatable")
     st.add_argument("--workers", type=int, metavar="N",
                     help="local worker processes (default: 1)")
     st.add_argument("--scheduler", metavar="ADDRESS",

@@ -46,7 +46,7 @@ import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
 from floatdamp.dynamics.model import TUNABLES
 from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
-from floatdamp.mechanics.networks import fingerprint, network
+from floatdamp.mechanics.networks import fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import model_name, variables_for
@@ -559,7 +559,8 @@ def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
             shutil.copy(fmi_headers_dir() / h, sources / h)
         (root / "modelDescription.xml").write_bytes(model_description(config, guid, hydro))
         (root / "documentation").mkdir()
-        (root / "documentation" / "floatdamp_tag.txt").write_text(native_tag(hydro) + "\n")
+        (root / "documentation" / "floatdamp_tag.txt").write_text(
+            native_tag(hydro) + tag_suffix(config) + "\n")
         # MoorDyn: its input in resources/, its library next to the binary (loaded at run
         # time by instances with mooring_model = 2), its license with the documentation
         (root / "resources").mkdir()

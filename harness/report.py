@@ -102,7 +102,7 @@ def _trajectory(config, test, row, omega, hydro=None):
         model = SemisubModel("baseline", omega=omega, hydro=hydro)
     else:
         model = SemisubModel(config, mass_ratio=row["mass_ratio"], omega=omega, hydro=hydro,
-                             **parameters_of(row))
+                             params=parameters_of(row))
     return free_decay(model, test)
 
 
@@ -124,6 +124,17 @@ def mass_ratio_ticks(mass_ratios, max_ticks: int = 8, min_gap_decades: float = 0
              for m in (1, 2, 5)]
     inside = [t for t in ticks if lo / 1.0001 <= t <= hi * 1.0001]
     return np.array(inside if len(inside) >= 2 else [lo, hi])
+
+
+def _configs(rows) -> list[str]:
+    """The damped configurations of ``rows``: TMD, TID, then network files, in row order."""
+    return list(dict.fromkeys(["tmd", "tid"] + [r["config"] for r in rows]))
+
+
+def _config_colors(rows):
+    others = iter(("C2", "C1", "C4", "C5", "C6", "C8", "C9"))
+    return [(c, {"tmd": "C0", "tid": "C3"}.get(c) or next(others, "k")) for c in
+            _configs(rows)]
 
 
 def make_figures(rows, out: Path, hydro=None) -> list[str]:
@@ -199,19 +210,20 @@ def make_figures(rows, out: Path, hydro=None) -> list[str]:
     all_mus = sorted({r["mass_ratio"] for r in rows})
     handles = {}
     for ax, test in zip(axes, TESTS):
-        for config, color in (("tmd", "C0"), ("tid", "C3")):
+        for config, color in _config_colors(rows):
             pts = _series(rows, test, config)
             if not pts:
                 continue
             mu = np.array([p["mass_ratio"] for p in pts])
             red = np.array([p["reduction_pct"] for p in pts])
             h, = ax.plot(mu, red, "o", color=color)
-            handles[config.upper()] = h
+            label = config.upper() if config in ("tmd", "tid") else config
+            handles[label] = h
             if len(pts) >= 3:
                 coef = log_fit(mu, red)
                 grid = np.geomspace(mu.min(), mu.max(), 200)
                 h, = ax.plot(grid, evaluate_fit(coef, grid), "-", color=color, lw=1)
-                handles[config.upper() + r" fit $r_0 + r_1 \ln\mu + r_2 \ln^2\mu$"] = h
+                handles[label + r" fit $r_0 + r_1 \ln\mu + r_2 \ln^2\mu$"] = h
         ax.set_xscale("log")
         if all_mus:
             ax.xaxis.set_major_locator(FixedLocator(mass_ratio_ticks(all_mus)))
@@ -299,7 +311,9 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
     lines += ["| test | config | mu | omega (rad/s) | RMS | baseline RMS | reduction (%) "
               "| k (N/m) | c (N s/m) | b (kg) | kd (N/m) | RMS via FMU | evaluations |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in run:
+    builtin = [r for r in run if r["config"] in ("tmd", "tid")]
+    own = [r for r in run if r["config"] not in ("tmd", "tid")]
+    for r in builtin:
         unit = r["rms_unit"]
         flagged = {f.split(":")[0] for f in r["on_bound"].split(";") if f}
         cells = {}
@@ -310,13 +324,31 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
                      f"{r['baseline_rms']:.6g} {unit} | {r['reduction_pct']:.2f} | "
                      f"{cells['k']} | {cells['c']} | {cells['b']} | {cells['kd']} | "
                      f"{_fmt(r['rms_fmu'], '.6g')} | {r['evaluations']} |")
+    if own:
+        lines += ["", "## Damper networks from files", "",
+                  "Each optimum's parameters by the names of its network file (SI; † on a "
+                  "bound of the file's search box, the inerters' upper bound at "
+                  f"{INERTANCE_RATIO_MAX:g} m_d).", "",
+                  "| test | network | mu | omega (rad/s) | RMS | baseline RMS | reduction (%) "
+                  "| parameters | RMS via FMU | evaluations |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in own:
+            unit = r["rms_unit"]
+            flagged = {f.split(":")[0] for f in r["on_bound"].split(";") if f}
+            params = ", ".join(f"{n} = {_fmt(v)}" + (" †" if n in flagged else "")
+                               for n, v in parameters_of(r).items())
+            lines.append(f"| {r['test']} | {r['config']} | {r['mass_ratio']:g} | "
+                         f"{r['omega_rad_s']:.4f} | {r['rms']:.6g} {unit} | "
+                         f"{r['baseline_rms']:.6g} {unit} | {r['reduction_pct']:.2f} | "
+                         f"{params} | {_fmt(r['rms_fmu'], '.6g')} | {r['evaluations']} |")
     free = free_stroke()
     lines += ["", "## Design checks of each optimum", "",
               "From the optimum's own decay (the cells' backend): the largest and the RMS "
               "damper stroke over the three columns, the largest axial damper force on a "
               "column top, the period and damping ratio of the damper-tuned mode (the mode "
               "sharing most of its energy between the dampers and the tested motion), and the "
-              "RMS change when the spring k is 10 % softer or stiffer. The damper hangs in "
+              "RMS change when the spring k (a network file's spring from the column top to "
+              "the mass) is 10 % softer or stiffer. The damper hangs in "
               f"the upper column: {free:g} m of free stroke from rest (OC4 geometry, "
               "harness.design_metrics); ‡ marks a stroke beyond it.", "",
               "| test | config | mu | max stroke (m) | RMS stroke (m) | peak force (kN) "
@@ -333,12 +365,13 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
     lines += ["", "## Reduction vs mass ratio: r(μ) = r0 + r1 ln μ + r2 ln² μ", "",
               "| test | config | r0 (%) | r1 (%) | r2 (%) |", "|---|---|---|---|---|"]
     for test in TESTS:
-        for config in ("tmd", "tid"):
+        for config in _configs(run):
             pts = _series(run, test, config)
             if len(pts) >= 3:
                 r0, r1, r2 = log_fit([p["mass_ratio"] for p in pts],
                                      [p["reduction_pct"] for p in pts])
-                lines.append(f"| {test} | {config.upper()} | {r0:.4f} | {r1:.4f} | {r2:.4f} |")
+                name = config.upper() if config in ("tmd", "tid") else config
+                lines.append(f"| {test} | {name} | {r0:.4f} | {r1:.4f} | {r2:.4f} |")
     lines += ["", "## Equal performance: TID mass ratio matching a TMD", "",
               "From the fitted curves. *Extrapolated*: the TID mass ratio lies outside the "
               "TID mass ratios studied, so the fit is used beyond its data.", "",

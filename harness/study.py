@@ -83,6 +83,7 @@ class Cell:
     config: str
     mass_ratio: float
     omega: float
+    network: str = ""  # a network file's text, registered where the cell runs
 
     @property
     def key(self):
@@ -116,15 +117,38 @@ def hydro_id(hydro=None) -> str:
     return h.hexdigest()[:12]
 
 
+def study_columns(configs=CONFIGS) -> tuple[str, ...]:
+    """The columns of a study.csv of ``configs``: :data:`COLUMNS`, with the parameters of
+    network files after the built-ins' (each ``<name>_<unit>``)."""
+    from floatdamp.dynamics.model import TUNABLES
+
+    own = tuple(dict.fromkeys(PARAMETER_KEYS[n] for c in configs for n in TUNABLES[c]
+                              if n not in PARAMETER_KEYS.keys()))
+    if not own:
+        return COLUMNS
+    at = COLUMNS.index("rms_fmu")
+    return COLUMNS[:at] + own + COLUMNS[at:]
+
+
+def _unit(name: str) -> str:
+    from floatdamp.mechanics.networks import unit_of
+
+    return unit_of(name)
+
+
 def parameter_columns(params: dict) -> dict:
-    """Damper parameters as unit-named keys (NaN for those a damper does not have)."""
-    return {col: float(params.get(name, math.nan)) for name, col in PARAMETER_KEYS.items()}
+    """Damper parameters as unit-named keys (NaN for the built-ins' a damper does not
+    have)."""
+    out = {col: math.nan for col in PARAMETER_KEYS.values()}
+    out.update({PARAMETER_KEYS[n]: float(v) for n, v in params.items()})
+    return out
 
 
 def parameters_of(row: dict) -> dict:
     """The damper parameters (FMU names, SI) of a study row."""
-    names = ("k", "c") if row["config"] == "tmd" else ("k", "c", "b", "kd")
-    return {n: row[PARAMETER_KEYS[n]] for n in names}
+    from floatdamp.dynamics.model import TUNABLES
+
+    return {n: row[PARAMETER_KEYS[n]] for n in TUNABLES[row["config"]]}
 
 
 # ---------------------------------------------------------------- one cell (runs anywhere)
@@ -149,6 +173,10 @@ def run_cell(cell: Cell, backend_name: str, build_dir: str | None, tmd_start: di
     from harness.design_metrics import optimum_metrics
     from harness.optimize import on_bounds, optimize_cell, search_bounds
 
+    if cell.network:
+        from floatdamp.mechanics.networks import parse_network, register
+
+        register(parse_network(cell.network, f"{cell.config}.toml"))
     backend = make_backend(backend_name, build_dir, hydro, options)
     opt = optimize_cell(cell.config, cell.test, cell.mass_ratio, cell.omega, backend,
                         hydro=hydro, tmd_start=tmd_start, baseline_rms=baseline_rms)
@@ -165,38 +193,42 @@ def run_cell(cell: Cell, backend_name: str, build_dir: str | None, tmd_start: di
               "damper_force_max_N": d["damper_force_max_N"],
               "tuned_period_s": d["tuned_mode"]["period_s"],
               "tuned_damping_ratio": d["tuned_mode"]["damping_ratio"],
-              "rms_change_k_minus_10_pct": d["mistuning_rms_change_pct"]["k-10%"],
-              "rms_change_k_plus_10_pct": d["mistuning_rms_change_pct"]["k+10%"]}
+              # the tuning spring's (k; a network file's own, harness.design_metrics)
+              "rms_change_k_minus_10_pct": list(d["mistuning_rms_change_pct"].values())[0],
+              "rms_change_k_plus_10_pct": list(d["mistuning_rms_change_pct"].values())[1]}
     return {"test": cell.test, "config": cell.config, "mass_ratio": cell.mass_ratio,
             "omega_rad_s": cell.omega, "rms_unit": RMS_UNIT[cell.test], "rms": u(opt.rms),
             "baseline_rms": u(opt.baseline_rms), "reduction_pct": opt.reduction_pct,
             **parameter_columns(opt.parameters), "rms_fmu": u(fmu),
             "evaluations": opt.evaluations,
-            "on_bound": ";".join(on_bounds(opt.parameters, search_bounds(cell.mass_ratio))),
+            "on_bound": ";".join(on_bounds(opt.parameters, search_bounds(
+                cell.mass_ratio, config=cell.config))),
             "backend": backend.name, "model": model_label(options), "hydro": hydro_key,
             **design}
 
 
 # ---------------------------------------------------------------- results file
-def read_rows(path: Path) -> list[dict]:
-    """The rows of a ``study.csv`` (file units); a foreign header is refused."""
+def read_rows(path: Path, columns=COLUMNS) -> list[dict]:
+    """The rows of a ``study.csv`` (file units, the ``columns`` of its configurations,
+    :func:`study_columns`); a foreign header is refused."""
     path = Path(path)
     if not path.exists():
         return []
     rows = []
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
-        if tuple(reader.fieldnames or ()) != COLUMNS:
+        if tuple(reader.fieldnames or ()) != tuple(columns):
             raise FloatdampInputError("out", str(path.parent),
                                       "a folder without a study.csv of another format "
                                       f"({path} has other columns, e.g. from an older "
-                                      "floatdamp); use another --out")
+                                      "floatdamp or other --network files); use another "
+                                      "--out")
         for r in reader:
             if None in r.values():  # a line cut short by a crash: ignored, recomputed
                 continue
             rows.append({k: (r[k] if k in TEXT_COLUMNS else
                              int(r[k]) if k == "evaluations" else float(r[k]))
-                         for k in COLUMNS})
+                         for k in columns})
     return rows
 
 
@@ -210,7 +242,7 @@ def _cut_partial_line(path: Path) -> None:
             fh.truncate(data.rfind(b"\n") + 1)
 
 
-def append_row(path: Path, row: dict) -> None:
+def append_row(path: Path, row: dict, columns=COLUMNS) -> None:
     """Append one row (header first for a new file), flushed to disk; Ctrl-C is held off
     while the line is written so that it is never cut in two."""
     masked = hasattr(signal, "pthread_sigmask")
@@ -221,10 +253,10 @@ def append_row(path: Path, row: dict) -> None:
         with open(path, "a", newline="") as fh:
             w = csv.writer(fh)
             if new:
-                w.writerow(COLUMNS)
+                w.writerow(columns)
             w.writerow([row[c] if c in TEXT_COLUMNS else
-                        str(int(row[c])) if c == "evaluations" else repr(float(row[c]))
-                        for c in COLUMNS])
+                        str(int(row[c])) if c == "evaluations" else
+                        repr(float(row.get(c, math.nan))) for c in columns])
             fh.flush()
             os.fsync(fh.fileno())
     finally:
@@ -232,20 +264,21 @@ def append_row(path: Path, row: dict) -> None:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def sort_rows(rows):
-    order = {(t, c): i for i, (t, c) in enumerate((t, c) for t in TESTS for c in CONFIGS)}
+def sort_rows(rows, configs=CONFIGS):
+    order = {(t, c): i for i, (t, c) in enumerate((t, c) for t in TESTS for c in configs)}
     return sorted(rows, key=lambda r: (order[(r["test"], r["config"])], r["mass_ratio"]))
 
 
-def rewrite_sorted(path: Path) -> list[dict]:
+def rewrite_sorted(path: Path, configs=CONFIGS) -> list[dict]:
     """Rewrite ``study.csv`` in canonical order (atomic replace); returns the rows."""
     from harness.files import atomic_path
 
-    rows = sort_rows(read_rows(path))
+    columns = study_columns(configs)
+    rows = sort_rows(read_rows(path, columns), configs)
     with atomic_path(path) as tmp:
         tmp.unlink()  # append_row writes the header into a new file
         for r in rows:
-            append_row(tmp, r)
+            append_row(tmp, r, columns)
     return rows
 
 
@@ -482,8 +515,12 @@ def _check_existing(done: dict, omegas: dict, backend: str, hkey: str, csv_path:
 def run_study(out_dir, *, mass_ratios=DEFAULT_MASS_RATIOS, omega_heave=None, omega_pitch=None,
               backend: str = "exact", workers: int = 1, scheduler: str | None = None,
               build_dir=None, hydro=None, verify: bool = True, report: bool = True,
-              progress: bool = True, notice=None, options: dict | None = None) -> list[dict]:
+              progress: bool = True, notice=None, options: dict | None = None,
+              networks=()) -> list[dict]:
     """Run (or resume) the study into ``out_dir``; returns the rows of ``study.csv``.
+
+    ``networks``: network files (:func:`floatdamp.mechanics.networks.load_network`) studied
+    after the TMD and the TID, with the same cells.
 
     Input errors (FloatdampInputError, fields ``omega_heave``, ``omega_pitch``, ``backend``,
     ``hydro``, ``out``, ``build_dir``, ``scheduler``) are raised before any cell runs; a
@@ -492,7 +529,15 @@ def run_study(out_dir, *, mass_ratios=DEFAULT_MASS_RATIOS, omega_heave=None, ome
     """
     from harness.backends import make_backend
 
+    from floatdamp.mechanics.networks import load_network
+
     mass_ratios = [float(m) for m in mass_ratios]
+    own = {}
+    for path in networks:
+        net = load_network(path)
+        own[net.name] = Path(path).read_text(encoding="utf-8")
+    configs = CONFIGS + tuple(own)
+    columns = study_columns(configs)
     omegas = default_omegas(hydro)
     for t, w in (("heave", omega_heave), ("pitch", omega_pitch)):
         if w is not None:
@@ -505,18 +550,18 @@ def run_study(out_dir, *, mass_ratios=DEFAULT_MASS_RATIOS, omega_heave=None, ome
         out = folder.path
         csv_path = out / "study.csv"
         _cut_partial_line(csv_path)
-        done = {row_key(r): r for r in read_rows(csv_path)}
+        done = {row_key(r): r for r in read_rows(csv_path, columns)}
         _check_existing(done, omegas, be.name, hkey, csv_path)
         ex = _executor(workers, scheduler)  # connects to a cluster now: fail fast
         aborted = True
         try:
             _run_cells(ex, done, csv_path, be, omegas, mass_ratios, build_dir, hydro, hkey,
-                       verify, progress, notice, options)
+                       verify, progress, notice, options, own)
             aborted = False
         finally:
             ex.close(abort=aborted)
-        rows = rewrite_sorted(csv_path)
-        write_netcdf(rows, out / "study.nc")
+        rows = rewrite_sorted(csv_path, configs)
+        write_netcdf(rows, out / "study.nc", configs)
         if report:
             from harness.report import write_report
 
@@ -525,25 +570,31 @@ def run_study(out_dir, *, mass_ratios=DEFAULT_MASS_RATIOS, omega_heave=None, ome
 
 
 def _run_cells(ex, done, csv_path, be, omegas, mass_ratios, build_dir, hydro, hkey, verify,
-               progress, notice, options=None):
-    """Build what is missing, then run the cells not in ``done``, appending each row."""
+               progress, notice, options=None, own=None):
+    """Build what is missing, then run the cells not in ``done``, appending each row.
+    ``own``: {name: file text} of the network files studied after the TMD and TID."""
     from harness.backends import DEFAULT_BUILD, FMUBackend, ensure_fmus
 
-    ensure_fmus(be, progress=notice)
+    own = own or {}
+    configs = CONFIGS + tuple(own)
+    columns = study_columns(configs)
+    fmus = ("baseline",) + configs
+    ensure_fmus(be, configs=fmus, progress=notice)
     verify_dir = None
     if verify:
         verify_be = be if be.name == "fmu" else FMUBackend(build_dir or DEFAULT_BUILD, hydro,
                                                            options)
-        ensure_fmus(verify_be, progress=notice)
+        ensure_fmus(verify_be, configs=fmus, progress=notice)
         verify_dir = str(verify_be.build_dir)
     baseline = {t: be.rms("baseline", t, None, omegas[t]) for t in TESTS}
-    cells = [Cell(t, c, mu, omegas[t]) for c in CONFIGS for t in TESTS for mu in mass_ratios]
+    cells = [Cell(t, c, mu, omegas[t], own.get(c, "")) for c in configs for t in TESTS
+             for mu in mass_ratios]
     todo = [c for c in cells if c.key not in done]
     bar = _progress(len(cells), len(cells) - len(todo), progress)
     bdir = None if build_dir is None else str(build_dir)
     hpath = None if hydro is None else str(hydro)
     try:
-        for config in CONFIGS:
+        for config in configs:
             futures = {}
             for cell in (c for c in todo if c.config == config):
                 start = None
@@ -554,7 +605,7 @@ def _run_cells(ex, done, csv_path, be, omegas, mass_ratios, build_dir, hydro, hk
                 futures[fut] = cell
             for fut in ex.as_completed(list(futures)):
                 row = fut.result()
-                append_row(csv_path, row)  # at once: nothing is lost on interrupt
+                append_row(csv_path, row, columns)  # at once: nothing is lost on interrupt
                 done[futures[fut].key] = row
                 bar.update(1)
     finally:
@@ -591,7 +642,7 @@ NC_VARIABLES = {
 NC_RMS_UNITS = {"heave": "m", "pitch": "degree"}
 
 
-def write_netcdf(rows, path: Path) -> None:
+def write_netcdf(rows, path: Path, configs=CONFIGS) -> None:
     """``study.nc``: one variable per quantity, dims (config, mass_ratio) for the RMS values
     of each test (``heave_rms`` in m, ``pitch_rms`` in degree: one unit per variable), dims
     (test, config, mass_ratio) for the rest; CF ``units`` and ``long_name`` on each."""
@@ -599,22 +650,32 @@ def write_netcdf(rows, path: Path) -> None:
 
     tests = [t for t in TESTS if any(r["test"] == t for r in rows)]
     mus = sorted({r["mass_ratio"] for r in rows})
-    shape = (len(tests), len(CONFIGS), len(mus))
+    from floatdamp.dynamics.model import TUNABLES
+
+    shape = (len(tests), len(configs), len(mus))
+    nc_variables = dict(NC_VARIABLES)
+    cf_units = {"N/m": "N m-1", "N s/m": "N s m-1", "kg": "kg"}
+    keys = dict(PARAMETER_KEYS)
+    for n in dict.fromkeys(n for c in configs for n in TUNABLES[c]):
+        if n not in keys:  # a network file's parameter
+            var = n if n not in NC_VARIABLES else f"{n}_parameter"
+            nc_variables[var] = (cf_units[_unit(n)], f"network parameter {n}")
+            keys[var] = PARAMETER_KEYS[n]
     source = {"rms": "rms", "baseline_rms": "baseline_rms", "rms_fmu": "rms_fmu",
               "reduction_pct": "reduction_pct", "omega": "omega_rad_s",
-              "evaluations": "evaluations", **PARAMETER_KEYS,
+              "evaluations": "evaluations", **keys,
               "stroke_max": "stroke_max_m", "stroke_rms": "stroke_rms_m",
               "damper_force_max": "damper_force_max_N", "tuned_period": "tuned_period_s",
               "tuned_damping_ratio": "tuned_damping_ratio",
               "rms_change_k_minus_10": "rms_change_k_minus_10_pct",
               "rms_change_k_plus_10": "rms_change_k_plus_10_pct"}
-    data = {n: np.full(shape, np.nan) for n in NC_VARIABLES}
+    data = {n: np.full(shape, np.nan) for n in nc_variables}
     for r in rows:
-        i, j, m = tests.index(r["test"]), CONFIGS.index(r["config"]), mus.index(r["mass_ratio"])
+        i, j, m = tests.index(r["test"]), configs.index(r["config"]), mus.index(r["mass_ratio"])
         for n, col in source.items():
             data[n][i, j, m] = r[col]
     variables = {}
-    for n, (units, long_name) in NC_VARIABLES.items():
+    for n, (units, long_name) in nc_variables.items():
         if n in ("rms", "baseline_rms", "rms_fmu"):
             for i, t in enumerate(tests):
                 variables[f"{t}_{n}"] = (("config", "mass_ratio"), data[n][i],
@@ -623,7 +684,7 @@ def write_netcdf(rows, path: Path) -> None:
         else:
             variables[n] = (("test", "config", "mass_ratio"), data[n],
                             {"units": units, "long_name": long_name})
-    ds = xr.Dataset(variables, coords={"test": tests, "config": list(CONFIGS),
+    ds = xr.Dataset(variables, coords={"test": tests, "config": list(configs),
                                        "mass_ratio": ("mass_ratio", mus,
                                                       {"units": "1", "long_name":
                                                        "total damper mass / platform mass"})})

@@ -325,6 +325,28 @@ default = 2.0
 }
 
 
+BAD["builtin parameter of another type"] = ("""name = "x"
+[[element]]
+type = "spring"
+from = "top"
+to = "mass"
+parameter = "k"
+[[element]]
+type = "inerter"
+from = "top"
+to = "mass"
+parameter = "c"
+[parameter.k]
+lower = 1.0
+upper = 10.0
+default = 2.0
+[parameter.c]
+lower = 1.0
+upper = 10.0
+default = 2.0
+""", "[parameter.c]: 'c' names a built-in dashpot parameter, here a inerter")
+
+
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_a_network_that_is_not_physical_is_refused_with_one_line(tmp_path, capsys, case):
     text, why = BAD[case]
@@ -363,3 +385,54 @@ def test_the_builtin_files_are_the_builtin_networks():
                                                                      net.parameters})
     with pytest.raises(NetworkFileError, match="not valid TOML"):
         parse_network("name = ")
+
+
+def test_a_study_runs_a_network_file_beside_the_tmd_and_tid(tmp_path, capsys):
+    import xarray as xr
+
+    out = tmp_path / "study"
+    argv = ["study", "--network", str(EXAMPLES / "tid_series.toml"), "--mass-ratios", "0.05",
+            "--out", str(out), "--no-verify", "--json", "--quiet"]
+    code, res, err = cli(argv, capsys)
+    assert code == 0, err
+    assert json.loads(res)["cells"] == 6
+    from harness.study import CONFIGS, read_rows, study_columns
+
+    rows = read_rows(out / "study.csv", study_columns(CONFIGS + ("tid_series",)))
+    mine = {r["test"]: r for r in rows if r["config"] == "tid_series"}
+    tmd = {r["test"]: r for r in rows if r["config"] == "tmd"}
+    assert set(mine) == {"heave", "pitch"}
+    for test, r in mine.items():
+        # the series TID holds the TMD (c -> 0 and b -> inf lock the branch): never worse
+        assert r["rms"] <= tmd[test]["rms"] * (1 + 1e-4)
+    with xr.open_dataset(out / "study.nc") as ds:
+        assert list(ds.config.values) == ["tmd", "tid", "tid_series"]
+        assert float(ds["b"].sel(test="heave", config="tid_series", mass_ratio=0.05)) == \
+            pytest.approx(mine["heave"]["b_kg"])
+    assert "| heave | tid_series | 0.05 |" in (out / "report.md").read_text()
+    code, res, err = cli(argv, capsys)  # resumed: nothing left to run
+    assert code == 0 and json.loads(res)["cells"] == 6, err
+
+
+def test_an_fmu_built_from_an_earlier_version_of_the_file_is_rebuilt(tmp_path, capsys):
+    """Same name, other elements: the FMU in the build folder is stale, not reused."""
+    path = tmp_path / "net.toml"
+    build = tmp_path / "build"
+    path.write_text(TMD_AGAIN)
+    values = {"stiffness": 3.1e4, "damping": 1.7e4}
+    first = _decay(capsys, ["--network", str(path)], values, "fmu", build_dir=build)
+    assert first == pytest.approx(_decay(capsys, ["--config", "tmd"],
+                                         {"k": 3.1e4, "c": 1.7e4}), rel=1e-9)
+    from floatdamp.mechanics import networks
+
+    networks._REGISTERED.pop("tmd_again")  # a new run of the command line
+    path.write_text(TMD_AGAIN.replace('from = "mass"\nto = "top"\nparameter = "damping"',
+                                      'from = "mass"\nto = "top"\nparameter = "damping"'
+                                      ).replace('type = "dashpot"', 'type = "inerter"', 1)
+                    .replace('unit = "N.s/m"', 'unit = "kg"'))
+    try:
+        second = _decay(capsys, ["--network", str(path)], values, "fmu", build_dir=build)
+        exact = _decay(capsys, ["--network", str(path)], values)
+    finally:
+        networks._REGISTERED.pop("tmd_again")  # the other tests' file is the TMD again
+    assert second == pytest.approx(exact, rel=1e-6) and abs(second - first) > 1e-3 * first

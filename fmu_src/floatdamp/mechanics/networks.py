@@ -243,6 +243,12 @@ def parse_network(text: str, path="<string>") -> DamperNetwork:
                                    "identifier (reserved: " + ", ".join(RESERVED_PARAMETERS)
                                    + ")")
         kind = kinds.pop()
+        # results name a parameter by its name and unit: a file's k is a spring too
+        builtin_kind = next((n.kind_of(p) for n in globals().get("NETWORKS", {}).values()
+                             if p in n.parameters), None)
+        if builtin_kind is not None and builtin_kind != kind:
+            raise NetworkFileError(path, f"{where}: {p!r} names a built-in {builtin_kind} "
+                                   f"parameter, here a {kind}; rename it")
         unit = table.get("unit", KIND_UNITS[kind])
         if " ".join(str(unit).replace(".", " ").split()) != KIND_UNITS[kind]:
             raise NetworkFileError(path, f"{where}.unit = {unit!r}: a {kind} takes "
@@ -425,3 +431,13 @@ def fingerprint(config: str) -> str:
     baseline), for build caches."""
     net = network(config)
     return "" if net is None else repr((net.structure(), net.specs))
+
+
+def tag_suffix(config: str) -> str:
+    """Appended to the build tag of a network file's FMU (letters and digits): an FMU built
+    from an earlier version of the file is not current."""
+    import hashlib
+
+    if config in CONFIGS:
+        return ""
+    return "n" + hashlib.sha256(fingerprint(config).encode()).hexdigest()[:8]
