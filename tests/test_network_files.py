@@ -185,166 +185,46 @@ def test_a_series_inerter_damper_without_its_dashpot_is_an_undamped_tmd(capsys):
     assert code == 2 and err.startswith("floatdamp: error: --param b = 0.0") and "(0, inf)" in err
 
 
+def _toml(elements, params=(), name="x", extra=""):
+    """A network file: ``elements`` as (type, from, to, parameter), each parameter in
+    ``params`` with bounds [1, 10] and default 2."""
+    text = f'name = "{name}"\n'
+    for kind, a, b, p in elements:
+        text += f'[[element]]\ntype = "{kind}"\nfrom = "{a}"\nto = "{b}"\nparameter = "{p}"\n'
+    for p in params:
+        text += f"[parameter.{p}]\nlower = 1.0\nupper = 10.0\ndefault = 2.0\n"
+    return text + extra
+
+
+K = ("spring", "top", "mass", "k")
 BAD = {
-    "unknown type": ("""name = "x"
-[[element]]
-type = "damper"
-from = "top"
-to = "mass"
-parameter = "c"
-[parameter.c]
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "element 1 has unknown type 'damper'"),
-    "self loop": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[[element]]
-type = "dashpot"
-from = "mass"
-to = "mass"
-parameter = "c"
-[parameter.k]
-lower = 1.0
-upper = 10.0
-default = 2.0
-[parameter.c]
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "element 2 (dashpot) joins node 'mass' to itself"),
-    "no stiffness": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[[element]]
-type = "inerter"
-from = "top"
-to = "free"
-parameter = "b"
-[[element]]
-type = "dashpot"
-from = "free"
-to = "top"
-parameter = "c"
-[parameter.k]
-lower = 1.0
-upper = 10.0
-default = 2.0
-[parameter.b]
-lower = 1.0
-upper = 10.0
-default = 2.0
-[parameter.c]
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "massless node 'free' has no path to a stiffness"),
-    "no bounds": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[parameter.k]
-default = 2.0
-upper = 10.0
-""", "[parameter.k] has no 'lower' bound"),
-    "undeclared parameter": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-""", "element 1 uses parameter 'k', which has no [parameter.k] table"),
-    "no inertance": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[[element]]
-type = "spring"
-from = "mass"
-to = "mid"
-parameter = "k2"
-[[element]]
-type = "dashpot"
-from = "mid"
-to = "top"
-parameter = "c"
-[parameter.k]
-lower = 1.0
-upper = 10.0
-default = 2.0
-[parameter.k2]
-lower = 1.0
-upper = 10.0
-default = 2.0
-[parameter.c]
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "massless node 'mid' carries no inerter"),
-    "wrong unit": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[parameter.k]
-unit = "kg"
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "[parameter.k].unit = 'kg': a spring takes 'N/m'"),
-    "typo": ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-too = "mass"
-parameter = "k"
-""", "element 1 has unknown key 'too'"),
-    "builtin name": ("""name = "tmd"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[parameter.k]
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "name 'tmd' is taken by a built-in network"),
+    "unknown type": (_toml([("damper", "top", "mass", "c")], ["c"]),
+                     "element 1 has unknown type 'damper'"),
+    "self loop": (_toml([K, ("dashpot", "mass", "mass", "c")], ["k", "c"]),
+                  "element 2 (dashpot) joins node 'mass' to itself"),
+    "no stiffness": (_toml([K, ("inerter", "top", "free", "b"), ("dashpot", "free", "top", "c")],
+                           ["k", "b", "c"]),
+                     "massless node 'free' has no path to a stiffness"),
+    "no bounds": (_toml([K], extra="[parameter.k]\ndefault = 2.0\nupper = 10.0\n"),
+                  "[parameter.k] has no 'lower' bound"),
+    "undeclared parameter": (_toml([K]),
+                             "element 1 uses parameter 'k', which has no [parameter.k] table"),
+    "no inertance": (_toml([K, ("spring", "mass", "mid", "k2"), ("dashpot", "mid", "top", "c")],
+                           ["k", "k2", "c"]),
+                     "massless node 'mid' carries no inerter"),
+    "wrong unit": (_toml([K], extra="[parameter.k]\nunit = \"kg\"\nlower = 1.0\nupper = 10.0\n"
+                                    "default = 2.0\n"),
+                   "[parameter.k].unit = 'kg': a spring takes 'N/m'"),
+    "typo": (_toml([K]).replace('to = "mass"', 'too = "mass"'),
+             "element 1 has unknown key 'too'"),
+    "builtin name": (_toml([K], ["k"], name="tmd"), "name 'tmd' is taken by a built-in network"),
+    "builtin parameter of another type": (
+        _toml([K, ("inerter", "top", "mass", "c")], ["k", "c"]),
+        "[parameter.c]: 'c' names a built-in dashpot parameter, here a inerter"),
+    "not physical: floating node": (
+        _toml([K, ("inerter", "a1", "a2", "b"), ("spring", "a1", "a2", "k2")], ["k", "b", "k2"]),
+        "node 'a1' has no path to the column top"),
 }
-
-
-BAD["builtin parameter of another type"] = ("""name = "x"
-[[element]]
-type = "spring"
-from = "top"
-to = "mass"
-parameter = "k"
-[[element]]
-type = "inerter"
-from = "top"
-to = "mass"
-parameter = "c"
-[parameter.k]
-lower = 1.0
-upper = 10.0
-default = 2.0
-[parameter.c]
-lower = 1.0
-upper = 10.0
-default = 2.0
-""", "[parameter.c]: 'c' names a built-in dashpot parameter, here a inerter")
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
