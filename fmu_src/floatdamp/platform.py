@@ -10,20 +10,38 @@ Conventions (defined here, used everywhere in floatdamp):
 * A body-fixed point at ``(X, Z)`` relative to the CG moves to
   ``(x1 + X cos(theta1) + Z sin(theta1),  z1 - X sin(theta1) + Z cos(theta1))``.
 
-The mass properties are the study's Table 1 (Lambert & Zuo, IFAC 2023); the geometry is
-OC4 Phase II (Robertson et al. 2014, NREL/TP-5000-60601).
+The platform is data: ``floatdamp/data/platforms/oc4_nrel5mw.toml`` (:func:`platform_data`)
+holds the mass properties (the study's Table 1, Lambert & Zuo, IFAC 2023), the OC4 Phase II
+geometry (Robertson et al. 2014, NREL/TP-5000-60601), the tower and rotor-nacelle masses, the
+drag members and the mooring lines, each number with its source.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import functools
 import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
 
 from .errors import check_positive
 
+#: The platform file of the OC4 DeepCwind semisubmersible with the NREL 5 MW turbine.
+PLATFORM_FILE = Path(__file__).resolve().parent / "data" / "platforms" / "oc4_nrel5mw.toml"
+
+
+@functools.cache
+def platform_data(path=PLATFORM_FILE) -> dict:
+    """The parsed platform file (tables ``platform``, ``tower``, ``rna``, ``member``,
+    ``face``, ``mooring``, ``sources``)."""
+    with open(path, "rb") as fh:
+        return tomllib.load(fh)
+
+
+_OC4 = platform_data()["platform"]
 #: Sea water density used by the OC4 WAMIT data and HydroDyn (kg/m^3).
-RHO_WATER = 1025.0
+RHO_WATER = _OC4["rho"]
 #: Standard gravity (m/s^2), as in WAMIT's non-dimensionalisation.
-GRAVITY = 9.80665
+GRAVITY = _OC4["g"]
 
 
 @dataclass(frozen=True)
@@ -45,32 +63,33 @@ class Column:
 class Platform:
     """Mass, geometry and damper-housing layout of the floating system.
 
-    All fields are SI. Defaults are the OC4 DeepCwind + NREL 5 MW values of the study.
+    All fields are SI. Defaults are the OC4 DeepCwind + NREL 5 MW values of the study, from
+    the ``[platform]`` table of :data:`PLATFORM_FILE`.
     """
 
-    m1: float = 1.407e7
+    m1: float = _OC4["m1"]
     """Total system mass, platform plus turbine (kg)."""
-    J1: float = 1.136e10
+    J1: float = _OC4["J1"]
     """Pitch inertia of the system about its CG (kg m^2)."""
-    J_damper: float = 1.5e6
+    J_damper: float = _OC4["J_damper"]
     """Pitch inertia of each damper mass about its own centre (kg m^2); J2 = J3 = J4."""
-    Lx: float = 14.435
+    Lx: float = _OC4["Lx"]
     """x distance from the CG to the tops of the two columns that share an x (m)."""
-    Lz: float = 21.89
+    Lz: float = _OC4["Lz"]
     """z distance from the CG up to the column tops (m)."""
-    L_mass0: float = 13.00
+    L_mass0: float = _OC4["L_mass0"]
     """Rest distance from a column top down to its damper mass, L2,0 = L3,0 = L4,0 (m)."""
-    L_inter0: float = 6.50
+    L_inter0: float = _OC4["L_inter0"]
     """Rest distance from a column top down to a TID intermediate point, L5,0..L7,0 (m)."""
-    zG: float = -9.89
+    zG: float = _OC4["zG"]
     """CG height relative to the still-water line (m; negative is below)."""
-    column_top_z: float = 12.0
+    column_top_z: float = _OC4["column_top_z"]
     """Column-top height above still water (m)."""
-    hub_height: float = 90.0
+    hub_height: float = _OC4["hub_height"]
     """Rotor hub height above still water (m), NREL 5 MW on OC4 (Jonkman et al. 2009)."""
-    water_depth: float = 200.0
+    water_depth: float = _OC4["water_depth"]
     """Water depth at the site (m)."""
-    displaced_volume: float = 13917.0
+    displaced_volume: float = _OC4["displaced_volume"]
     """Displaced volume at rest (m^3), HydroDyn PtfmVol0."""
     rho: float = RHO_WATER
     """Water density (kg/m^3)."""
@@ -138,42 +157,24 @@ OC4 = Platform()
 
 # ---------------------------------------------------------------- tower and rotor-nacelle
 # The structure above the tower base, for the tower-base bending moment (an internal load:
-# m1, J1 and zG above already include it; nothing here enters the dynamics).
-#
-# J09 = Jonkman et al. 2009, "Definition of a 5-MW Reference Wind Turbine for Offshore System
-# Development", NREL/TP-500-38060, Table 1-1 and chapters 2-4.
-# R14 = Robertson et al. 2014, NREL/TP-5000-60601 (OC4 Phase II), tower properties (section 3):
-# tower base 10 m and tower top 87.6 m above the SWL, tower mass 249,718 kg, its CM 43.4 m
-# above the SWL; the tower is OC3-Hywind's (J10 = Jonkman 2010, NREL/TP-500-47535: diameter
-# 6.5 m and wall 0.027 m at the base, 3.87 m and 0.019 m at the top, linear in between,
-# effective steel density 8,500 kg/m^3). That taper gives 249,646 kg with its CM 43.35 m
-# above the SWL; its distribution is used, scaled to R14's mass.
-
-#: Tower base (platform top) and tower top (yaw bearing) heights above the SWL (m), R14.
-TOWER_BASE_HEIGHT = 10.0
-TOWER_TOP_HEIGHT = 87.6
-#: Tower mass (kg), R14.
-TOWER_MASS = 249718.0
-#: Tower outer diameter and wall thickness at its base and top (m), J10 (used by R14).
-TOWER_DIAMETER = (6.5, 3.87)
-TOWER_WALL = (0.027, 0.019)
-
+# m1, J1 and zG above already include it; nothing here enters the dynamics). The numbers
+# and their sources are the [tower] and [[rna]] tables of PLATFORM_FILE: the OC4 tower
+# (Robertson et al. 2014) with the OC3-Hywind taper (Jonkman 2010), distributed by the taper
+# and scaled to the OC4 tower mass, and the NREL 5 MW rotor-nacelle assembly (Jonkman et al.
+# 2009).
+_TOWER = platform_data()["tower"]
+#: Tower base (platform top) and tower top (yaw bearing) heights above the SWL (m).
+TOWER_BASE_HEIGHT = _TOWER["base_height"]
+TOWER_TOP_HEIGHT = _TOWER["top_height"]
+#: Tower mass (kg).
+TOWER_MASS = _TOWER["mass"]
+#: Tower outer diameter and wall thickness at its base and top (m).
+TOWER_DIAMETER = tuple(_TOWER["diameter"])
+TOWER_WALL = tuple(_TOWER["wall"])
 #: Rotor-nacelle assembly as (name, mass kg, x m downwind of the tower axis, height m above
-#: the SWL, pitch inertia about its own CM kg m^2), J09 (rotor 110,000 kg + nacelle 240,000 kg):
-#: nacelle CM 1.9 m downwind of the yaw axis and 1.75 m above the yaw bearing, its inertia
-#: about the yaw axis 2,607,890 kg m^2 (J09 gives no pitch inertia: the yaw value is used);
-#: hub 56,780 kg at the rotor apex, 5.0 m upwind (overhang) at the 90 m hub height; three
-#: blades of 17,740 kg, CM 20.475 m along each blade from its root, the root 1.5 m from the
-#: apex (hub radius), preconed 2.5 deg upwind, so 21.975 sin(2.5 deg) = 0.959 m upwind of the
-#: apex; the rotor's pitch inertia about a diameter half its 38,759,236 kg m^2 about the
-#: shaft (three equal blades in one plane); the 5 deg shaft tilt is left out (it moves the
-#: apex by 2 cm).
-RNA_MASSES = (
-    ("nacelle", 240000.0, 1.9, TOWER_TOP_HEIGHT + 1.75, 2607890.0),
-    ("hub", 56780.0, -5.0, 90.0, 0.0),
-    ("blades", 3 * 17740.0, -5.0 - 21.975 * math.sin(math.radians(2.5)), 90.0,
-     0.5 * 38759236.0),
-)
+#: the SWL, pitch inertia about its own CM kg m^2).
+RNA_MASSES = tuple((r["name"], r["mass"], r["x"], r["z"], r["pitch_inertia"])
+                   for r in platform_data()["rna"])
 
 
 @dataclass(frozen=True)

@@ -89,17 +89,20 @@ import uuid
 import numpy as np
 
 from ..errors import FloatdampInputError
+from ..platform import OC4, platform_data
 from . import Variable, VariableStore
 
 # --------------------------------------------------------------------------- NREL 5 MW data
-RHO_AIR = 1.225            # kg/m^3, Jonkman et al. 2009 (AeroDyn air density); DISCON.IN WE_RhoAir
-ROTOR_RADIUS = 63.0        # m, Jonkman et al. 2009 Table 1-1 (126 m diameter); DISCON.IN WE_BladeRadius
-GEARBOX_RATIO = 97.0       # -, Jonkman et al. 2009 Table 5-1; DISCON.IN WE_GearboxRatio
-J_ROTOR = 38_759_228.0     # kg m^2 about the low-speed shaft, Jonkman et al. 2009 Sec. 7.3
-J_GENERATOR = 534.116      # kg m^2 about the high-speed shaft, Jonkman et al. 2009 Table 5-1
+# the [rotor] table of the platform file (Jonkman et al. 2009, each value with its source)
+_ROTOR = platform_data()["rotor"]
+RHO_AIR = _ROTOR["air_density"]            # kg/m^3
+ROTOR_RADIUS = _ROTOR["radius"]            # m
+GEARBOX_RATIO = _ROTOR["gearbox_ratio"]    # -
+J_ROTOR = _ROTOR["inertia"]                # kg m^2 about the low-speed shaft
+J_GENERATOR = _ROTOR["generator_inertia"]  # kg m^2 about the high-speed shaft
 J_DRIVETRAIN = J_ROTOR + GEARBOX_RATIO ** 2 * J_GENERATOR   # 43,784,725 kg m^2 (ibid. Sec. 7.3)
-GENERATOR_EFFICIENCY = 0.944  # -, Jonkman et al. 2009 Sec. 5; DISCON.IN VS_GenEff
-HUB_HEIGHT = 90.0          # m above still water, Jonkman et al. 2009 Table 1-1
+GENERATOR_EFFICIENCY = _ROTOR["generator_efficiency"]  # -
+HUB_HEIGHT = OC4.hub_height                # m above still water
 AREA = math.pi * ROTOR_RADIUS ** 2
 V_MIN = 0.1                # m/s, floor of the relative wind (keeps lambda finite)
 RPM = 60.0 / (2.0 * math.pi)  # rad/s -> rpm

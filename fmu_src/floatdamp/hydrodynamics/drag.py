@@ -69,12 +69,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import FloatdampInputError, check_positive, check_range
-from ..platform import OC4, Platform
+from ..platform import OC4, Platform, platform_data
 
-HD_FILE = ("OpenFAST/r-test@1703d4634d530198168e4b3938c264e4e1bf46f0:glue-codes/openfast/"
-           "5MW_OC4Semi_WSt_WavesWN/NRELOffshrBsline5MW_OC4DeepCwindSemi_HydroDyn.dat")
-MORISON_F90 = ("OpenFAST/openfast@2895884d2be01862173c88d70f86b358d2f1a50a:"
-               "modules/hydrodyn/src/Morison.f90")
+HD_FILE = platform_data()["sources"]["HD"]
+MORISON_F90 = platform_data()["sources"]["MOR"]
 
 #: HydroDyn's end-plate drag has the leading factor 1/4 ([MOR] line 3085); multiply its AxCd
 #: by this to get the ordinary 1/2-convention axial drag coefficient.
@@ -128,66 +126,23 @@ class Face:
 
 
 # ------------------------------------------------------------------------------------------
-# The OC4 DeepCwind table. Joint numbers J.. and member numbers M.. are those of [HD].
+# The OC4 DeepCwind table: the [[member]] and [[face]] tables of the platform file, whose
+# sources name the [HD] member and joint numbers.
 # ------------------------------------------------------------------------------------------
-_COLUMNS = {"1": (14.43376, 25.0), "2": (-28.86751, 0.0), "3": (14.43376, -25.0)}
-_D_MAIN, _D_UPPER, _D_BASE, _D_PONTOON = 6.5, 12.0, 24.0, 1.6  # [HD] PropD sets 1-4
-_CD_MAIN, _CD_UPPER, _CD_BASE, _CD_PONTOON = 0.56, 0.61, 0.68, 0.63  # [HD] MemberCd1/2; [OC4]
-_AXCD_HEAVE_PLATE_HD = 9.6  # [HD] AXIAL COEFFICIENTS, AxCoefID 2, joints 9-11
-
-
 def _oc4_members() -> tuple[Member, ...]:
-    src = "[HD] " + HD_FILE
-    members = [Member("main column", (0.0, 0.0, -20.0), (0.0, 0.0, 10.0), _D_MAIN, _CD_MAIN,
-                      src + " M1 (J1-J2), PropD 6.5, MemberCd 0.56")]
-    ids = {"1": ("M2 (J3-J4)", "M5+M23 (J9-J42-J3)"), "2": ("M3 (J5-J6)", "M6+M24 (J10-J43-J5)"),
-           "3": ("M4 (J7-J8)", "M7+M25 (J11-J44-J7)")}
-    for k, (x, y) in _COLUMNS.items():
-        members.append(Member(f"upper column {k}", (x, y, -14.0), (x, y, 12.0), _D_UPPER,
-                              _CD_UPPER, src + f" {ids[k][0]}, PropD 12, MemberCd 0.61"))
-        members.append(Member(f"base column {k}", (x, y, -20.0), (x, y, -14.0), _D_BASE,
-                              _CD_BASE, src + f" {ids[k][1]}, PropD 24, MemberCd 0.68"))
-    pontoons = [  # (name, member/joints, end a, end b) straight from [HD] MEMBER JOINTS
-        ("delta pontoon upper 1", "M8 (J12-J13)", (9.23760, 22.0, 10.0), (-23.67130, 3.0, 10.0)),
-        ("delta pontoon upper 2", "M9 (J14-J15)", (-23.67130, -3.0, 10.0), (9.23760, -22.0, 10.0)),
-        ("delta pontoon upper 3", "M10 (J16-J17)", (14.43375, -19.0, 10.0), (14.43375, 19.0, 10.0)),
-        ("delta pontoon lower 1", "M11 (J18-J19)", (4.04145, 19.0, -17.0), (-18.47520, 6.0, -17.0)),
-        ("delta pontoon lower 2", "M12 (J20-J21)", (-18.47520, -6.0, -17.0), (4.04145, -19.0, -17.0)),
-        ("delta pontoon lower 3", "M13 (J22-J23)", (14.43375, -13.0, -17.0), (14.43375, 13.0, -17.0)),
-        ("Y pontoon upper 1", "M14 (J24-J25)", (1.625, 2.815, 10.0), (11.43376, 19.80385, 10.0)),
-        ("Y pontoon upper 2", "M15 (J26-J27)", (-3.25, 0.0, 10.0), (-22.87, 0.0, 10.0)),
-        ("Y pontoon upper 3", "M16 (J28-J29)", (1.625, -2.815, 10.0), (11.43376, -19.80385, 10.0)),
-        ("Y pontoon lower 1", "M17 (J30-J31)", (1.625, 2.815, -17.0), (8.43376, 14.60770, -17.0)),
-        ("Y pontoon lower 2", "M18 (J32-J33)", (-3.25, 0.0, -17.0), (-16.87, 0.0, -17.0)),
-        ("Y pontoon lower 3", "M19 (J34-J35)", (1.625, -2.815, -17.0), (8.43376, -14.60770, -17.0)),
-        ("cross brace 1", "M20 (J36-J37)", (1.625, 2.815, -16.2), (11.43376, 19.80385, 9.13)),
-        ("cross brace 2", "M21 (J38-J39)", (-3.25, 0.0, -16.2), (-22.87, 0.0, 9.13)),
-        ("cross brace 3", "M22 (J40-J41)", (1.625, -2.815, -16.2), (11.43376, -19.80385, 9.13)),
-    ]
-    for name, ref, a, b in pontoons:
-        members.append(Member(name, a, b, _D_PONTOON, _CD_PONTOON,
-                              src + f" {ref}, PropD 1.6, MemberCd 0.63"))
-    return tuple(members)
+    return tuple(Member(m["name"], tuple(m["end_a"]), tuple(m["end_b"]), m["diameter"], m["cd"],
+                        f"[HD] {HD_FILE} {m['source']}") for m in platform_data()["member"])
 
 
 def _oc4_faces() -> tuple[Face, ...]:
-    src = "[HD] " + HD_FILE
     faces = []
-    disk = math.pi * (_D_BASE / 2) ** 2
-    ring = math.pi * ((_D_BASE / 2) ** 2 - (_D_UPPER / 2) ** 2)
-    joints = {"1": ("J9", "J3"), "2": ("J10", "J5"), "3": ("J11", "J7")}
-    for k, (x, y) in _COLUMNS.items():
-        bottom, top = joints[k]
-        faces.append(Face(
-            f"heave plate {k} bottom", (x, y, -20.0), (0.0, 0.0, -1.0), disk,
-            HYDRODYN_AXCD_TO_HALF_CONVENTION * _AXCD_HEAVE_PLATE_HD,
-            src + f" {bottom} AxCoefID 2 AxCd 9.6 (x 1/2 for HydroDyn's 1/4 factor, "
-            "[MOR] " + MORISON_F90 + " l. 3085); area: full disk pi 12^2"))
-        faces.append(Face(
-            f"heave plate {k} top annulus", (x, y, -14.0), (0.0, 0.0, 1.0), ring, 0.0,
-            src + f" {top} AxCoefID 1 AxCd 0; area pi (12^2 - 6^2) as HydroDyn's An"))
-    faces.append(Face("main column keel", (0.0, 0.0, -20.0), (0.0, 0.0, -1.0),
-                      math.pi * (_D_MAIN / 2) ** 2, 0.0, src + " J1 AxCoefID 1 AxCd 0"))
+    for f in platform_data()["face"]:
+        area = math.pi * ((f["outer_diameter"] / 2) ** 2 - (f["inner_diameter"] / 2) ** 2)
+        note = (f" (x 1/2 for HydroDyn's 1/4 factor, [MOR] {MORISON_F90} l. 3085)"
+                if f["hd_axcd"] else "")
+        faces.append(Face(f["name"], tuple(f["centre"]), tuple(f["normal"]), area,
+                          HYDRODYN_AXCD_TO_HALF_CONVENTION * f["hd_axcd"],
+                          f"[HD] {HD_FILE} {f['source']}{note}"))
     return tuple(faces)
 
 

@@ -57,7 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FloatdampInputError, check_range
-from ..platform import Platform, OC4
+from ..platform import OC4, Platform, platform_data
 from .radiation import INF_ADDED_MASS, RadiationStateSpace, dataset_arrays
 
 #: Dataset variable of the wave excitation (written by :mod:`floatdamp.hydrodynamics.bem`).
@@ -75,11 +75,7 @@ SHIPPED_DATASET = DATA_DIR / "oc4_capytaine.nc"
 # undisplaced position (N/m, N/rad, N m/rad), planar part (surge, heave, pitch) of
 # Robertson et al. 2014, NREL/TP-5000-60601, Eq. 5-15 (F = -K x). A positive surge pulls
 # the upwind line taut and gives a positive pitch moment, hence the negative K15.
-OC4_MOORING_STIFFNESS_SWL = np.array([
-    [7.08e4, 0.0, -1.08e5],
-    [0.0, 1.91e4, 0.0],
-    [-1.08e5, 0.0, 8.73e7],
-])
+OC4_MOORING_STIFFNESS_SWL = np.array(platform_data()["mooring"]["stiffness_swl"]["rows"])
 
 
 def make_dataset(omega, added_mass, radiation_damping, hydrostatic_stiffness, *,

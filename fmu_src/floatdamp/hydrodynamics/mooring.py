@@ -1,7 +1,8 @@
 """OC4 DeepCwind mooring: three catenary lines, dynamic (MoorDyn) and quasi-static (catenary).
 
-Line data (one table, every number with its source)
----------------------------------------------------
+Line data: the ``[mooring]`` table of the platform file
+(:data:`floatdamp.platform.PLATFORM_FILE`), every number with its source:
+
 R14 = Robertson et al. 2014, *Definition of the Semisubmersible Floating System for Phase II
 of OC4*, NREL/TP-5000-60601, mooring-system properties table (Table 5-1).
 RT = OpenFAST r-test, ``glue-codes/openfast/5MW_OC4Semi_WSt_WavesWN/
@@ -9,33 +10,9 @@ NRELOffshrBsline5MW_OC4DeepCwindSemi_MoorDyn.dat`` (MoorDyn v2 format, r-test co
 fd81a5c13dcea6b0a93ffbe12107c656e41c6409; the older-layout version at commit
 4db5eec89f9b14388b8208334334860a2c1ad000 and the MAP++ input
 ``NRELOffshrBsline5MW_OC4DeepCwindSemi_MAP.dat`` at 79a555ff51216456934b62172693ad44e6dd370f
-carry the same line numbers).
-
-======================================  =============  =======================================
-quantity                                value          source
-======================================  =============  =======================================
-number of lines, spacing                3, 120 deg     R14; RT (anchors at 60/180/300 deg)
-line headings (anchor and fairlead)     180, +60, -60  RT points 2/1/3 (upwind line at x < 0)
-anchor depth below SWL (water depth)    200 m          R14; RT ``Z = -200``
-anchor radius from centreline           837.6 m        R14; RT (418.8, 725.383) -> 837.6 m
-fairlead depth below SWL                14 m           R14; RT ``Z = -14``
-fairlead radius from centreline         40.868 m       R14; RT (20.434, 35.393) -> 40.868 m
-unstretched length                      835.35 m       RT and MAP; R14's table: 835.5 m (below)
-diameter (volume-equivalent)            0.0766 m       R14; RT ``Diam``
-mass per length in air                  113.35 kg/m    R14; RT ``MassDen``
-mass per length in water                108.63 kg/m    computed: 113.35 - 1025 pi 0.0766^2 / 4
-axial stiffness EA                      753.6e6 N      R14; RT ``EA 7.536E8``
-internal damping BA/-zeta               -1.0           RT (critical damping of each segment)
-bending stiffness EI                    0              RT
-transverse drag Cd                      2.0            RT (``Cd``; v1 layout ``Cdn``)
-transverse added mass Ca                0.8            RT (``Ca``; v1 layout ``Can``)
-axial drag CdAx                         0.4            RT (``CdAx``; v1 ``Cdt``)
-axial added mass CaAx                   0.25           RT (``CaAx``; v1 ``Cat``)
-seabed stiffness kbot                   3.0e6 Pa/m     RT solver options
-seabed damping cbot                     3.0e5 Pa s/m   RT solver options
-seabed friction                         none           RT (MoorDyn-C default 0); see below
-water density, gravity                  1025, 9.80665  :mod:`floatdamp.platform`
-======================================  =============  =======================================
+carry the same line numbers). The mass per length in water, 108.63 kg/m, follows as
+113.35 - 1025 pi 0.0766^2 / 4 (:meth:`MooringLines.wet_weight`); bending stiffness is 0
+(RT); water density and gravity are :mod:`floatdamp.platform`'s.
 
 The hydrodynamic coefficients are not in R14 (it gives the structural line properties only);
 they come from the RT MoorDyn file, which NREL developed together with R14 (NREL forum thread
@@ -104,12 +81,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FloatdampInputError, check_positive, check_range
-from ..platform import OC4, Platform
+from ..platform import OC4, Platform, platform_data
 
 __all__ = ["MooringLines", "OC4_MOORING", "R14_TABLE_LENGTH", "QuasiStaticCatenary",
            "CatenaryMooring", "catenary_solve", "MoorDynMooring", "write_moordyn_input",
            "default_moordyn_dt", "moordyn_shared_library", "fairlead_kinematics",
            "generalised_load"]
+
+
+_LINES = platform_data()["mooring"]
 
 
 @dataclass(frozen=True)
@@ -121,24 +101,24 @@ class MooringLines:
     ``fairlead_depth`` below the SWL (undisplaced platform), ``h_i = headings_deg[i]``.
     """
 
-    headings_deg: tuple[float, ...] = (180.0, 60.0, -60.0)
-    anchor_radius: float = 837.6
-    anchor_depth: float = 200.0
-    fairlead_radius: float = 40.868
-    fairlead_depth: float = 14.0
-    unstretched_length: float = 835.35
-    diameter: float = 0.0766
-    mass_per_length: float = 113.35
-    EA: float = 753.6e6
-    damping_ratio: float = 1.0
+    headings_deg: tuple[float, ...] = tuple(_LINES["headings_deg"])
+    anchor_radius: float = _LINES["anchor_radius"]
+    anchor_depth: float = _LINES["anchor_depth"]
+    fairlead_radius: float = _LINES["fairlead_radius"]
+    fairlead_depth: float = _LINES["fairlead_depth"]
+    unstretched_length: float = _LINES["unstretched_length"]
+    diameter: float = _LINES["diameter"]
+    mass_per_length: float = _LINES["mass_per_length"]
+    EA: float = _LINES["EA"]
+    damping_ratio: float = _LINES["damping_ratio"]
     """Segment damping ratio, MoorDyn ``BA/-zeta = -damping_ratio``."""
-    Cd: float = 2.0
-    Ca: float = 0.8
-    CdAx: float = 0.4
-    CaAx: float = 0.25
-    kbot: float = 3.0e6
+    Cd: float = _LINES["Cd"]
+    Ca: float = _LINES["Ca"]
+    CdAx: float = _LINES["CdAx"]
+    CaAx: float = _LINES["CaAx"]
+    kbot: float = _LINES["kbot"]
     """Seabed stiffness per unit contact area (Pa/m)."""
-    cbot: float = 3.0e5
+    cbot: float = _LINES["cbot"]
     """Seabed damping per unit contact area (Pa s/m)."""
 
     def __post_init__(self):
@@ -179,7 +159,7 @@ OC4_MOORING = MooringLines()
 """The OC4 DeepCwind mooring (module table)."""
 
 #: Unstretched line length in R14's mooring table (m); the default follows the OpenFAST model.
-R14_TABLE_LENGTH = 835.5
+R14_TABLE_LENGTH = _LINES["table_unstretched_length"]
 
 
 # ---------------------------------------------------------------- rigid-body kinematics
