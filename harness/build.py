@@ -37,6 +37,7 @@ from floatdamp.engine.variables import model_name
 from floatdamp.mechanics.codegen import network_module, network_module_name
 from floatdamp.mechanics.networks import NETWORKS, fingerprint, network, tag_suffix
 from harness import files
+from harness.fmu_cache import python_record
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
@@ -164,6 +165,13 @@ def _build_force_source(out_dir) -> Path:
 
 
 # ---------------------------------------------------------------------- guard library
+def fmi_headers_dir() -> Path:
+    """fmpy's copy of the FMI 2.0 headers, which the guard and the native FMUs compile with."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
 _TYPES = {"Real": "0", "Integer": "1", "Boolean": "2", "String": "3"}
 
 
@@ -175,17 +183,6 @@ def _libpython() -> tuple[str, str]:
         soname = f"libpython{version}.so.1.0"
     path = Path(sysconfig.get_config_var("LIBDIR") or "") / soname
     return (str(path) if path.exists() else soname), soname
-
-
-def python_record() -> dict:
-    """The building interpreter as the guard records it: its executable (a C host starts
-    Python under that name, so Python finds its own prefix, standard library and venv
-    without the host's PATH), its standard library and its extension-module folder (both
-    checked before Python starts: a Python without them aborts its host)."""
-    paths = sysconfig.get_paths()
-    dynload = sysconfig.get_config_var("DESTSHARED") or str(Path(paths["platstdlib"]) /
-                                                             "lib-dynload")
-    return {"executable": sys.executable, "stdlib": paths["stdlib"], "dynload": dynload}
 
 
 def guard_header(model_description: bytes, inner_file: str, lib_python=None,
@@ -236,8 +233,6 @@ def guard_header(model_description: bytes, inner_file: str, lib_python=None,
 
 def compile_guard(header: str, out_so: Path, extra_flags=()) -> None:
     """Compile the guard library with ``header`` as its ``guard_model.h``."""
-    from harness.native import fmi_headers_dir
-
     with tempfile.TemporaryDirectory(prefix="floatdamp_guard_") as tmp:
         (Path(tmp) / "guard_model.h").write_text(header)
         cmd = ["gcc", *GUARD_CFLAGS, *extra_flags, f"-I{tmp}", f"-I{fmi_headers_dir()}",

@@ -453,9 +453,9 @@ def _model_options(args) -> dict:
 
 
 def _nonlinear(options: dict) -> bool:
-    from floatdamp.dynamics.model import NONLINEAR_MOORINGS
+    from floatdamp.dynamics.model import options_need_nonlinear
 
-    return bool(options.get("drag")) or options.get("mooring") in NONLINEAR_MOORINGS
+    return options_need_nonlinear(options)
 
 
 def _backend_name(args) -> str:

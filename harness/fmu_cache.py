@@ -21,6 +21,7 @@ import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 from pathlib import Path
 
@@ -50,8 +51,6 @@ def _gcc_version() -> str:
 def python_key() -> list[str]:
     """What a pythonfmu FMU's binary depends on beyond its sources."""
     from importlib import metadata
-
-    from harness.build import python_record
 
     return [repr(sorted(python_record().items())), sys.version,
             metadata.version("pythonfmu"), _gcc_version()]
@@ -86,3 +85,14 @@ def cached_build(name: str, key_parts, out_dir, build) -> Path:
     with files.atomic_path(out_dir / f"{name}.fmu") as part:
         shutil.copyfile(entry, part)
     return out_dir / f"{name}.fmu"
+
+
+def python_record() -> dict:
+    """The building interpreter as the guard records it: its executable (a C host starts
+    Python under that name, so Python finds its own prefix, standard library and venv
+    without the host's PATH), its standard library and its extension-module folder (both
+    checked before Python starts: a Python without them aborts its host)."""
+    paths = sysconfig.get_paths()
+    dynload = sysconfig.get_config_var("DESTSHARED") or str(Path(paths["platstdlib"]) /
+                                                             "lib-dynload")
+    return {"executable": sys.executable, "stdlib": paths["stdlib"], "dynload": dynload}

@@ -51,6 +51,7 @@ from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, d
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import model_name, variables_for
 from harness import files
+from harness.build import build_each, core_tag, fmi_headers_dir  # noqa: F401 (re-export)
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 NATIVE_DIR = CORE_DIR.parent / "native"
@@ -83,12 +84,6 @@ _ROLE_NAMES = ("mass_ratio", "hydro_omega", "x1_0", "z1_0", "theta1_0",
 _PARAMETER_NAMES = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",
                     "k", "c", "b", "kd", "zP")
 _TYPE_CODES = {"Real": "0", "Integer": "1", "Boolean": "2"}  # TYPE_* in semisub_fmi2.c
-
-
-def fmi_headers_dir() -> Path:
-    import fmpy
-
-    return Path(fmpy.__file__).parent / "c-code"
 
 
 def _c_double(v: float) -> str:
@@ -502,8 +497,6 @@ def model_description(config: str, guid: str, hydro=None) -> bytes:
 
 def native_tag(hydro=None) -> str:
     """Build tag of the native FMUs: the Python core tag plus the C implementation."""
-    from harness.build import core_tag
-
     text = core_tag(hydro) + "".join((NATIVE_DIR / f).read_text() for f in C_FILES)
     h = hashlib.sha256((text + _moordyn_library().name).encode())
     table = as_table(hydro)  # the excitation goes into model.h too (core_tag omits it)
@@ -588,6 +581,4 @@ def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
 
 def build_native_all(out_dir, configs=CONFIGS, hydro=None, progress=print) -> list[Path]:
     """The three native FMUs in ``out_dir``."""
-    from harness.build import build_each
-
     return build_each(build_native_fmu, out_dir, configs, hydro, progress)

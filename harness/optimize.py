@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from floatdamp.dynamics.model import NONLINEAR_MOORINGS, SemisubModel, TUNABLES
+from floatdamp.dynamics.model import SemisubModel, TUNABLES, options_need_nonlinear
 from floatdamp.errors import FloatdampInputError
 from floatdamp.mechanics.networks import NETWORKS, builtin_equivalent, network
 from floatdamp.platform import OC4
@@ -276,10 +276,6 @@ def _builtin_strategy(config, test, mass_ratio, omega, objective, hydro, tmd_sta
     return best_p, best_f, evals
 
 
-def _needs_nonlinear(options: dict) -> bool:
-    return bool(options.get("drag")) or options.get("mooring") in NONLINEAR_MOORINGS
-
-
 _SURROGATE_CACHE: dict = {}
 
 
@@ -341,7 +337,7 @@ def optimize_cell(config: str, test: str, mass_ratio: float, omega: float, backe
     names = TUNABLES[config]
     box = search_bounds(mass_ratio, config=config)
     options = dict(getattr(backend, "options", {}) or {})
-    nonlinear = _needs_nonlinear(options)
+    nonlinear = options_need_nonlinear(options)
     if nonlinear:
         exact = ExactBackend(hydro, surrogate_options(test, options, omega, hydro, backend))
     else:

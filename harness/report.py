@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from floatdamp.dynamics.model import NONLINEAR_MOORINGS
+from floatdamp.dynamics.model import options_need_nonlinear
 from floatdamp.platform import OC4
 from harness import files as _files
-from harness.study import PARAMETER_KEYS, TESTS, parameters_of
+from harness.results import PARAMETER_KEYS, TESTS, model_label, parameters_of
 from harness.design_metrics import free_stroke
 
 #: Relative tolerance when matching a row's mass ratio to the run's.
@@ -251,12 +251,9 @@ def _fmt(v, spec=".4g"):
 
 def model_sentence(options: dict | None) -> str:
     """One sentence stating the platform model of the cells."""
-    from harness.study import model_label
-
     o = dict(options or {})
     label = model_label(o)
-    if not o.get("drag") and o.get("mooring", "none") not in NONLINEAR_MOORINGS and \
-            o.get("radiation", "constant") == "constant":
+    if not options_need_nonlinear(o) and o.get("radiation", "constant") == "constant":
         return (f"Platform model: `{label}` (the reference study's setting: constant added "
                 "mass and radiation damping at the coefficient frequency omega, no viscous "
                 f"drag, mooring {o.get('mooring', 'none')}).")

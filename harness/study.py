@@ -33,37 +33,16 @@ import math
 import os
 import signal
 import sys
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from floatdamp.errors import FloatdampInputError
+from harness.results import (PARAMETER_KEYS, RMS_UNIT, TESTS, model_label,  # noqa: F401
+                             parameters_of, rms_units)
 
 #: Damper parameters (FMU variable names, SI) -> file columns / JSON keys with their unit.
-class _ParameterKeys(Mapping):
-    """``PARAMETER_KEYS[name]``: a damper parameter's key in results, its name and SI unit
-    (``k_N_per_m``, ``c_N_s_per_m``, ``b_kg``; a network file's parameters alike). Iterates
-    over the built-in parameters."""
-
-    def __getitem__(self, name):
-        from floatdamp.mechanics.networks import unit_of
-
-        return f"{name}_" + unit_of(name).replace(" ", "_").replace("/", "_per_")
-
-    def __iter__(self):
-        from floatdamp.mechanics.networks import NETWORKS
-
-        return iter(dict.fromkeys(p for net in NETWORKS.values() for p in net.parameters))
-
-    def __len__(self):
-        return sum(1 for _ in self)
-
-
-PARAMETER_KEYS = _ParameterKeys()
-#: Unit of the user-facing RMS per test.
-RMS_UNIT = {"heave": "m", "pitch": "deg"}
 #: What a designer checks of each optimum (harness.design_metrics), from its decay.
 DESIGN_COLUMNS = ("stroke_max_m", "stroke_rms_m", "damper_force_max_N", "tuned_period_s",
                   "tuned_damping_ratio", "rms_change_k_minus_10_pct", "rms_change_k_plus_10_pct")
@@ -72,7 +51,6 @@ COLUMNS = ("test", "config", "mass_ratio", "omega_rad_s", "rms_unit", "rms", "ba
            "backend", "model", "hydro", *DESIGN_COLUMNS)
 TEXT_COLUMNS = ("test", "config", "rms_unit", "on_bound", "backend", "model", "hydro")
 DEFAULT_MASS_RATIOS = (0.01, 0.03, 0.05, 0.07)
-TESTS = ("heave", "pitch")
 CONFIGS = ("tmd", "tid")
 LOCK_NAME = ".floatdamp-study.lock"
 
@@ -99,11 +77,6 @@ def default_omegas(hydro=None) -> dict:
 
     return {"heave": resonant_omega("heave", hydro=hydro),
             "pitch": resonant_omega("pitch", hydro=hydro)}
-
-
-def rms_units(test: str, value: float) -> float:
-    """User-facing RMS from SI: m for heave, degrees for pitch."""
-    return math.degrees(value) if test == "pitch" else value
 
 
 def hydro_id(hydro=None) -> str:
@@ -144,26 +117,7 @@ def parameter_columns(params: dict) -> dict:
     return out
 
 
-def parameters_of(row: dict) -> dict:
-    """The damper parameters (FMU names, SI) of a study row."""
-    from floatdamp.dynamics.model import TUNABLES
-
-    return {n: row[PARAMETER_KEYS[n]] for n in TUNABLES[row["config"]]}
-
-
 # ---------------------------------------------------------------- one cell (runs anywhere)
-def model_label(options: dict | None) -> str:
-    """A short text of the model options for study.csv (``paper``, ``oc4`` or the
-    options themselves)."""
-    from floatdamp.dynamics.model import MODELS
-
-    options = dict(options or {})
-    for name, preset in MODELS.items():
-        if options == preset or (not options and name == "paper"):
-            return name
-    return ";".join(f"{k}={v}" for k, v in sorted(options.items()))
-
-
 def run_cell(cell: Cell, backend_name: str, build_dir: str | None, tmd_start: dict | None,
              baseline_rms: float, verify_dir: str | None, hydro=None,
              hydro_key: str = "", options: dict | None = None) -> dict:

@@ -100,6 +100,18 @@ RADIATION_MODELS = ("constant", "cummins")
 MOORING_MODELS = ("none", "linear", "moordyn", "catenary")
 #: Mooring models that are nonlinear loads of the pose (their decays take the nonlinear path).
 NONLINEAR_MOORINGS = ("moordyn", "catenary")
+
+
+def needs_nonlinear_path(drag=False, mooring="none", nonlinear=False) -> bool:
+    """The one rule that picks the nonlinear path (exact kinematics, Dormand-Prince): drag,
+    MoorDyn and the catenary are nonlinear loads of the motion; ``nonlinear`` asks for the
+    exact kinematics without them. Everything else has a linear model about rest."""
+    return bool(nonlinear) or bool(drag) or mooring in NONLINEAR_MOORINGS
+
+
+def options_need_nonlinear(options: dict) -> bool:
+    """:func:`needs_nonlinear_path` of a :func:`model_options` dict."""
+    return needs_nonlinear_path(options.get("drag"), options.get("mooring", "none"))
 #: Model presets: the reference study's setting and the platform as it really floats.
 MODELS = {
     "paper": {"radiation": "constant", "drag": False, "mooring": "none",
@@ -241,7 +253,7 @@ class SemisubModel:
     def needs_nonlinear(self) -> bool:
         """Drag, MoorDyn and the catenary are nonlinear loads: their decays take the
         nonlinear path."""
-        return (self.drag or self.mooring in NONLINEAR_MOORINGS) and not self.linearized
+        return needs_nonlinear_path(self.drag, self.mooring) and not self.linearized
 
     @property
     def n_state(self) -> int:

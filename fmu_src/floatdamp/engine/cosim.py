@@ -44,7 +44,7 @@ from ..dynamics.model import TUNABLES, SemisubModel, active_state, full_state
 from ..hydrodynamics.waves import Sea, WaveExcitation, WaveKinematics
 from ..platform import Platform, tower_base_moment, tower_base_moment_linear
 from .variables import INPUTS, model_name, variables_for
-from ..dynamics.model import MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS
+from ..dynamics.model import MOORING_MODELS, RADIATION_MODELS, needs_nonlinear_path
 
 
 #: Longest (sub-)step over which the wave excitation is held, s.
@@ -206,8 +206,9 @@ class PlatformStepper:
     @property
     def nonlinear(self) -> bool:
         """The nonlinear path: asked for, or needed by drag / MoorDyn / the catenary."""
-        return bool(self.values["nonlinear"]) or bool(self.values["viscous_drag"]) or (
-            MOORING_MODELS[int(self.values["mooring_model"])] in NONLINEAR_MOORINGS)
+        return needs_nonlinear_path(self.values["viscous_drag"],
+                                    MOORING_MODELS[int(self.values["mooring_model"])],
+                                    self.values["nonlinear"])
 
     @property
     def x(self):
