@@ -29,7 +29,10 @@ from floatdamp.aero.rotor import DISCON_NAME, PERF_NAME, installed_rosco_files
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 FMU_SRC = CORE_DIR.parent
 DEFAULT_OUT = Path("build")
-_CORE_FILES = ("__init__.py", "errors.py")
+#: The part of the core the Rotor5MW and Wind FMUs carry: the rotor reads the turbine's
+#: numbers from the platform file.
+_CORE_FILES = ("__init__.py", "errors.py", "platform.py",
+               "data/platforms/oc4_nrel5mw.toml")
 
 
 def _core_sources() -> list[Path]:
@@ -50,6 +53,7 @@ def _tag(template: Path, extra=()) -> str:
 def _copy_core(dst: Path) -> None:
     (dst / "aero").mkdir(parents=True)
     for f in _CORE_FILES:
+        (dst / f).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(CORE_DIR / f, dst / f)
     for f in (CORE_DIR / "aero").glob("*.py"):
         shutil.copyfile(f, dst / "aero" / f.name)
