@@ -30,6 +30,9 @@ FIELD_FLAGS = {
     **{f"{p} ({c})": f"--{p}" for p in ("k", "c", "b", "kd") for c in ("tmd", "tid")},
 }
 DAMPER_UNITS = {"k": "N/m", "c": "N s/m", "b": "kg", "kd": "N/m"}
+DAMPER_HELP = {"k": "damper spring, column top to mass", "c": "damper dashpot (TMD: top to "
+               "mass; TID: top to the intermediate point)", "b": "TID inerter, top to the "
+               "intermediate point, > 0", "kd": "TID series spring, intermediate point to mass"}
 
 
 def _unit(name: str) -> str:
@@ -37,9 +40,6 @@ def _unit(name: str) -> str:
     from floatdamp.mechanics.networks import unit_of
 
     return unit_of(name)
-DAMPER_HELP = {"k": "damper spring, column top to mass", "c": "damper dashpot (TMD: top to "
-               "mass; TID: top to the intermediate point)", "b": "TID inerter, top to the "
-               "intermediate point, > 0", "kd": "TID series spring, intermediate point to mass"}
 
 
 class _Parser(argparse.ArgumentParser):

@@ -150,9 +150,16 @@ def network_module(net):
     out = network_cache_dir()
     path = shipped if shipped.is_file() else out / f"{mod_name}.py"
     if not path.is_file():
-        out.mkdir(parents=True, exist_ok=True)
+        src = f"# network: {net.source or net.name}\n" + render(derive(net))
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError:  # a cache that cannot be written: a private temporary folder
+            import tempfile
+
+            out = Path(tempfile.mkdtemp(prefix="floatdamp_eom_"))
+            path = out / f"{mod_name}.py"
         tmp = out / f".{mod_name}.{os.getpid()}.tmp"
-        tmp.write_text(f"# network: {net.source or net.name}\n" + render(derive(net)))
+        tmp.write_text(src)
         os.replace(tmp, path)  # atomic: parallel workers never import half a file
     spec = importlib.util.spec_from_file_location(mod_name, path)
     module = importlib.util.module_from_spec(spec)
