@@ -112,8 +112,10 @@ def _decay(capsys, selector, params, backend="exact", test="heave", build_dir=No
     return json.loads(out)["rms"]
 
 
-@pytest.mark.parametrize("backend", ["exact", "core", "fmu", "native"])
-@pytest.mark.parametrize("which", ["tmd", "tid"])
+@pytest.mark.parametrize("backend,which", [
+    ("exact", "tmd"), ("core", "tmd"), ("exact", "tid"), ("core", "tid"),
+    # the FMUs on the TID, whose massless node covers the TMD's case too
+    ("fmu", "tid"), ("native", "tid")])
 def test_a_file_that_declares_a_builtin_gives_its_decay(files, capsys, backend, which):
     """The file's equations are derived anew, its FMUs built: the Python FMU carries them,
     the native FMU's C is generated from them."""
