@@ -173,7 +173,7 @@ def validate(args) -> None:
         if v is not None:
             check_range(flag, v, lo, hi)
     # where the work runs
-    backend = getattr(args, "backend", None)
+    backend = _backend_name(args) if hasattr(args, "backend") else None
     build_dir = getattr(args, "build_dir", None)
     verify = getattr(args, "verify", False)
     if verify is None:  # study's default: verify linear models through the FMU
@@ -181,7 +181,7 @@ def validate(args) -> None:
     uses_fmus = backend in ("fmu", "native") or bool(verify)
     if build_dir is not None:
         if not uses_fmus:
-            _refuse("--build-dir", build_dir, "no --build-dir with --backend exact"
+            _refuse("--build-dir", build_dir, f"no --build-dir with --backend {backend}"
                     + (" and --no-verify" if cmd == "study" else "") + " (no FMU is used)")
         from harness.backends import check_build_dir
 
@@ -459,10 +459,17 @@ def _nonlinear(options: dict) -> bool:
 
 
 def _backend_name(args) -> str:
-    """``--backend``, or its default: exact for linear models, core otherwise."""
+    """``--backend``, or its default: exact for linear models; with drag or nonlinear mooring
+    the physics core, except in ``study``, whose hundreds of nonlinear decays run through the
+    native FMUs when gcc can build them (the oc4 study: 5 min against 13 min; the two agree
+    to 1e-12, tests/test_native_oc4.py)."""
+    import shutil
+
     if getattr(args, "backend", None):
         return args.backend
-    return "core" if _nonlinear(_model_options(args)) else "exact"
+    if not _nonlinear(_model_options(args)):
+        return "exact"
+    return "native" if args.command == "study" and shutil.which("gcc") else "core"
 
 
 def _omega_for(args, test: str) -> float:
@@ -1010,7 +1017,8 @@ def _parents() -> dict:
     p.add_argument("--backend", choices=("exact", "core", "fmu", "native"),
                    help="objective: closed form (exact), the physics core's time simulation "
                         "(core), Python FMUs through fmpy (fmu) or native C FMUs (native) "
-                        "(default: exact for linear models, core with drag or MoorDyn)")
+                        "(default: exact for linear models; with drag or nonlinear mooring "
+                        "core, and native in study when gcc is available)")
     p.add_argument("--build-dir", dest="build_dir", metavar="DIR",
                    help="FMU folder for the fmu/native backends, as written by `floatdamp "
                         "build --out DIR`; missing FMUs are built there, others' FMUs never "
