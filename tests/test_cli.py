@@ -80,9 +80,12 @@ def test_every_option_has_help_and_its_default_shown():
         assert "(default: None)" not in text, name
 
 
-def test_decay_and_optimize_default_to_the_same_backend():
-    """One rule everywhere: exact for linear models, the core's time simulation when the
-    model has drag or MoorDyn (no closed form)."""
+def test_the_default_backend_follows_the_model_and_the_command():
+    """One rule: exact for linear models; with drag or MoorDyn (no closed form) the core's
+    time simulation for one decay or optimum, and for the study's many decays the native
+    FMUs (which equal the core to 1e-12) when gcc can build them."""
+    import shutil
+
     from harness.cli import _backend_name
 
     parser = build_parser()
@@ -90,11 +93,15 @@ def test_decay_and_optimize_default_to_the_same_backend():
             "optimize": ["optimize", "--config", "tmd", "--test", "heave", "--mass-ratio",
                          "0.05"],
             "study": ["study"]}
+    nonlinear_study = "native" if shutil.which("gcc") else "core"
     for extra, expected in (([], "exact"), (["--model", "oc4"], "core"),
                             (["--model", "oc4", "--no-drag", "--mooring", "linear"], "exact"),
                             (["--drag"], "core")):
         got = {n: _backend_name(parser.parse_args(argv + extra)) for n, argv in base.items()}
-        assert set(got.values()) == {expected}, (extra, got)
+        study = nonlinear_study if expected == "core" else expected
+        assert got == {"decay": expected, "optimize": expected, "study": study}, (extra, got)
+    assert _backend_name(parser.parse_args(["study", "--model", "oc4", "--backend",
+                                            "core"])) == "core"
 
 
 # ---------------------------------------------------------------- refusals

@@ -65,20 +65,3 @@ def test_study_with_the_oc4_model(tmp_path, native_dir):
     assert "## Design checks of each optimum" in report
     assert "Platform model: `oc4`" in report and "Morison drag" in report
 
-
-def test_the_default_backend_follows_the_model_and_the_command():
-    """Linear models: the closed form. Nonlinear ones: the core for one decay or optimum,
-    the native FMUs (which equal it to 1e-12) for the study's many decays when gcc builds
-    them."""
-    import shutil
-
-    from harness.cli import _backend_name, build_parser
-
-    def default(*argv):
-        return _backend_name(build_parser().parse_args(list(argv)))
-
-    assert default("study") == "exact"
-    assert default("decay", "--config", "tmd", "--test", "heave", "--model", "oc4") == "core"
-    assert default("study", "--model", "oc4") == ("native" if shutil.which("gcc") else "core")
-    assert default("study", "--model", "oc4", "--backend", "core") == "core"
-    assert default("study", "--model", "paper", "--drag") == default("study", "--model", "oc4")
