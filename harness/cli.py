@@ -21,15 +21,19 @@ from pathlib import Path
 
 import numpy as np
 
+from floatdamp.mechanics.networks import NETWORKS
+
 #: Field names used by the core and the harness -> the option the user typed.
 FIELD_FLAGS = {
     "mass_ratio": "--mass-ratio", "omega": "--omega", "hydro_omega": "--omega",
     "omega_heave": "--omega-heave", "omega_pitch": "--omega-pitch", "hydro": "--hydro",
     "build_dir": "--build-dir", "out": "--out", "scheduler": "--scheduler",
     "backend": "--backend", "workers": "--workers", "mooring": "--mooring",
-    **{f"{p} ({c})": f"--{p}" for p in ("k", "c", "b", "kd") for c in ("tmd", "tid")},
+    **{f"{p} ({c})": f"--{p}" for c, net in NETWORKS.items() for p in net.parameters},
 }
-DAMPER_UNITS = {"k": "N/m", "c": "N s/m", "b": "kg", "kd": "N/m"}
+#: The built-in networks' parameters, typed as --k, --c, --b, --kd, with their units (from
+#: the network files).
+DAMPER_UNITS = {p.name: p.unit for net in NETWORKS.values() for p in net.specs}
 DAMPER_HELP = {"k": "damper spring, column top to mass", "c": "damper dashpot (TMD: top to "
                "mass; TID: top to the intermediate point)", "b": "TID inerter, top to the "
                "intermediate point, > 0", "kd": "TID series spring, intermediate point to mass"}
@@ -140,7 +144,7 @@ def validate(args) -> None:
                 check_damper(config, name, v)
             except FloatdampInputError as exc:
                 _refuse(f"--param {name}", v, exc.allowed)
-    for name in ("k", "c", "b", "kd"):
+    for name in DAMPER_UNITS:
         v = getattr(args, name, None)
         if v is None:
             continue
@@ -320,7 +324,7 @@ def _named_sea_error(exc, sea_flags: str, args=None):
     if exc.field == "sea state":
         return FloatdampInputError(sea_flags, exc.value, exc.allowed)
     if exc.field == "damper values" and args is not None:
-        typed = [n for n in ("k", "c", "b", "kd") if getattr(args, n, None) is not None]
+        typed = [n for n in DAMPER_UNITS if getattr(args, n, None) is not None]
         if not typed:
             return FloatdampInputError("the default damper values", exc.value, exc.allowed)
         return FloatdampInputError("/".join(f"--{n}" for n in typed),
@@ -421,7 +425,7 @@ def _model_kwargs(args) -> dict:
     if args.config != "baseline":
         mu = getattr(args, "mass_ratio", None)
         kw["mass_ratio"] = DEFAULT_PARAMETERS["mass_ratio"] if mu is None else mu
-        for name in ("k", "c", "b", "kd"):
+        for name in DAMPER_UNITS:
             v = getattr(args, name, None)
             if v is not None:
                 kw[name] = v
@@ -436,7 +440,7 @@ def _damper_values(config: str, kw: dict) -> dict:
     from floatdamp.mechanics.networks import defaults
 
     values = defaults(config)
-    values.update({n: kw[n] for n in ("k", "c", "b", "kd") if n in kw})
+    values.update({n: kw[n] for n in DAMPER_UNITS if n in kw})
     values.update(kw.get("params", {}))
     return values
 
@@ -492,7 +496,7 @@ def _backend(args, configs):
 
 
 def _typed_dampers(args) -> str:
-    typed = [f"--{n} {getattr(args, n):g}" for n in ("k", "c", "b", "kd")
+    typed = [f"--{n} {getattr(args, n):g}" for n in DAMPER_UNITS
              if getattr(args, n, None) is not None]
     typed += [f"--param {n}={v:g}" for n, v in (getattr(args, "params", None) or {}).items()]
     return ", ".join(typed)

@@ -178,12 +178,17 @@ def _damper_flags(args) -> dict:
     return out
 
 
-def run_reported(compute, interrupted) -> tuple[int | None, dict | None]:
-    """``compute()`` with the case commands' reporting: ``(None, summary)``, or the exit
+def run_reported(compute, interrupted, as_json=False) -> tuple[int | None, dict | None]:
+    """``compute()`` with the case commands' reporting: ``(None, summary)`` for the caller
+    to print as text, ``(0, summary)`` once printed as JSON (``as_json``), or the exit
     status after one line on stderr (2 bad input or missing ROSCO, 1 a failed run, 130
     Ctrl-C with ``interrupted()`` saying what is kept)."""
     try:
-        return None, compute()
+        summary = compute()
+        if as_json:
+            print(json.dumps(summary, indent=2))
+            return 0, summary
+        return None, summary
     except FloatdampInputError as exc:
         return _bad(exc), None
     except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
@@ -223,12 +228,9 @@ def cmd_loadcase(args) -> int:
         return (f"{done} cases saved in {Path(args.out) / 'cases'}; rerun the same command "
                 "to resume")
 
-    status, summary = run_reported(compute, interrupted)
+    status, summary = run_reported(compute, interrupted, args.json)
     if status is not None:
         return status
-    if args.json:
-        print(json.dumps(summary, indent=2))
-        return 0
     from harness.cosim_system import UNITS
 
     st = summary["statistics"]
@@ -436,12 +438,10 @@ def cmd_dlc(args) -> int:
                    scheduler=args.scheduler, progress=progress)
 
     status, summary = run_reported(
-        compute, lambda: "the finished cases are saved; rerun the same command to resume")
+        compute, lambda: "the finished cases are saved; rerun the same command to resume",
+        args.json)
     if status is not None:
         return status
-    if args.json:
-        print(json.dumps(summary, indent=2))
-        return 0
     life = summary["lifetime"]
     lines = [f"design load set in {args.out}: {len(summary['wind_speeds'])} wind speeds x "
              f"{args.seeds} seeds x (baseline, tmd, tid); lifetime DEL (Weibull k "

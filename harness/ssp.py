@@ -94,6 +94,9 @@ CONNECTIONS = (
 #: Default base step written into both files (s); ``floatdamp cosim --step`` overrides it.
 #: A multiple of the rotor's ROSCO sample time (0.0125 s).
 DEFAULT_STEP = 0.025
+#: The damper fields of :class:`SystemSpec` (flags --mass-ratio, --k, --c, --b, --kd);
+#: a network file's values go in its ``params``.
+DAMPER_FIELDS = ("mass_ratio", "k", "c", "b", "kd")
 MODELS = ("paper", "oc4")
 CONTROLLERS = ("land", "floating")
 ROTOR_STATES = ("operating", "parked", "idling")  # index = Rotor5MW rotor_state
@@ -203,7 +206,7 @@ class SystemSpec:
         damper = {}
         names = ("mass_ratio",) + TUNABLES[self.config] if self.config != "baseline" else ()
         given = {n: (f"--{n}".replace("_", "-"), getattr(self, n))
-                 for n in ("mass_ratio", "k", "c", "b", "kd")}
+                 for n in DAMPER_FIELDS}
         for name, value in self.params:
             if given.get(name, (None, None))[1] is not None:
                 raise FloatdampInputError(f"--param {name}", value, f"one value per parameter "
@@ -252,11 +255,11 @@ class SystemSpec:
                              int(sea["wave_seed"].max))
         if hs > 0.0:
             check_sea(hs, tp, seed=wave_seed)
-        builtin = ("mass_ratio", "k", "c", "b", "kd")
         return replace(self, mooring=mooring, controller=controller, wind=wind, ti=ti,
                        wind_seed=seed, hs=hs, tp=tp, wave_seed=wave_seed,
-                       params=tuple((n, v) for n, v in damper.items() if n not in builtin),
-                       **{n: damper.get(n) for n in builtin})
+                       params=tuple((n, v) for n, v in damper.items()
+                                    if n not in DAMPER_FIELDS),
+                       **{n: damper.get(n) for n in DAMPER_FIELDS})
 
     @property
     def name(self) -> str:
@@ -266,7 +269,7 @@ class SystemSpec:
         """The core's SemisubModel options of this platform (model preset, mooring, dampers)."""
         from floatdamp.dynamics.model import model_options
 
-        kw = {n: getattr(self, n) for n in ("mass_ratio", "k", "c", "b", "kd")
+        kw = {n: getattr(self, n) for n in DAMPER_FIELDS
               if getattr(self, n) is not None}
         if self.params:
             kw["params"] = dict(self.params)
@@ -540,7 +543,7 @@ def platform_values(spec: SystemSpec, names=None) -> dict:
 
         names = {v.name for v in variables_for(spec.config)}
     p = {}
-    for name in ("mass_ratio", "k", "c", "b", "kd"):
+    for name in DAMPER_FIELDS:
         if getattr(spec, name) is not None:
             p[name] = getattr(spec, name)
     p.update(spec.params)

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, replace
 
 from ..dynamics.model import DEFAULT_OMEGA, DEFAULT_PARAMETERS, MASS_RATIO_RANGE, TUNABLES
-from ..mechanics.networks import network
+from ..mechanics.networks import BUILTIN_FMU_NAMES, network
 from ..platform import OC4
 
 ALL = ("baseline", "tmd", "tid")
@@ -23,8 +23,8 @@ MASS_RATIO_FMU_MIN = 1e-4
 #: Largest dashpot and smallest sole inertance the FMUs accept (see the c row of TABLE).
 DASHPOT_FMU_MAX = 1e12
 INERTER_FMU_MIN = 1e-4
-#: FMU model names per configuration.
-MODEL_NAMES = {"baseline": "SemisubBaseline", "tmd": "SemisubTMD", "tid": "SemisubTID"}
+#: FMU model names of the built-in configurations.
+MODEL_NAMES = BUILTIN_FMU_NAMES
 
 
 @dataclass(frozen=True)
@@ -218,9 +218,7 @@ def network_variable(net, spec) -> Variable:
 def model_name(config: str) -> str:
     """The FMU model name of a configuration (``Semisub<Name in CamelCase>`` for a network
     file)."""
-    if config in MODEL_NAMES:
-        return MODEL_NAMES[config]
-    return network(config).fmu_model_name()
+    return MODEL_NAMES["baseline"] if config == "baseline" else network(config).fmu_model_name()
 
 
 OUTPUTS = tuple(v.name for v in TABLE if v.causality == "output")

@@ -323,6 +323,7 @@ def load_network(path) -> DamperNetwork:
 
 
 # ---------------------------------------------------------------------- registry
+#: The built-in configurations' FMU model names (their acronyms kept).
 BUILTIN_FMU_NAMES = {"baseline": "SemisubBaseline", "tmd": "SemisubTMD", "tid": "SemisubTID"}
 TMD = parse_network((BUILTIN_DIR / "tmd.toml").read_text(encoding="utf-8"),
                     BUILTIN_DIR / "tmd.toml")
