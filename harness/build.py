@@ -41,7 +41,9 @@ from harness.fmu_cache import python_record
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
-GUARD_SOURCE = CORE_DIR.parent / "native" / "pythonfmu_guard.c"
+#: the guard's sources: the FMI 2.0 frame every floatdamp FMU shares, and the guard's model
+GUARD_SOURCES = tuple(CORE_DIR.parent / "native" / f
+                      for f in ("fmi2_frame.c", "fmi2_frame.h", "pythonfmu_guard.c"))
 GUARD_CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-pthread",
                 "-Wall", "-Wextra", "-Werror"]
 DEFAULT_OUT = Path("build")
@@ -63,7 +65,7 @@ def core_tag(hydro=None) -> str:
             h.update(path.relative_to(CORE_DIR).as_posix().encode())
             h.update(path.read_bytes())
     h.update(_template_path().read_bytes())
-    h.update(GUARD_SOURCE.read_bytes())
+    h.update(_guard_sources_bytes())
     table = as_table(hydro)
     for arr in (table.omega, table.A, table.B, table.K):
         h.update(arr.tobytes())
@@ -138,12 +140,16 @@ def _build_fmu(config: str, out_dir, hydro=None) -> Path:
     return out_dir / f"{name}.fmu"
 
 
+def _guard_sources_bytes() -> bytes:
+    return b"".join(path.read_bytes() for path in GUARD_SOURCES)
+
+
 def build_force_source(out_dir=DEFAULT_OUT) -> Path:
     """Build ``out_dir/HarmonicForce.fmu``, a small load source for two-FMU systems."""
     from harness.fmu_cache import cached_build, python_key
 
     src = CORE_DIR.parent / "harmonic_force_fmu.py"
-    key = ["force", hashlib.sha256(src.read_bytes() + GUARD_SOURCE.read_bytes()).hexdigest(),
+    key = ["force", hashlib.sha256(src.read_bytes() + _guard_sources_bytes()).hexdigest(),
            *python_key()]
     return cached_build("HarmonicForce", key, out_dir, _build_force_source)
 
@@ -172,7 +178,11 @@ def fmi_headers_dir() -> Path:
     return Path(fmpy.__file__).parent / "c-code"
 
 
-_TYPES = {"Real": "0", "Integer": "1", "Boolean": "2", "String": "3"}
+_TYPES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN",
+          "String": "TYPE_STRING"}  # fmi2_frame.h
+#: pythonfmu's log categories, for a modelDescription that lists none
+_PYTHONFMU_CATEGORIES = ("logStatusWarning", "logStatusDiscard", "logStatusError",
+                         "logStatusFatal", "logAll")
 
 
 def _libpython() -> tuple[str, str]:
@@ -196,13 +206,17 @@ def guard_header(model_description: bytes, inner_file: str, lib_python=None,
     for sv in root.find("ModelVariables"):
         kind = next(iter(sv)).tag
         caus, var = sv.get("causality", "local"), sv.get("variability", "continuous")
-        code = {"input": "2", "output": "3"}.get(caus)
+        code = {"input": "CAUSALITY_INPUT", "output": "CAUSALITY_OUTPUT"}.get(caus)
         if caus == "parameter":
-            code = "0" if var == "fixed" else "1"
-        rows.append((int(sv.get("valueReference")), sv.get("name"), _TYPES[kind], code or "4"))
+            code = "CAUSALITY_FIXED" if var == "fixed" else "CAUSALITY_TUNABLE"
+        rows.append((int(sv.get("valueReference")), sv.get("name"), _TYPES[kind],
+                     code or "CAUSALITY_OTHER"))
     rows.sort()
     if [r[0] for r in rows] != list(range(len(rows))):
         raise RuntimeError(f"{ident}: value references are not 0..n-1")
+    categories = [c.get("name") for c in root.iter("Category")] or list(_PYTHONFMU_CATEGORIES)
+    if "logAll" not in categories:
+        categories.append("logAll")
     lib_path, soname = lib_python or _libpython()
     python = python or python_record()
     in_venv = sys.prefix != sys.base_prefix
@@ -224,8 +238,11 @@ def guard_header(model_description: bytes, inner_file: str, lib_python=None,
              f"#define GUARD_PYTHON_DYNLOAD {c_string(python['dynload'])}",
              f"#define GUARD_CAN_STATE {int(cs.get('canGetAndSetFMUstate') == 'true')}",
              f"#define G_N_VARS {len(rows)}",
-             "static const unsigned char G_TYPE[G_N_VARS] = {" + ", ".join(r[2] for r in rows) + "};",
-             "static const unsigned char G_CAUS[G_N_VARS] = {" + ", ".join(r[3] for r in rows) + "};",
+             "static const int G_TYPE[G_N_VARS] = {" + ", ".join(r[2] for r in rows) + "};",
+             "static const int G_CAUS[G_N_VARS] = {" + ", ".join(r[3] for r in rows) + "};",
+             f"#define G_N_CATEGORIES {len(categories)}",
+             "static const char *const G_CATEGORIES[G_N_CATEGORIES] = {"
+             + ", ".join(c_string(c) for c in categories) + "};",
              "static const char *const G_NAME[G_N_VARS] = {"
              + ", ".join(c_string(r[1]) for r in rows) + "};"]
     return "\n".join(lines) + "\n"
@@ -235,8 +252,9 @@ def compile_guard(header: str, out_so: Path, extra_flags=()) -> None:
     """Compile the guard library with ``header`` as its ``guard_model.h``."""
     with tempfile.TemporaryDirectory(prefix="floatdamp_guard_") as tmp:
         (Path(tmp) / "guard_model.h").write_text(header)
-        cmd = ["gcc", *GUARD_CFLAGS, *extra_flags, f"-I{tmp}", f"-I{fmi_headers_dir()}",
-               str(GUARD_SOURCE), "-o", str(out_so), "-ldl", "-lm"]
+        cmd = ["gcc", *GUARD_CFLAGS, *extra_flags, f"-I{tmp}", f"-I{GUARD_SOURCES[0].parent}",
+               f"-I{fmi_headers_dir()}", *[str(p) for p in GUARD_SOURCES if p.suffix == ".c"],
+               "-o", str(out_so), "-ldl", "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"gcc failed for the pythonfmu guard:\n{proc.stderr[-4000:]}")
@@ -268,8 +286,8 @@ def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=(), python=None) -> Path
                         out.write(guard_so, so)
                     else:
                         out.writestr(item, data)
-                out.writestr("documentation/pythonfmu_guard/pythonfmu_guard.c",
-                             GUARD_SOURCE.read_text())
+                for path in GUARD_SOURCES:
+                    out.writestr(f"documentation/pythonfmu_guard/{path.name}", path.read_text())
                 out.writestr("documentation/pythonfmu_guard/guard_model.h", header)
     return out_fmu
 

@@ -1,7 +1,8 @@
 """Build the native FMUs: C generated from the same sympy derivation, compiled with gcc.
 
-Each FMU is a source FMU (``sources/``: the shared FMI 2.0 implementation
-``fmu_src/native/semisub_fmi2.c``, the MoorDyn run-time module ``moordyn_runtime.c/.h``, a
+Each FMU is a source FMU (``sources/``: the FMI 2.0 co-simulation frame that every FMU of
+floatdamp shares, ``fmu_src/native/fmi2_frame.c/.h``, the numerical kernels ``kernels.c/.h``, the Semisub
+model ``fmu_src/native/semisub_model.c``, the MoorDyn run-time module ``moordyn_runtime.c/.h``, a
 generated ``model.h`` and the FMI headers that fmpy ships) with a compiled
 ``binaries/linux64/<ModelIdentifier>.so`` that depends on libc and libm only. Variables,
 names, units, defaults and value references are those of the Python FMUs (one variable
@@ -55,15 +56,20 @@ from harness.build import build_each, core_tag, fmi_headers_dir  # noqa: F401 (r
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 NATIVE_DIR = CORE_DIR.parent / "native"
-C_SOURCE = NATIVE_DIR / "semisub_fmi2.c"
-#: every file of the native implementation copied into ``sources/`` (C files compiled)
-C_FILES = ("semisub_fmi2.c", "moordyn_runtime.c", "moordyn_runtime.h")
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+C_SOURCE = NATIVE_DIR / "semisub_model.c"
+#: every file of the native implementation copied into ``sources/`` (C files compiled): the
+#: shared FMI 2.0 frame, the numerical kernels, the Semisub model and the MoorDyn run-time
+#: module
+C_FILES = ("fmi2_frame.c", "fmi2_frame.h", "kernels.c", "kernels.h", "semisub_model.c",
+           "moordyn_runtime.c", "moordyn_runtime.h")
+#: only the fmi2* functions are exported (the FMI headers mark them visible)
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
+          "-Werror"]
 #: libraries; ``-ldl`` only where dlopen is not in libc (glibc < 2.34)
 LDLIBS = ["-lm", "-Wl,--as-needed", "-ldl"]
 #: the MoorDyn input's name in ``resources/``
 MOORDYN_INPUT = "oc4_moordyn.txt"
-#: native-FMU bounds of the MoorDyn coupling (see check_mooring_domain in semisub_fmi2.c):
+#: native-FMU bounds of the MoorDyn coupling (see check_mooring_domain in semisub_model.c):
 #: fairlead speed (m/s), line-node distance from the origin (m) and speed (m/s), and the
 #: largest real accepted in a MoorDyn state word
 from floatdamp.hydrodynamics.mooring import MAX_FAIRLEAD_SPEED as MOORDYN_MAX_SPEED  # noqa: E402
@@ -80,10 +86,10 @@ _ROLE_NAMES = ("mass_ratio", "hydro_omega", "x1_0", "z1_0", "theta1_0",
                "wave_model", "wave_height", "wave_period", "wave_gamma", "wave_seed",
                "wave_steady_start",
                "wave_elevation", "tower_base_moment", "fairlead_tension_1")
-#: mechanics parameters that build_model in semisub_fmi2.c computes (P_<NAME> indices)
+#: mechanics parameters that build_model in semisub_model.c computes (P_<NAME> indices)
 _PARAMETER_NAMES = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",
                     "k", "c", "b", "kd", "zP")
-_TYPE_CODES = {"Real": "0", "Integer": "1", "Boolean": "2"}  # TYPE_* in semisub_fmi2.c
+_TYPE_CODES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN"}  # fmi2_frame.h
 
 
 def _c_double(v: float) -> str:
@@ -338,13 +344,14 @@ def model_header(config: str, guid: str, hydro=None) -> str:
              f"#define MODEL_IDENTIFIER {_c_string(model_name(config))}",
              f"#define MODEL_GUID {_c_string(guid)}",
              f"#define N_VARS {len(variables)}",
-             "#define CAUSALITY_FIXED 0", "#define CAUSALITY_TUNABLE 1",
-             "#define CAUSALITY_INPUT 2", "#define CAUSALITY_OUTPUT 3", ""]
+             f"#define N_LOG_CATEGORIES {len(_LOG_CATEGORIES)}",
+             "static const char *const LOG_CATEGORIES[N_LOG_CATEGORIES] = {"
+             + ", ".join(_c_string(cat) for cat, _ in _LOG_CATEGORIES) + "};", ""]
     for role in _ROLE_NAMES:
         lines.append(f"#define VR_{role.upper()} {names.index(role) if role in names else -1}")
     unknown = set(PARAMETERS) - set(_PARAMETER_NAMES)
     if unknown:
-        raise RuntimeError(f"semisub_fmi2.c does not set the mechanics parameters {sorted(unknown)}")
+        raise RuntimeError(f"semisub_model.c does not set the mechanics parameters {sorted(unknown)}")
     lines += [f"#define P_{name.upper()} {i}" for i, name in enumerate(PARAMETERS)]
     # the network's tunables: value reference -> slot of the equations' parameter vector
     own = TUNABLES[config]
@@ -359,9 +366,9 @@ def model_header(config: str, guid: str, hydro=None) -> str:
         if f"{group}_{first}" in names and [names.index(f"{group}_{first + i}")
                                             for i in range(3)] != [
                 names.index(f"{group}_{first}") + i for i in range(3)]:
-            raise RuntimeError(f"semisub_fmi2.c needs {group}_{first}..{first + 2} consecutive")
+            raise RuntimeError(f"semisub_model.c needs {group}_{first}..{first + 2} consecutive")
     if outputs != list(range(outputs[0], outputs[0] + len(outputs))):
-        raise RuntimeError("semisub_fmi2.c needs the outputs last and contiguous in the table")
+        raise RuntimeError("semisub_model.c needs the outputs last and contiguous in the table")
     lines += [f"#define VR_OUT0 {outputs[0]}", f"#define N_OUT {len(outputs)}",
               f"#define DEF_HUB_HEIGHT {_c_double(OC4.hub_height)}",
               "/* above the tower base: floatdamp.platform.TOWER_TOP (tower_base_moment) */",

@@ -70,10 +70,10 @@ def _script(template: Path, core_package: str) -> str:
 def _build(name: str, template: Path, out_dir, extra_files=(), add_resources=None) -> Path:
     """``out_dir/<name>.fmu`` (a copy from :mod:`harness.fmu_cache` when nothing it is built
     from changed)."""
-    from harness.build import GUARD_SOURCE
+    from harness.build import GUARD_SOURCES
     from harness.fmu_cache import cached_build, python_key
 
-    key = ["turbine", _tag(template, [*extra_files, GUARD_SOURCE]), *python_key()]
+    key = ["turbine", _tag(template, [*extra_files, *GUARD_SOURCES]), *python_key()]
     return cached_build(name, key, out_dir, lambda folder: _build_uncached(
         name, template, folder, extra_files, add_resources))
 

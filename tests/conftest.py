@@ -34,6 +34,30 @@ def pytest_unconfigure(config):
             cache.cleanup()
 
 
+def state_payload(blob: bytes, guid: str) -> bytes:
+    """The model's payload of a serialised FMU state (fmi2_frame.c's frame: tag[16], GUID and
+    its NUL, uint64 length, double time, int32 phase, int32 0, payload, uint64 FNV-1a)."""
+    return blob[_frame_head(guid):-8]
+
+
+def reframe_state(blob: bytes, guid: str, payload: bytes) -> bytes:
+    """``blob`` with its payload replaced and the frame's length and checksum made valid: the
+    bytes then reach the model's own validation."""
+    import struct
+
+    head = bytearray(blob[:_frame_head(guid)])
+    head[16 + len(guid) + 1:16 + len(guid) + 9] = struct.pack("<Q", len(payload))
+    framed = bytes(head) + payload
+    h = 1469598103934665603
+    for b in framed:
+        h = ((h ^ b) * 1099511628211) % 2 ** 64
+    return framed + struct.pack("<Q", h)
+
+
+def _frame_head(guid: str) -> int:
+    return 16 + len(guid) + 1 + 24
+
+
 def need_rosco() -> None:
     """Skip the calling test module without ROSCO's files (the message names
     ``floatdamp install-rosco``)."""

@@ -7,7 +7,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES
+from conftest import FMU_NAMES, reframe_state, state_payload
 from floatdamp.dynamics.model import SemisubModel
 from floatdamp.dynamics.simulate import decay_initial_offsets, decay_rms, free_decay, simulate
 from floatdamp.engine.variables import variables_for
@@ -420,20 +420,13 @@ def test_corrupted_extended_and_foreign_states_are_errors(runners, fmu_dir):
 def test_invalid_state_content_is_refused_by_the_slave(runners):
     """A well-framed state whose content is wrong (here: a value out of range, re-framed
     with a valid checksum) is refused at setFMUstate and changes nothing."""
-    import struct
-
     r = runners["tmd"]
     s = _initialised(r, {"z1_0": 1.0})
     blob = s.serializeFMUstate(s.getFMUstate())
-    head = 16 + len(r.md.guid) + 1 + 24
-    payload = blob[head:-8].replace(b'"mass_ratio": 0.05', b'"mass_ratio": 0.95')
-    assert payload != blob[head:-8]
-    frame = bytearray(blob[:head] + payload)
-    frame[16 + len(r.md.guid) + 1:16 + len(r.md.guid) + 9] = struct.pack("<Q", len(payload))
-    h = 1469598103934665603
-    for b in frame:
-        h = ((h ^ b) * 1099511628211) % 2 ** 64
-    st = s.deSerializeFMUstate(bytes(frame) + struct.pack("<Q", h))
+    payload = state_payload(blob, r.md.guid)
+    changed = payload.replace(b'"mass_ratio": 0.05', b'"mass_ratio": 0.95')
+    assert changed != payload
+    st = s.deSerializeFMUstate(reframe_state(blob, r.md.guid, changed))
     before = s.getReal([r.vr["heave"]])
     assert "mass_ratio" in _refused(r, s.setFMUstate, st)
     assert s.getReal([r.vr["heave"]]) == before

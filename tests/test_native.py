@@ -10,11 +10,11 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES
+from conftest import FMU_NAMES, reframe_state, state_payload
 from fmpy.fmi1 import FMICallException
 
 from harness.fmu_runner import FMURunError, FMURunner, rms
-from harness.native import CFLAGS, LDLIBS, fmi_headers_dir
+from harness.native import C_FILES, CFLAGS, LDLIBS, fmi_headers_dir
 
 TESTS = {"heave": {"z1_0": 1.0}, "pitch": {"theta1_0": math.radians(5.0)}}
 
@@ -66,7 +66,7 @@ def test_sources_compile_with_all_warnings_as_errors(native_dir, tmp_path, confi
     with zipfile.ZipFile(path) as z:
         root = ElementTree.fromstring(z.read("modelDescription.xml"))
     files = [f.get("name") for f in root.iter("File")]
-    assert sorted(files) == sorted(listed) and len(listed) == 2
+    assert sorted(files) == sorted(listed) == sorted(f for f in C_FILES if f.endswith(".c"))
     proc = subprocess.run(["gcc", *CFLAGS, "-Wshadow", f"-I{src}", f"-I{fmi_headers_dir()}",
                            *[str(src / f) for f in listed], "-o", str(tmp_path / "x.so"),
                            *LDLIBS], capture_output=True, text=True)
@@ -512,16 +512,24 @@ def _state_blob(r):
 
 
 def test_every_corrupted_state_byte_is_refused_or_valid(tmd):
-    """Flip every byte of a serialised state in turn: each either deserialises to a state
-    that restores and steps with finite outputs, or is refused with a message; never a
-    crash. Truncated, extended and foreign bytes are refused."""
+    """Flip every byte of a serialised state in turn: a flip in the frame is refused by its
+    checksum; a flip in the model's payload, re-framed with a valid checksum, either
+    deserialises to a state that restores and steps with finite outputs, or is refused with
+    a message by the model's own checks; never a crash. Truncated, extended and foreign bytes
+    are refused."""
     outs = [v.valueReference for v in tmd.md.modelVariables if v.causality == "output"]
     s, blob = _state_blob(tmd)
     ref = s.getReal(outs)
-    n_refused = 0
-    for i in range(len(blob)):
+    payload = state_payload(blob, tmd.md.guid)
+    for i in (0, 20, len(blob) - 1):  # tag, GUID, checksum
         bad = bytearray(blob)
         bad[i] ^= 0xA5
+        assert "fmi2DeSerializeFMUstate" in refused(tmd, s.deSerializeFMUstate, bytes(bad))
+    n_refused = 0
+    for i in range(len(payload)):
+        flipped = bytearray(payload)
+        flipped[i] ^= 0xA5
+        bad = reframe_state(blob, tmd.md.guid, bytes(flipped))
         tmd.messages.clear()
         try:
             st = s.deSerializeFMUstate(bytes(bad))
@@ -537,7 +545,7 @@ def test_every_corrupted_state_byte_is_refused_or_valid(tmd):
         except FMICallException:
             assert tmd.messages
         s.freeFMUstate(st)
-    assert n_refused > len(blob) // 4  # the tag, GUID, layout and most numbers are checked
+    assert n_refused > len(payload) // 4  # the layout and most numbers are checked
     for bad in (blob[:-1], blob + b"x", bytes(len(blob))):
         assert "fmi2DeSerializeFMUstate" in refused(tmd, s.deSerializeFMUstate, bad)
     st = s.deSerializeFMUstate(blob)

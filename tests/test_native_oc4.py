@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import FMU_NAMES
+from conftest import FMU_NAMES, reframe_state, state_payload
 from harness.fmu_runner import FMURunner
 from test_native import refused, simulate_with
 
@@ -244,9 +244,9 @@ def test_moordyn_state_serialises_and_restores_in_another_instance(two_tmd):
     assert _steps(a, 200 * DT, 300) == first
 
 
-def _md_words(blob):
-    """The MoorDyn words of a serialised native state (the last MD_STATE_WORDS words)."""
-    return np.frombuffer(blob[-5352 * 8:], dtype=np.uint64)
+def _md_words(payload):
+    """The MoorDyn words of a native state's payload (its last MD_STATE_WORDS words)."""
+    return np.frombuffer(payload[-5352 * 8:], dtype=np.uint64)
 
 
 def test_corrupted_moordyn_words_are_refused(two_tmd, native_dir):
@@ -257,21 +257,24 @@ def test_corrupted_moordyn_words_are_refused(two_tmd, native_dir):
     a, _ = two_tmd
     s = _start(a, {**OC4, "z1_0": 1.0}, 50)
     blob = s.serializeFMUstate(s.getFMUstate())
-    words = _md_words(blob)
+    payload = state_payload(blob, a.md.guid)
+    words = _md_words(payload)
     counts = moordyn_layout(words, 6, 3)
     count_pos = {p for p, _ in counts}
     real_pos = next(i for i in range(len(words)) if i not in count_pos and words[i] != 0)
-    base = len(blob) - 5352 * 8
+    base = len(payload) - 5352 * 8
     reference = _steps(a, 50 * DT, 20)
     s.setFMUstate(s.deSerializeFMUstate(blob))
     for pos, word, text in ((counts[5][0], counts[5][1] + 1, "is a count of"),
                             (real_pos, 0x7FF << 52, "not a finite real")):
-        bad = bytearray(blob)
+        bad = bytearray(payload)
         bad[base + 8 * pos: base + 8 * pos + 8] = int(word).to_bytes(8, sys.byteorder)
-        assert text in refused(a, s.deSerializeFMUstate, bytes(bad))
+        assert text in refused(a, s.deSerializeFMUstate, reframe_state(blob, a.md.guid,
+                                                                       bytes(bad)))
     assert _steps(a, 50 * DT, 20) == reference
-    # a state without MoorDyn words where the model needs them, and the reverse
-    assert "fmi2DeSerializeFMUstate" in refused(a, s.deSerializeFMUstate, blob[:base])
+    # a state without MoorDyn words where the model needs them (re-framed: the model's check)
+    assert "MoorDyn" in refused(a, s.deSerializeFMUstate,
+                                reframe_state(blob, a.md.guid, payload[:base]))
 
 
 def test_failed_step_after_the_lines_moved_leaves_no_trace(two_tmd):

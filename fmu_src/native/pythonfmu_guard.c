@@ -22,11 +22,9 @@
  *     with '%', '#', ' ' or non-ASCII characters (which hosts percent-encode) was not found
  *     and the host crashed: the guard decodes the URI, checks the folder and hands pythonfmu
  *     the plain path;
- *   - instances are only used while they are live: a pointer that this guard did not hand
- *     out, or one already freed, is refused with fmi2Error (fmi2FreeInstance ignores it),
- *     like stale FMU-state pointers. Freed instances stay allocated in a quarantine of the
- *     last GUARD_QUARANTINE so that their address cannot come back as a new instance; the
- *     host's callbacks of a freed instance are never called again;
+ *   - instances are only used while they are live (the frame refuses a pointer it did not
+ *     hand out, or one already freed, like stale FMU-state pointers, and keeps freed
+ *     instances in a quarantine so that their address cannot come back as a new instance);
  *   - after an fmi2Instantiate that failed fatally in pythonfmu's own constructor (which
  *     leaves its Python references unbalanced: the third such attempt crashed the host),
  *     later ones in the process, of any copy of any pythonfmu FMU, are refused with a
@@ -36,17 +34,19 @@
  *     that destructor: the guard opens the wrapper with RTLD_NODELETE, releases the handle
  *     first (release_python_state) and, in a host not running Python, starts the interpreter
  *     itself (start_python), so that pythonfmu never finalises it;
- *   - serialised FMU states are framed by the guard (tag, GUID, payload length, time, phase,
- *     FNV-1a checksum): truncated, extended, corrupted or foreign bytes are refused before
- *     the Python state is decoded; FMU-state pointers are only used if this instance handed
- *     them out;
+ *   - serialised FMU states are framed (tag, GUID, payload length, time, phase, FNV-1a
+ *     checksum): truncated, extended, corrupted or foreign bytes are refused before the
+ *     Python state is decoded;
  *   - the FMI 2.0 co-simulation state machine (FMI 2.0.4, section 4.2.4) and the continuity
- *     of communication points are enforced as in the native FMUs (semisub_fmi2.c).
+ *     of communication points are enforced as in the native FMUs.
+ * The last three, and the checks of every value reference, type and causality, are the FMI
+ * frame that every floatdamp FMU shares (fmi2_frame.c); this file is the guard's model
+ * behind it (the contract of fmi2_frame.h), which forwards each call to the wrapper.
  *
  * Messages: fmi2Error, fmi2Discard and fmi2Fatal messages are always delivered, others only
  * with logging on. The model-specific tables (GUID, value references, types, causalities,
- * file names) are in "guard_model.h", written by harness/build.py from the FMU's
- * modelDescription.xml.
+ * log categories, file names) are in "guard_model.h", written by harness/build.py from the
+ * FMU's modelDescription.xml.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -60,24 +60,8 @@
 #include <sys/stat.h>
 #include <wchar.h>
 
-#include "fmi2Functions.h"
+#include "fmi2_frame.h"
 #include "guard_model.h"
-
-#define TYPE_REAL 0
-#define TYPE_INTEGER 1
-#define TYPE_BOOLEAN 2
-#define TYPE_STRING 3
-
-#define CAUS_FIXED 0   /* fixed parameter */
-#define CAUS_TUNABLE 1 /* tunable parameter */
-#define CAUS_INPUT 2
-#define CAUS_OUTPUT 3
-#define CAUS_OTHER 4 /* local, calculated parameter, constant: never settable */
-
-#define PHASE_INSTANTIATED 0
-#define PHASE_INIT 1
-#define PHASE_STEPPING 2
-#define PHASE_TERMINATED 3
 
 /* ------------------------------------------------------------------ the wrapped library */
 typedef void release_t(void);
@@ -251,35 +235,18 @@ static void load_inner(void)
 }
 
 /* ------------------------------------------------------------------ instances */
-typedef struct GState {
-    struct GState *next;
-    fmi2FMUstate inner; /* the wrapper's state (a Python object) */
-    double time;
-    int phase;
-} GState;
-
-typedef struct G {
-    struct G *next_live;            /* the registry of live instances */
-    fmi2CallbackFunctions host;
-    fmi2CallbackFunctions inner_cb; /* handed to the wrapper; its environment is this struct */
-    char name[128];
+/* The guard's data of one instance (Frame.model). */
+typedef struct {
+    fmi2CallbackFunctions inner_cb; /* handed to the wrapper; its environment is the Frame */
     fmi2Component inner;
-    int logging_on;
-    int phase;
-    double time;  /* end of the last successful step, or the start time */
-    int dead;     /* the wrapper failed fatally: never call it again */
-    int worst;    /* worst status the slave logged during the current call */
+    int dead;        /* the wrapper failed fatally: never call it again */
+    int worst;       /* worst status the slave logged during the current call */
     int ctor_failed; /* pythonfmu reported a fatal failure of its own constructor */
-    GState *states;
-} G;
+} Guard;
 
-/* ------------------------------------------------------------------ the live instances */
-#define GUARD_QUARANTINE 64
+#define GUARD(f) ((Guard *)(f)->model)
 
 static pthread_mutex_t registry_lock = PTHREAD_MUTEX_INITIALIZER;
-static G *live_instances;
-static G *quarantine[GUARD_QUARANTINE]; /* freed instances, oldest overwritten first */
-static size_t quarantine_next;
 /* pythonfmu's wrapper after a fatal failure of its own constructor (the slave's module
  * imported, its class not found: "[ctor] findClass") leaves Python references released
  * once too often: the third attempt in a process crashed the host (measured, with or
@@ -315,54 +282,9 @@ static int interpreter_mark(int set)
     return marked;
 }
 
-static void register_instance(G *g)
+static int always_delivered(fmi2Status status)
 {
-    pthread_mutex_lock(&registry_lock);
-    g->next_live = live_instances;
-    live_instances = g;
-    pthread_mutex_unlock(&registry_lock);
-}
-
-/* 1 if g was handed out by fmi2Instantiate and not freed since. */
-static int is_live(const G *g)
-{
-    const G *it;
-    pthread_mutex_lock(&registry_lock);
-    for (it = live_instances; it != NULL && it != g; it = it->next_live) {
-    }
-    pthread_mutex_unlock(&registry_lock);
-    return it != NULL;
-}
-
-/* Take g out of the live instances (0 if it was not live: a double or foreign free). */
-static int unregister_instance(G *g)
-{
-    G **link;
-    int found = 0;
-    pthread_mutex_lock(&registry_lock);
-    for (link = &live_instances; *link != NULL; link = &(*link)->next_live) {
-        if (*link == g) {
-            *link = g->next_live;
-            found = 1;
-            break;
-        }
-    }
-    pthread_mutex_unlock(&registry_lock);
-    return found;
-}
-
-/* Keep a freed instance's memory for a while, so that a stale pointer to it is never taken
- * for a newer instance at the same address; the oldest one is released. */
-static void quarantine_instance(G *g)
-{
-    G *oldest;
-    memset(g, 0, sizeof *g);
-    pthread_mutex_lock(&registry_lock);
-    oldest = quarantine[quarantine_next];
-    quarantine[quarantine_next] = g;
-    quarantine_next = (quarantine_next + 1) % GUARD_QUARANTINE;
-    pthread_mutex_unlock(&registry_lock);
-    free(oldest);
+    return status == fmi2Discard || status == fmi2Error || status == fmi2Fatal;
 }
 
 static const char *category_for(fmi2Status status)
@@ -381,47 +303,18 @@ static const char *category_for(fmi2Status status)
     }
 }
 
-static int always_delivered(fmi2Status status)
-{
-    return status == fmi2Discard || status == fmi2Error || status == fmi2Fatal;
-}
-
-static void glog(G *g, fmi2Status status, const char *fmt, ...)
-{
-    char msg[1024];
-    va_list ap;
-    if (g->host.logger == NULL || (!always_delivered(status) && !g->logging_on)) {
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    g->host.logger(g->host.componentEnvironment, g->name, status, category_for(status), "%s",
-                   msg);
-}
-
-static fmi2Status gfail(G *g, const char *fmt, ...)
-{
-    char msg[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    glog(g, fmi2Error, "%s", msg);
-    return fmi2Error;
-}
-
 /* The wrapper's logger: record the worst status of the call and pass the message on. The
  * wrapper hands messages over as printf formats without arguments; the slave writes "%%"
  * for "%", so only that sequence is undone (no format is ever interpreted). */
 static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
                          fmi2Status status, fmi2String category, fmi2String message, ...)
 {
-    G *g = (G *)env;
+    Frame *f = (Frame *)env;
+    Guard *g;
     char msg[2048];
     size_t i = 0, j = 0;
     (void)instanceName;
-    if (g == NULL) {
+    if (f == NULL || (g = GUARD(f)) == NULL) {
         return;
     }
     if ((int)status > g->worst && (int)status <= (int)fmi2Fatal) {
@@ -430,7 +323,7 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
     if (status == fmi2Fatal && message != NULL && strstr(message, "[ctor]") != NULL) {
         g->ctor_failed = 1; /* before the slave's __init__: importing it, finding its class */
     }
-    if (g->host.logger == NULL || (!always_delivered(status) && !g->logging_on)) {
+    if (f->cb.logger == NULL || (!always_delivered(status) && !f->logging_on)) {
         return;
     }
     if (message == NULL) {
@@ -443,20 +336,21 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
         msg[j++] = message[i++];
     }
     msg[j] = '\0';
-    g->host.logger(g->host.componentEnvironment, g->name, status,
-                   category != NULL && category[0] != '\0' ? category : category_for(status),
-                   "%s", msg);
+    f->cb.logger(f->cb.componentEnvironment, f->name, status,
+                 category != NULL && category[0] != '\0' ? category : category_for(status),
+                 "%s", msg);
 }
 
 /* The status of a forwarded call: fmi2Error if the slave logged an error; a fatal wrapper
  * marks the instance dead and becomes fmi2Error (other instances are unaffected). */
-static fmi2Status outcome(G *g, fmi2Status status, const char *function)
+static fmi2Status outcome(Frame *f, fmi2Status status, const char *function)
 {
+    Guard *g = GUARD(f);
     if ((int)status < (int)fmi2OK || (int)status > (int)fmi2Pending || status == fmi2Fatal) {
         g->dead = 1;
-        glog(g, fmi2Error, "%s: the Python slave failed (pythonfmu reported status %d); this "
-             "instance cannot be used any more: free it and instantiate a new one", function,
-             (int)status);
+        frame_fail(f, "%s: the Python slave failed (pythonfmu reported status %d); this "
+                   "instance cannot be used any more: free it and instantiate a new one",
+                   function, (int)status);
         return fmi2Error;
     }
     if (g->worst >= (int)fmi2Error && (int)status < (int)fmi2Error) {
@@ -468,187 +362,60 @@ static fmi2Status outcome(G *g, fmi2Status status, const char *function)
     return status;
 }
 
-/* A NULL, foreign or freed instance is refused without a message: its callbacks may be
- * gone with it. */
-#define LIVE(g, function)                                                                      \
-    do {                                                                                       \
-        if ((g) == NULL || !is_live(g)) {                                                      \
-            return fmi2Error;                                                                  \
-        }                                                                                      \
-        if ((g)->dead) {                                                                       \
-            return gfail((g), "%s: this instance failed fatally earlier: free it", function);  \
-        }                                                                                      \
-        (g)->worst = fmi2OK;                                                                   \
-    } while (0)
+/* ------------------------------------------------------------------ the model contract */
+const FrameModel FRAME_MODEL = {
+    GUARD_IDENTIFIER, GUARD_GUID, "floatdamp-pyfs1", G_N_VARS, G_TYPE, G_CAUS, G_NAME,
+    GUARD_CAN_STATE, G_N_CATEGORIES, G_CATEGORIES};
 
-static const char *PHASE_NAMES[4] = {"instantiated", "initialisation mode", "stepping",
-                                     "terminated"};
-static const char *TYPE_NAMES[4] = {"Real", "Integer", "Boolean", "String"};
-
-static fmi2Status wrong_phase(G *g, const char *function, const char *expected)
+void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {
-    return gfail(g, "%s is not allowed now: the instance is %s (%s)", function,
-                 PHASE_NAMES[g->phase], expected);
-}
-
-/* ------------------------------------------------------------------ FMI functions */
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-static int known_category(const char *name)
-{
-    static const char *const names[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
-                                        "logStatusFatal", "logAll"};
-    size_t i;
-    for (i = 0; name != NULL && i < sizeof names / sizeof names[0]; i++) {
-        if (strcmp(name, names[i]) == 0) {
-            return 1;
-        }
-    }
-    return 0;
-}
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
-{
-    G *g = (G *)c;
-    size_t i;
-    LIVE(g, "fmi2SetDebugLogging");
-    if (nCategories > 0 && categories == NULL) {
-        return gfail(g, "fmi2SetDebugLogging: %u categories but no array", (unsigned)nCategories);
-    }
-    for (i = 0; i < nCategories; i++) {
-        if (!known_category(categories[i])) {
-            return gfail(g, "fmi2SetDebugLogging: unknown log category \"%s\"",
-                         categories[i] != NULL ? categories[i] : "(null)");
-        }
-    }
-    g->logging_on = loggingOn ? 1 : 0; /* the wrapper always logs to the guard */
-    return fmi2OK;
-}
-
-static int hex_digit(char h)
-{
-    if (h >= '0' && h <= '9') {
-        return h - '0';
-    }
-    if ((h | 32) >= 'a' && (h | 32) <= 'f') {
-        return (h | 32) - 'a' + 10;
-    }
-    return -1;
-}
-
-/* The folder of a file: URI (file:///p, file://localhost/p or file:/p) with its percent
- * escapes decoded, into out; 0, or -1 if it is not such a URI or does not fit. */
-static int uri_to_path(const char *uri, char *out, size_t len)
-{
-    const char *p = uri + 5; /* after "file:" */
-    size_t j = 0;
-    if (strncmp(p, "//", 2) == 0) {
-        p += 2;
-        if (strncmp(p, "localhost/", 10) == 0) {
-            p += 9;
-        } else if (*p != '/') {
-            return -1; /* another host: not a local folder */
-        }
-    }
-    if (*p != '/') {
-        return -1;
-    }
-    for (; *p != '\0' && *p != '?' && *p != '#'; p++) {
-        int c = (unsigned char)*p;
-        if (c == '%') {
-            int hi = hex_digit(p[1]), lo = hi >= 0 ? hex_digit(p[2]) : -1;
-            if (lo < 0 || (hi == 0 && lo == 0)) {
-                return -1; /* a malformed escape, or an encoded NUL */
-            }
-            c = hi * 16 + lo;
-            p += 2;
-        }
-        if (j + 1 >= len) {
-            return -1;
-        }
-        out[j++] = (char)c;
-    }
-    out[j] = '\0';
-    return 0;
-}
-
-static void host_error(const fmi2CallbackFunctions *f, const char *name, const char *msg)
-{
-    if (f->logger != NULL) {
-        f->logger(f->componentEnvironment, name, fmi2Error, "logStatusError", "%s", msg);
-    }
-}
-
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                              fmi2String fmuResourceLocation,
-                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
-                              fmi2Boolean loggingOn)
-{
-    const char *name = instanceName != NULL ? instanceName : GUARD_IDENTIFIER;
-    char folder[4096], plain[4096 + 8], msg[1024];
+    char plain[8192];
     struct stat st;
     int broken;
-    G *g;
-    if (functions == NULL) {
-        return NULL;
-    }
-    if (fmuType != fmi2CoSimulation) {
-        host_error(functions, name, GUARD_IDENTIFIER " is a co-simulation FMU only: model "
-                                    "exchange is not provided");
-        return NULL;
-    }
-    if (fmuGUID == NULL || strcmp(fmuGUID, GUARD_GUID) != 0) {
-        host_error(functions, name, "wrong GUID for " GUARD_IDENTIFIER ": expected " GUARD_GUID);
-        return NULL;
-    }
-    if (fmuResourceLocation == NULL || strncmp(fmuResourceLocation, "file:", 5) != 0) {
-        host_error(functions, name, GUARD_IDENTIFIER " needs its resources: fmuResourceLocation "
-                                    "must be a file: URI");
+    Guard *g;
+    (void)logging_on; /* the wrapper always logs to the guard, which filters */
+    if (uri == NULL || strncmp(uri, "file:", 5) != 0) {
+        frame_fail(f, "%s", GUARD_IDENTIFIER " needs its resources: fmuResourceLocation must be "
+                            "a file: URI");
         return NULL;
     }
     /* pythonfmu takes the text after "file://" as the path, undecoded: hand it the decoded
      * folder (a percent-encoded '%', '#' or non-ASCII character was a crash) */
-    if (uri_to_path(fmuResourceLocation, folder, sizeof folder) != 0 ||
-        stat(folder, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        snprintf(msg, sizeof msg, GUARD_IDENTIFIER " needs its resources folder: "
-                 "fmuResourceLocation = %.900s is not a file: URI of an existing folder",
-                 fmuResourceLocation);
-        host_error(functions, name, msg);
+    if (f->resource_dir == NULL || strlen(f->resource_dir) + 8 > sizeof plain ||
+        stat(f->resource_dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        frame_fail(f, GUARD_IDENTIFIER " needs its resources folder: fmuResourceLocation = "
+                   "%.900s is not a file: URI of an existing folder", uri);
         return NULL;
     }
-    snprintf(plain, sizeof plain, "file://%s", folder);
+    snprintf(plain, sizeof plain, "file://%s", f->resource_dir);
     pthread_once(&load_once, load_inner);
     if (!loaded) {
-        host_error(functions, name, load_error);
+        frame_fail(f, "%s", load_error);
         return NULL;
     }
-    g = (G *)calloc(1, sizeof(G));
-    if (g == NULL) {
-        host_error(functions, name, "fmi2Instantiate: out of memory");
-        return NULL;
-    }
-    g->host = *functions;
-    g->inner_cb.logger = inner_logger;
-    g->inner_cb.allocateMemory = calloc;
-    g->inner_cb.freeMemory = free;
-    g->inner_cb.componentEnvironment = g;
-    snprintf(g->name, sizeof g->name, "%s", name);
-    g->logging_on = loggingOn ? 1 : 0;
-    g->phase = PHASE_INSTANTIATED;
     pthread_mutex_lock(&registry_lock);
     broken = wrapper_broken;
     pthread_mutex_unlock(&registry_lock);
     if (broken || interpreter_mark(0)) {
-        host_error(functions, name, "an earlier fmi2Instantiate of a Python FMU failed "
-                   "fatally inside pythonfmu, which cannot create another instance in this "
-                   "process (it crashed the host): see that call's messages, fix the cause and "
-                   "start a new process");
-        free(g);
+        frame_fail(f, "%s", "an earlier fmi2Instantiate of a Python FMU failed fatally inside "
+                   "pythonfmu, which cannot create another instance in this process (it "
+                   "crashed the host): see that call's messages, fix the cause and start a new "
+                   "process");
         return NULL;
     }
-    g->inner = F.instantiate(name, fmuType, fmuGUID, plain, &g->inner_cb, visible, fmi2True);
+    g = (Guard *)calloc(1, sizeof(Guard));
+    if (g == NULL) {
+        frame_fail(f, "%s", "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    g->inner_cb.logger = inner_logger;
+    g->inner_cb.allocateMemory = calloc;
+    g->inner_cb.freeMemory = free;
+    g->inner_cb.componentEnvironment = f;
+    f->model = g; /* the wrapper logs during its constructor */
+    g->inner = F.instantiate(f->name, fmi2CoSimulation, GUARD_GUID, plain, &g->inner_cb,
+                             visible, fmi2True);
+    f->model = NULL;
     if (g->inner == NULL) {
         if (g->ctor_failed) {
             pthread_mutex_lock(&registry_lock);
@@ -656,683 +423,187 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
             pthread_mutex_unlock(&registry_lock);
             interpreter_mark(1);
         }
-        host_error(functions, name, "the Python slave could not be created (see the messages "
-                                    "above)");
+        frame_fail(f, "%s", "the Python slave could not be created (see the messages above)");
         free(g);
         return NULL;
     }
-    register_instance(g);
     return g;
 }
 
-static void free_states(G *g)
+void model_free(Frame *f)
 {
-    GState *it, *next;
-    for (it = g->states; it != NULL; it = next) {
-        next = it->next;
-        if (!g->dead) {
-            F.free_state(g->inner, &it->inner);
-        }
-        free(it);
-    }
-    g->states = NULL;
-}
-
-void fmi2FreeInstance(fmi2Component c)
-{
-    G *g = (G *)c;
-    if (g == NULL || !unregister_instance(g)) {
-        return; /* freed already, or not an instance of this FMU: nothing to do */
-    }
-    free_states(g);
+    Guard *g = GUARD(f);
     if (!g->dead) {
-        F.free_instance(g->inner); /* a dead wrapper instance is leaked: freeing it crashes */
-    }
-    quarantine_instance(g);
+        F.free_instance(g->inner);
+        free(g);
+    } /* a dead wrapper instance is leaked, with what it may still point to: freeing it
+       * crashes */
+    f->model = NULL;
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
-                               fmi2Real tolerance, fmi2Real startTime,
-                               fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+fmi2Status model_begin_call(Frame *f, const char *function)
 {
-    G *g = (G *)c;
-    fmi2Status st;
-    LIVE(g, "fmi2SetupExperiment");
-    if (g->phase != PHASE_INSTANTIATED) {
-        return wrong_phase(g, "fmi2SetupExperiment", "it must come right after fmi2Instantiate "
-                           "or fmi2Reset");
+    Guard *g = GUARD(f);
+    if (g->dead) {
+        return frame_fail(f, "%s: this instance failed fatally earlier: free it", function);
     }
-    if (!isfinite(startTime)) {
-        return gfail(g, "fmi2SetupExperiment: startTime = %g s is not finite", startTime);
-    }
-    if (stopTimeDefined && !(stopTime >= startTime)) {
-        return gfail(g, "fmi2SetupExperiment: stopTime = %g s is before startTime = %g s",
-                     stopTime, startTime);
-    }
-    if (toleranceDefined && !(tolerance > 0.0)) {
-        return gfail(g, "fmi2SetupExperiment: tolerance = %g is not positive", tolerance);
-    }
-    st = outcome(g, F.setup_experiment(g->inner, toleranceDefined, tolerance, startTime,
-                                       stopTimeDefined, stopTime), "fmi2SetupExperiment");
-    if (st <= fmi2Warning) {
-        g->time = startTime;
-    }
-    return st;
+    g->worst = fmi2OK;
+    return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
+                                  double start, fmi2Boolean stop_defined, double stop)
 {
-    G *g = (G *)c;
-    fmi2Status st;
-    LIVE(g, "fmi2EnterInitializationMode");
-    if (g->phase != PHASE_INSTANTIATED) {
-        return wrong_phase(g, "fmi2EnterInitializationMode", "expected once after "
-                           "fmi2Instantiate or fmi2Reset");
+    if (tolerance_defined && !(tolerance > 0.0)) {
+        return frame_fail(f, "fmi2SetupExperiment: tolerance = %g is not positive", tolerance);
     }
-    st = outcome(g, F.enter_initialization(g->inner), "fmi2EnterInitializationMode");
-    if (st <= fmi2Warning) {
-        g->phase = PHASE_INIT;
-    }
-    return st;
+    return outcome(f, F.setup_experiment(GUARD(f)->inner, tolerance_defined, tolerance, start,
+                                         stop_defined, stop), "fmi2SetupExperiment");
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+fmi2Status model_enter_initialization(Frame *f)
 {
-    G *g = (G *)c;
-    fmi2Status st;
-    LIVE(g, "fmi2ExitInitializationMode");
-    if (g->phase != PHASE_INIT) {
-        return wrong_phase(g, "fmi2ExitInitializationMode",
-                           "expected after fmi2EnterInitializationMode");
-    }
-    st = outcome(g, F.exit_initialization(g->inner), "fmi2ExitInitializationMode");
-    if (st <= fmi2Warning) {
-        g->phase = PHASE_STEPPING;
-    }
-    return st;
+    return outcome(f, F.enter_initialization(GUARD(f)->inner), "fmi2EnterInitializationMode");
 }
 
-fmi2Status fmi2Terminate(fmi2Component c)
+fmi2Status model_exit_initialization(Frame *f)
 {
-    G *g = (G *)c;
-    fmi2Status st;
-    LIVE(g, "fmi2Terminate");
-    if (g->phase != PHASE_STEPPING) {
-        return wrong_phase(g, "fmi2Terminate", g->phase == PHASE_TERMINATED
-                                                   ? "it was already terminated"
-                                                   : "expected after fmi2ExitInitializationMode");
-    }
-    st = outcome(g, F.terminate(g->inner), "fmi2Terminate");
-    if (st <= fmi2Warning) {
-        g->phase = PHASE_TERMINATED;
-    }
-    return st;
+    return outcome(f, F.exit_initialization(GUARD(f)->inner), "fmi2ExitInitializationMode");
 }
 
-fmi2Status fmi2Reset(fmi2Component c)
+fmi2Status model_terminate(Frame *f)
 {
-    G *g = (G *)c;
-    fmi2Status st;
-    LIVE(g, "fmi2Reset");
-    st = outcome(g, F.reset(g->inner), "fmi2Reset"); /* a new Python slave */
-    if (st <= fmi2Warning) {
-        g->phase = PHASE_INSTANTIATED;
-        g->time = 0.0;
-    }
-    return st;
+    return outcome(f, F.terminate(GUARD(f)->inner), "fmi2Terminate");
 }
 
-/* 1 if the arrays are usable and every vr names a variable of the wanted type. */
-static int valid_refs(G *g, const fmi2ValueReference vr[], size_t nvr, const void *value,
-                      int type, const char *function)
+fmi2Status model_reset(Frame *f)
 {
-    size_t i;
-    if (nvr > 0 && (vr == NULL || value == NULL)) {
-        gfail(g, "%s: NULL value-reference or value array", function);
-        return 0;
-    }
-    for (i = 0; i < nvr; i++) {
-        if (vr[i] >= G_N_VARS || G_TYPE[vr[i]] != type) {
-            gfail(g, "%s: no %s variable with value reference %u", function, TYPE_NAMES[type],
-                  (unsigned)vr[i]);
-            return 0;
-        }
-    }
-    return 1;
+    return outcome(f, F.reset(GUARD(f)->inner), "fmi2Reset"); /* a new Python slave */
 }
 
-/* 1 if the variables may be set in the current phase (FMI 2.0.4, table of section 4.2.4). */
-static int settable(G *g, const fmi2ValueReference vr[], size_t nvr, const char *function)
+fmi2Status model_get(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr, void *value)
 {
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        int caus = G_CAUS[vr[i]];
-        if (caus == CAUS_OUTPUT || caus == CAUS_OTHER) {
-            gfail(g, "%s: %s cannot be set (it is not a parameter or input)", function,
-                  G_NAME[vr[i]]);
-            return 0;
-        }
-        if (g->phase == PHASE_TERMINATED) {
-            gfail(g, "%s: %s cannot be set after fmi2Terminate (call fmi2Reset first)",
-                  function, G_NAME[vr[i]]);
-            return 0;
-        }
-    }
-    return 1; /* fixed parameters after initialisation: the slave refuses a changed value */
-}
-
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       fmi2Real value[])
-{
-    G *g = (G *)c;
+    fmi2Component inner = GUARD(f)->inner;
     fmi2Status st;
     size_t i;
-    LIVE(g, "fmi2GetReal");
-    if (!valid_refs(g, vr, nvr, value, TYPE_REAL, "fmi2GetReal")) {
-        return fmi2Error;
-    }
-    if (nvr == 0) {
-        return fmi2OK;
-    }
-    st = outcome(g, F.get_real(g->inner, vr, nvr, value), "fmi2GetReal");
-    for (i = 0; st <= fmi2Warning && i < nvr; i++) {
-        if (!isfinite(value[i])) {
-            return gfail(g, "fmi2GetReal: %s = %g is not finite (internal error)",
-                         G_NAME[vr[i]], value[i]);
+    switch (type) {
+    case TYPE_REAL:
+        st = outcome(f, F.get_real(inner, vr, nvr, (fmi2Real *)value), "fmi2GetReal");
+        for (i = 0; st <= fmi2Warning && i < nvr; i++) {
+            double v = ((const fmi2Real *)value)[i];
+            if (!isfinite(v)) {
+                return frame_fail(f, "fmi2GetReal: %s = %g is not finite (internal error)",
+                                  G_NAME[vr[i]], v);
+            }
         }
+        return st;
+    case TYPE_INTEGER:
+        return outcome(f, F.get_integer(inner, vr, nvr, (fmi2Integer *)value), "fmi2GetInteger");
+    case TYPE_BOOLEAN:
+        return outcome(f, F.get_boolean(inner, vr, nvr, (fmi2Boolean *)value), "fmi2GetBoolean");
+    default:
+        return frame_fail(f, "%s", "fmi2GetString is not supported");
     }
-    return st;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[])
+/* Fixed parameters after initialisation: the slave refuses a changed value. */
+fmi2Status model_set(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr,
+                     const void *value)
 {
-    G *g = (G *)c;
-    LIVE(g, "fmi2GetInteger");
-    if (!valid_refs(g, vr, nvr, value, TYPE_INTEGER, "fmi2GetInteger")) {
-        return fmi2Error;
+    fmi2Component inner = GUARD(f)->inner;
+    switch (type) {
+    case TYPE_REAL:
+        return outcome(f, F.set_real(inner, vr, nvr, (const fmi2Real *)value), "fmi2SetReal");
+    case TYPE_INTEGER:
+        return outcome(f, F.set_integer(inner, vr, nvr, (const fmi2Integer *)value),
+                       "fmi2SetInteger");
+    case TYPE_BOOLEAN:
+        return outcome(f, F.set_boolean(inner, vr, nvr, (const fmi2Boolean *)value),
+                       "fmi2SetBoolean");
+    default:
+        return frame_fail(f, "%s", "fmi2SetString is not supported");
     }
-    return nvr == 0 ? fmi2OK : outcome(g, F.get_integer(g->inner, vr, nvr, value),
-                                       "fmi2GetInteger");
 }
 
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Boolean value[])
+fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_state)
 {
-    G *g = (G *)c;
-    LIVE(g, "fmi2GetBoolean");
-    if (!valid_refs(g, vr, nvr, value, TYPE_BOOLEAN, "fmi2GetBoolean")) {
-        return fmi2Error;
-    }
-    return nvr == 0 ? fmi2OK : outcome(g, F.get_boolean(g->inner, vr, nvr, value),
-                                       "fmi2GetBoolean");
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         fmi2String value[])
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2GetString");
-    if (!valid_refs(g, vr, nvr, value, TYPE_STRING, "fmi2GetString")) {
-        return fmi2Error;
-    }
-    return nvr == 0 ? fmi2OK : gfail(g, "%s", "fmi2GetString is not supported");
-}
-
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[])
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2SetReal");
-    if (!valid_refs(g, vr, nvr, value, TYPE_REAL, "fmi2SetReal") ||
-        !settable(g, vr, nvr, "fmi2SetReal")) {
-        return fmi2Error;
-    }
-    return nvr == 0 ? fmi2OK : outcome(g, F.set_real(g->inner, vr, nvr, value), "fmi2SetReal");
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[])
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2SetInteger");
-    if (!valid_refs(g, vr, nvr, value, TYPE_INTEGER, "fmi2SetInteger") ||
-        !settable(g, vr, nvr, "fmi2SetInteger")) {
-        return fmi2Error;
-    }
-    return nvr == 0 ? fmi2OK : outcome(g, F.set_integer(g->inner, vr, nvr, value),
-                                       "fmi2SetInteger");
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Boolean value[])
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2SetBoolean");
-    if (!valid_refs(g, vr, nvr, value, TYPE_BOOLEAN, "fmi2SetBoolean") ||
-        !settable(g, vr, nvr, "fmi2SetBoolean")) {
-        return fmi2Error;
-    }
-    return nvr == 0 ? fmi2OK : outcome(g, F.set_boolean(g->inner, vr, nvr, value),
-                                       "fmi2SetBoolean");
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         const fmi2String value[])
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2SetString");
-    if (!valid_refs(g, vr, nvr, value, TYPE_STRING, "fmi2SetString")) {
-        return fmi2Error;
-    }
-    return nvr == 0 ? fmi2OK : gfail(g, "%s", "fmi2SetString is not supported");
-}
-
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
-{
-    G *g = (G *)c;
-    double t = currentCommunicationPoint, dt = communicationStepSize;
-    fmi2Status st;
-    LIVE(g, "fmi2DoStep");
-    if (g->phase != PHASE_STEPPING) {
-        return wrong_phase(g, "fmi2DoStep", g->phase == PHASE_TERMINATED
-                                                ? "no step after fmi2Terminate"
-                                                : "expected after fmi2ExitInitializationMode");
-    }
-    if (!isfinite(t)) {
-        return gfail(g, "doStep: currentCommunicationPoint = %g s is not finite", t);
-    }
-    if (!(fabs(t - g->time) <= 1e-9 * (fabs(g->time) > 1.0 ? fabs(g->time) : 1.0))) {
-        return gfail(g, "doStep: currentCommunicationPoint = %.17g s does not continue the last "
-                     "communication point %.17g s (restore an FMU state to go back)", t,
-                     g->time);
-    }
-    if (!(dt > 0.0) || !isfinite(dt) || !isfinite(t + dt)) {
-        return gfail(g, "doStep: communication step size = %g s is not allowed: expected a "
-                     "finite value > 0 s", dt);
-    }
-    st = F.do_step(g->inner, t, dt, noSetFMUStatePriorToCurrentPoint);
+    Guard *g = GUARD(f);
+    fmi2Status st = F.do_step(g->inner, t, dt, no_prior_state);
     if (st == fmi2Discard && g->worst < (int)fmi2Error) {
         g->worst = fmi2Error; /* a refused step is an error here, as in the native FMUs */
-        glog(g, fmi2Error, "doStep: the step from t = %g s was rejected", t);
+        frame_log(f, fmi2Error, "doStep: the step from t = %g s was rejected", t);
     }
-    st = outcome(g, st, "fmi2DoStep");
-    if (st <= fmi2Warning) {
-        g->time = t + dt;
-    }
-    return st;
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c)
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2CancelStep");
-    return gfail(g, "%s", "fmi2CancelStep: doStep runs synchronously, there is no step to cancel");
+    return outcome(f, st, "fmi2DoStep");
 }
 
 /* ------------------------------------------------------------------ FMU states */
-static int own_state(const G *g, const void *p)
+/* The model's part of an FMU state is the wrapper's own (a Python object). */
+fmi2Status model_get_state(Frame *f, void **data)
 {
-    const GState *it;
-    for (it = g->states; it != NULL; it = it->next) {
-        if ((const void *)it == p) {
-            return 1;
-        }
-    }
-    return 0;
-}
-
-static int states_supported(G *g, const char *function)
-{
-    if (!GUARD_CAN_STATE) {
-        gfail(g, "%s: %s does not support FMU states (canGetAndSetFMUstate = false)", function,
-              GUARD_IDENTIFIER);
-        return 0;
-    }
-    return 1;
-}
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
-{
-    G *g = (G *)c;
-    GState *gs;
+    Guard *g = GUARD(f);
     fmi2FMUstate fresh = NULL;
-    fmi2Status st;
-    LIVE(g, "fmi2GetFMUstate");
-    if (!states_supported(g, "fmi2GetFMUstate")) {
-        return fmi2Error;
-    }
-    if (state == NULL) {
-        return gfail(g, "%s", "fmi2GetFMUstate: NULL state pointer");
-    }
-    if (*state != NULL && !own_state(g, *state)) {
-        return gfail(g, "%s", "fmi2GetFMUstate: *state is neither NULL nor an FMU state of this "
-                              "instance");
-    }
-    st = outcome(g, F.get_state(g->inner, &fresh), "fmi2GetFMUstate");
+    fmi2Status st = outcome(f, F.get_state(g->inner, &fresh), "fmi2GetFMUstate");
     if (st > fmi2Warning || fresh == NULL) {
         if (fresh != NULL && !g->dead) {
             F.free_state(g->inner, &fresh);
         }
-        return st > fmi2Warning ? st : gfail(g, "%s", "fmi2GetFMUstate: no state returned");
+        return st > fmi2Warning ? st : frame_fail(f, "%s", "fmi2GetFMUstate: no state returned");
     }
-    if (*state != NULL) { /* reuse: replace its content */
-        gs = (GState *)*state;
-        F.free_state(g->inner, &gs->inner);
-    } else {
-        gs = (GState *)calloc(1, sizeof(GState));
-        if (gs == NULL) {
-            F.free_state(g->inner, &fresh);
-            return gfail(g, "%s", "fmi2GetFMUstate: out of memory");
-        }
-        gs->next = g->states;
-        g->states = gs;
-        *state = gs;
+    if (*data != NULL) { /* reuse: replace its content */
+        fmi2FMUstate old = (fmi2FMUstate)*data;
+        F.free_state(g->inner, &old);
     }
-    gs->inner = fresh;
-    gs->time = g->time;
-    gs->phase = g->phase;
+    *data = fresh;
     return st;
 }
 
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
+fmi2Status model_set_state(Frame *f, void *data, int phase, double time)
 {
-    G *g = (G *)c;
-    GState *gs;
-    fmi2Status st;
-    LIVE(g, "fmi2SetFMUstate");
-    if (!states_supported(g, "fmi2SetFMUstate")) {
-        return fmi2Error;
-    }
-    if (state == NULL) {
-        return gfail(g, "%s", "fmi2SetFMUstate: NULL state");
-    }
-    if (!own_state(g, state)) {
-        return gfail(g, "%s", "fmi2SetFMUstate: not an FMU state of this instance (or already "
-                              "freed)");
-    }
-    gs = (GState *)state;
-    st = outcome(g, F.set_state(g->inner, gs->inner), "fmi2SetFMUstate");
-    if (st <= fmi2Warning) {
-        g->time = gs->time;
-        g->phase = gs->phase;
-    }
-    return st;
+    (void)phase;
+    (void)time;
+    return outcome(f, F.set_state(GUARD(f)->inner, (fmi2FMUstate)data), "fmi2SetFMUstate");
 }
 
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
+void model_free_state(Frame *f, void *data)
 {
-    G *g = (G *)c;
-    GState **link;
-    LIVE(g, "fmi2FreeFMUstate");
-    if (state == NULL) {
-        return gfail(g, "%s", "fmi2FreeFMUstate: NULL state pointer");
+    Guard *g = GUARD(f);
+    fmi2FMUstate state = (fmi2FMUstate)data;
+    if (g != NULL && !g->dead && state != NULL) {
+        F.free_state(g->inner, &state);
     }
-    if (*state == NULL) {
-        return fmi2OK;
-    }
-    for (link = &g->states; *link != NULL; link = &(*link)->next) {
-        if ((void *)*link == *state) {
-            GState *dead = *link;
-            *link = dead->next;
-            F.free_state(g->inner, &dead->inner);
-            free(dead);
-            *state = NULL;
-            return fmi2OK;
-        }
-    }
-    return gfail(g, "%s", "fmi2FreeFMUstate: not an FMU state of this instance (or already "
-                          "freed)");
 }
 
-/* Serialised frame (native byte order): tag[16] "floatdamp-pyfs1", GUID (sizeof GUARD_GUID),
- * uint64 payload length, double time, int32 phase, int32 reserved (0), payload (the Python
- * state as JSON), uint64 FNV-1a hash of everything before it. */
-static const char SER_TAG[16] = "floatdamp-pyfs1";
-#define SER_OFF_GUID 16
-#define SER_OFF_LEN (SER_OFF_GUID + sizeof(GUARD_GUID))
-#define SER_OFF_TIME (SER_OFF_LEN + 8)
-#define SER_OFF_PHASE (SER_OFF_TIME + 8)
-#define SER_HEADER (SER_OFF_PHASE + 8)
-#define SER_OVERHEAD (SER_HEADER + 8)
-
-static uint64_t fnv1a(const unsigned char *p, size_t n)
+fmi2Status model_state_size(Frame *f, void *data, int phase, size_t *size)
 {
-    uint64_t h = 1469598103934665603ULL;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= 1099511628211ULL;
-    }
-    return h;
+    (void)phase;
+    return outcome(f, F.state_size(GUARD(f)->inner, (fmi2FMUstate)data, size),
+                   "fmi2SerializedFMUstateSize");
 }
 
-static fmi2Status payload_size(G *g, GState *gs, size_t *n, const char *function)
+fmi2Status model_serialize(Frame *f, void *data, int phase, unsigned char *out, size_t size)
 {
-    fmi2Status st = outcome(g, F.state_size(g->inner, gs->inner, n), function);
-    if (st <= fmi2Warning && (*n == 0 || *n > ((size_t)1 << 40))) {
-        return gfail(g, "%s: the Python state could not be serialised", function);
-    }
-    return st;
+    (void)phase;
+    return outcome(f, F.serialize(GUARD(f)->inner, (fmi2FMUstate)data, (fmi2Byte *)out, size),
+                   "fmi2SerializeFMUstate");
 }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size)
+/* The content is validated by the slave at fmi2SetFMUstate. */
+fmi2Status model_deserialize(Frame *f, const unsigned char *in, size_t size, int phase,
+                             double time, void **data)
 {
-    G *g = (G *)c;
-    size_t n = 0;
-    fmi2Status st;
-    LIVE(g, "fmi2SerializedFMUstateSize");
-    if (!states_supported(g, "fmi2SerializedFMUstateSize")) {
-        return fmi2Error;
-    }
-    if (size == NULL || !own_state(g, state)) {
-        return gfail(g, "%s", "fmi2SerializedFMUstateSize: NULL size or not an FMU state of "
-                              "this instance");
-    }
-    st = payload_size(g, (GState *)state, &n, "fmi2SerializedFMUstateSize");
-    if (st <= fmi2Warning) {
-        *size = SER_OVERHEAD + n;
-    }
-    return st;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
-                                 size_t size)
-{
-    G *g = (G *)c;
-    GState *gs;
-    size_t n = 0;
-    uint64_t len, hash;
-    int32_t phase[2];
-    fmi2Status st;
-    LIVE(g, "fmi2SerializeFMUstate");
-    if (!states_supported(g, "fmi2SerializeFMUstate")) {
-        return fmi2Error;
-    }
-    if (!own_state(g, state) || bytes == NULL) {
-        return gfail(g, "%s", "fmi2SerializeFMUstate: NULL buffer or not an FMU state of this "
-                              "instance");
-    }
-    gs = (GState *)state;
-    st = payload_size(g, gs, &n, "fmi2SerializeFMUstate");
-    if (st > fmi2Warning) {
-        return st;
-    }
-    if (size != SER_OVERHEAD + n) {
-        return gfail(g, "fmi2SerializeFMUstate: the buffer must hold exactly %lu bytes (got %lu)",
-                     (unsigned long)(SER_OVERHEAD + n), (unsigned long)size);
-    }
-    st = outcome(g, F.serialize(g->inner, gs->inner, bytes + SER_HEADER, n),
-                 "fmi2SerializeFMUstate");
-    if (st > fmi2Warning) {
-        return st;
-    }
-    len = (uint64_t)n;
-    phase[0] = gs->phase;
-    phase[1] = 0;
-    memcpy(bytes, SER_TAG, sizeof SER_TAG);
-    memcpy(bytes + SER_OFF_GUID, GUARD_GUID, sizeof(GUARD_GUID));
-    memcpy(bytes + SER_OFF_LEN, &len, 8);
-    memcpy(bytes + SER_OFF_TIME, &gs->time, 8);
-    memcpy(bytes + SER_OFF_PHASE, phase, 8);
-    hash = fnv1a((const unsigned char *)bytes, SER_HEADER + n);
-    memcpy(bytes + SER_HEADER + n, &hash, 8);
-    return st;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
-                                   fmi2FMUstate *state)
-{
-    G *g = (G *)c;
-    GState *gs;
+    Guard *g = GUARD(f);
     fmi2FMUstate fresh = NULL;
-    uint64_t len, hash;
-    double time;
-    int32_t phase[2];
     fmi2Status st;
-    LIVE(g, "fmi2DeSerializeFMUstate");
-    if (!states_supported(g, "fmi2DeSerializeFMUstate")) {
-        return fmi2Error;
-    }
-    if (bytes == NULL || state == NULL) {
-        return gfail(g, "%s", "fmi2DeSerializeFMUstate: NULL bytes or state pointer");
-    }
-    if (size < SER_OVERHEAD || memcmp(bytes, SER_TAG, sizeof SER_TAG) != 0 ||
-        memcmp(bytes + SER_OFF_GUID, GUARD_GUID, sizeof(GUARD_GUID)) != 0) {
-        return gfail(g, "fmi2DeSerializeFMUstate: the %lu bytes are not a serialised state of "
-                     "this FMU (tag or GUID differ; expected %s)", (unsigned long)size,
-                     GUARD_GUID);
-    }
-    memcpy(&len, bytes + SER_OFF_LEN, 8);
-    memcpy(&time, bytes + SER_OFF_TIME, 8);
-    memcpy(phase, bytes + SER_OFF_PHASE, 8);
-    if (len != (uint64_t)(size - SER_OVERHEAD)) {
-        return gfail(g, "fmi2DeSerializeFMUstate: %lu bytes where the state's header announces "
-                     "%lu (truncated or extended)", (unsigned long)size,
-                     (unsigned long)(len + SER_OVERHEAD));
-    }
-    memcpy(&hash, bytes + size - 8, 8);
-    if (hash != fnv1a((const unsigned char *)bytes, size - 8)) {
-        return gfail(g, "%s", "fmi2DeSerializeFMUstate: checksum mismatch (corrupted bytes)");
-    }
-    if (!isfinite(time) || phase[0] < PHASE_INSTANTIATED || phase[0] > PHASE_TERMINATED ||
-        phase[1] != 0) {
-        return gfail(g, "%s", "fmi2DeSerializeFMUstate: the time or phase in the header is not "
-                              "valid");
-    }
-    st = outcome(g, F.deserialize(g->inner, bytes + SER_HEADER, (size_t)len, &fresh),
+    (void)phase;
+    (void)time;
+    st = outcome(f, F.deserialize(g->inner, (const fmi2Byte *)in, size, &fresh),
                  "fmi2DeSerializeFMUstate");
     if (st > fmi2Warning || fresh == NULL) {
         if (fresh != NULL && !g->dead) {
             F.free_state(g->inner, &fresh);
         }
-        return st > fmi2Warning ? st : gfail(g, "%s", "fmi2DeSerializeFMUstate: no state");
+        return st > fmi2Warning ? st : frame_fail(f, "%s", "fmi2DeSerializeFMUstate: no state");
     }
-    gs = (GState *)calloc(1, sizeof(GState));
-    if (gs == NULL) {
-        F.free_state(g->inner, &fresh);
-        return gfail(g, "%s", "fmi2DeSerializeFMUstate: out of memory");
-    }
-    gs->inner = fresh;
-    gs->time = time;
-    gs->phase = phase[0];
-    gs->next = g->states;
-    g->states = gs;
-    *state = gs;
-    return st; /* the content is validated by the slave at fmi2SetFMUstate */
-}
-
-/* ------------------------------------------------------------------ not provided */
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[],
-                                        size_t nUnknown, const fmi2ValueReference vKnown[],
-                                        size_t nKnown, const fmi2Real dvKnown[],
-                                        fmi2Real dvUnknown[])
-{
-    G *g = (G *)c;
-    (void)vUnknown; (void)nUnknown; (void)vKnown; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    LIVE(g, "fmi2GetDirectionalDerivative");
-    return gfail(g, "%s", "fmi2GetDirectionalDerivative is not provided");
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                       size_t nvr, const fmi2Integer order[],
-                                       const fmi2Real value[])
-{
-    G *g = (G *)c;
-    (void)vr; (void)nvr; (void)order; (void)value;
-    LIVE(g, "fmi2SetRealInputDerivatives");
-    return gfail(g, "%s", "fmi2SetRealInputDerivatives is not provided (canInterpolateInputs "
-                          "= false)");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                        size_t nvr, const fmi2Integer order[],
-                                        fmi2Real value[])
-{
-    G *g = (G *)c;
-    (void)vr; (void)nvr; (void)order; (void)value;
-    LIVE(g, "fmi2GetRealOutputDerivatives");
-    return gfail(g, "%s", "fmi2GetRealOutputDerivatives is not provided");
-}
-
-static fmi2Status no_status(G *g, const char *function)
-{
-    glog(g, fmi2Discard, "%s: no such status (doStep runs synchronously)", function);
-    return fmi2Discard;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
-{
-    G *g = (G *)c;
-    (void)s;
-    (void)value;
-    LIVE(g, "fmi2GetStatus");
-    return no_status(g, "fmi2GetStatus");
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2GetRealStatus");
-    if (value == NULL) {
-        return gfail(g, "%s", "fmi2GetRealStatus: NULL value pointer");
-    }
-    if (s == fmi2LastSuccessfulTime) {
-        *value = g->time;
-        return fmi2OK;
-    }
-    return no_status(g, "fmi2GetRealStatus");
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
-{
-    G *g = (G *)c;
-    (void)s;
-    (void)value;
-    LIVE(g, "fmi2GetIntegerStatus");
-    return no_status(g, "fmi2GetIntegerStatus");
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    G *g = (G *)c;
-    LIVE(g, "fmi2GetBooleanStatus");
-    if (value == NULL) {
-        return gfail(g, "%s", "fmi2GetBooleanStatus: NULL value pointer");
-    }
-    if (s == fmi2Terminated) {
-        *value = fmi2False;
-        return fmi2OK;
-    }
-    return no_status(g, "fmi2GetBooleanStatus");
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
-{
-    G *g = (G *)c;
-    (void)s;
-    (void)value;
-    LIVE(g, "fmi2GetStringStatus");
-    return no_status(g, "fmi2GetStringStatus");
+    *data = fresh;
+    return st;
 }

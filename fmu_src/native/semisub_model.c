@@ -1,5 +1,7 @@
 /*
- * Native FMI 2.0 co-simulation implementation of the Semisub FMUs (floatdamp).
+ * The Semisub model of the native FMI 2.0 co-simulation FMUs (floatdamp), behind the frame
+ * every floatdamp FMU shares (fmi2_frame.c: life cycle, phases, logging, value-reference and
+ * causality checks, FMU-state lists and framing; the contract is fmi2_frame.h).
  *
  * The model-specific parts (equations of motion generated from the sympy derivation, the
  * variable table, the hydrodynamic coefficient table, the Cummins radiation fit, the
@@ -7,13 +9,11 @@
  * "model.h", written by `floatdamp build --native` (harness/native.py) from the Python
  * core, so that no number exists twice. This file holds what every configuration shares:
  *
- *   - the FMI 2.0 co-simulation life cycle and its state machine (FMI 2.0.4, section 4.2.4):
- *     instantiated -> initialisation mode -> stepping -> terminated; calls out of order are
- *     refused with fmi2Error and a message, and the instance stays usable (the FMU does not
- *     enter the standard's "error" state: a refused call changes nothing);
- *   - get/set of Real, Integer and Boolean variables; FMU states (get/set/serialise) that
- *     hold only the primary state (values, pose, radiation memory, held load, time, and
- *     MoorDyn's own serialised line state) and are validated field by field before use;
+ *   - the values: their ranges (VAR_MIN/VAR_MAX of model.h), fixed parameters kept after
+ *     initialisation, tunable parameters and inputs checked against the model they make
+ *     (a value that would make it singular or an output non-finite is refused);
+ *   - FMU states that hold only the primary state (values, pose, radiation memory, held
+ *     load, and MoorDyn's own serialised line state), validated field by field before use;
  *     the derived model is rebuilt from the values on restore;
  *   - the hydrodynamic coefficients at hydro_omega: monotone cubic (PCHIP, as scipy's
  *     PchipInterpolator) interpolation, moved to the CG with the rigid-body transformation
@@ -54,19 +54,19 @@
  * refused and the instance keeps its previous state (MoorDyn's lines included). Every
  * non-OK status comes with a log message, delivered even with loggingOn = false (fmi2Error
  * and fmi2Discard are not debug output). The FMU never calls exit(); its only global mutable
- * state is the list of live instances (so that a freed instance pointer is refused, not
- * used); it prints nothing (MoorDyn's console is silenced while it is created). No
+ * state is the frame's list of live instances; it prints nothing (MoorDyn's console is
+ * silenced while it is created). No
  * communication step is longer than MAX_STEP (refused at once), so one doStep has bounded
  * work.
  */
 #include <math.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
+#include "fmi2_frame.h"
+#include "kernels.h"
 #include "model.h"
 #include "moordyn_runtime.h"
 
@@ -88,20 +88,6 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define TYPE_REAL 0
-#define TYPE_INTEGER 1
-#define TYPE_BOOLEAN 2
-
-/* Phases of the FMI 2.0 co-simulation state machine. */
-#define PHASE_INSTANTIATED 0
-#define PHASE_INIT 1
-#define PHASE_STEPPING 2 /* the standard's slaveInitialized (stepComplete) */
-#define PHASE_TERMINATED 3
-
-/* Log categories (the modelDescription's LogCategories), as bits of Component.categories. */
-#define CAT_ERROR 1
-#define CAT_DISCARD 2
-#define CAT_ALL 3
 
 typedef struct {
     double dt;
@@ -129,15 +115,13 @@ typedef struct {
     size_t kin_cap;                /* doubles allocated in kin */
 } Sea;
 
-/* The primary state: everything an FMU state saves (with MoorDyn's words, see Snapshot).
- * The model is derived from it. */
+/* The primary state: everything an FMU state saves (with MoorDyn's words, see Snapshot, and
+ * the frame's phase and time). The model is derived from it. */
 typedef struct {
     double val[N_VARS];            /* every variable, outputs included */
     double y[NY];                  /* full state (q, q', xr): radiation memory last */
     double held[3];                /* drag + mooring load held over the last step (N, N, N m) */
-    double time;                   /* end of the last successful step, or the start time */
     double h;                      /* next trial sub-step of the nonlinear integrator (s) */
-    int phase;
     unsigned char refused[N_VARS]; /* 1: the last value set for this variable was refused */
 } Core;
 
@@ -171,11 +155,10 @@ typedef struct {
                                     * from the saved outputs (MoorDynMooring.tensions) */
 } State;
 
-/* An FMU state handed to the host; only pointers in the owner's list are ever dereferenced.
- * md: MoorDyn's serialised lines (MD_STATE_WORDS words) when the state is stepping with
- * mooring_model = 2, else NULL. */
-typedef struct Snapshot {
-    struct Snapshot *next;
+/* The model's part of an FMU state (the frame keeps its phase and time). md: MoorDyn's
+ * serialised lines (MD_STATE_WORDS words) when the state is stepping with mooring_model = 2,
+ * else NULL. */
+typedef struct {
     Core k;
     uint64_t *md;
 } Snapshot;
@@ -193,314 +176,26 @@ typedef struct {
     int broken; /* a failed step could not be undone: refuse steps until restored */
 } Mooring;
 
+/* The model's data of one instance (Frame.model). */
 typedef struct {
-    fmi2CallbackFunctions cb;
-    char instance_name[128];
-    char *resource_dir; /* fmuResourceLocation as a local path, or NULL */
-    int logging_on;
-    int categories; /* enabled categories for optional messages */
-    Snapshot *snapshots;
+    Frame *frame;
     Mooring md;
     Sea *sea; /* the sea of the last initialisation or restore */
     State s;
 } Component;
 
-/* ------------------------------------------------------------------ logging */
-/* fmi2Error, fmi2Discard and fmi2Fatal messages are always delivered; others only with
- * logging on and their category enabled. */
-static void logmsg(Component *c, fmi2Status status, const char *fmt, ...)
-{
-    char msg[768];
-    va_list ap;
-    const char *category = status == fmi2Discard ? "logStatusDiscard" : "logStatusError";
-    int always = status == fmi2Error || status == fmi2Fatal || status == fmi2Discard;
-    if (c == NULL || c->cb.logger == NULL) {
-        return;
-    }
-    if (!always && !(c->logging_on && (c->categories & CAT_ALL))) {
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    c->cb.logger(c->cb.componentEnvironment, c->instance_name, status, category, "%s", msg);
-}
-
-static fmi2Status fail(Component *c, const char *fmt, ...)
-{
-    char msg[768];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    logmsg(c, fmi2Error, "%s", msg);
-    return fmi2Error;
-}
-
-static int all_finite(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; i++) {
-        if (!isfinite(x[i])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
-/* ------------------------------------------------------------------ small linear algebra */
-/* Solve A X = B for X (A n x n, B n x m, both row-major, overwritten). 0 on success. */
-static int gauss_solve(int n, double *A, int m, double *B)
-{
-    int i, j, k, piv;
-    for (k = 0; k < n; k++) {
-        double best = fabs(A[k * n + k]);
-        piv = k;
-        for (i = k + 1; i < n; i++) {
-            if (fabs(A[i * n + k]) > best) {
-                best = fabs(A[i * n + k]);
-                piv = i;
-            }
-        }
-        if (best == 0.0 || !isfinite(best)) {
-            return -1;
-        }
-        if (piv != k) {
-            for (j = 0; j < n; j++) {
-                double t = A[k * n + j];
-                A[k * n + j] = A[piv * n + j];
-                A[piv * n + j] = t;
-            }
-            for (j = 0; j < m; j++) {
-                double t = B[k * m + j];
-                B[k * m + j] = B[piv * m + j];
-                B[piv * m + j] = t;
-            }
-        }
-        for (i = k + 1; i < n; i++) {
-            double f = A[i * n + k] / A[k * n + k];
-            if (f == 0.0) {
-                continue;
-            }
-            for (j = k; j < n; j++) {
-                A[i * n + j] -= f * A[k * n + j];
-            }
-            for (j = 0; j < m; j++) {
-                B[i * m + j] -= f * B[k * m + j];
-            }
-        }
-    }
-    for (k = n - 1; k >= 0; k--) {
-        for (j = 0; j < m; j++) {
-            double s = B[k * m + j];
-            for (i = k + 1; i < n; i++) {
-                s -= A[k * n + i] * B[i * m + j];
-            }
-            B[k * m + j] = s / A[k * n + k];
-        }
-    }
-    return 0;
-}
-
-static void matmul(int n, const double *A, const double *B, double *C)
-{
-    int i, j, k;
-    for (i = 0; i < n; i++) {
-        for (j = 0; j < n; j++) {
-            double s = 0.0;
-            for (k = 0; k < n; k++) {
-                s += A[i * n + k] * B[k * n + j];
-            }
-            C[i * n + j] = s;
-        }
-    }
-}
-
-/* Matrix exponential, Pade(13) with scaling and squaring (Higham 2005). */
-static int expm(int n, const double *A, double *E)
-{
-    static const double b[14] = {64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
-                                 1187353796428800.0, 129060195264000.0, 10559470521600.0,
-                                 670442572800.0, 33522128640.0, 1323241920.0, 40840800.0,
-                                 960960.0, 16380.0, 182.0, 1.0};
-    /* nine n x n work matrices on the heap (n up to NAUG: too large for small stacks) */
-    double *work = (double *)calloc(9 * (size_t)(n * n), sizeof(double));
-    double *As, *A2, *A4, *A6, *U, *V, *T, *P, *Q;
-    double norm = 0.0;
-    int i, j, s = 0, nn = n * n, rc = 0;
-    if (work == NULL) {
-        return -1;
-    }
-    As = work; A2 = As + nn; A4 = A2 + nn; A6 = A4 + nn; U = A6 + nn;
-    V = U + nn; T = V + nn; P = T + nn; Q = P + nn;
-    for (j = 0; j < n; j++) {
-        double col = 0.0;
-        for (i = 0; i < n; i++) {
-            col += fabs(A[i * n + j]);
-        }
-        if (col > norm) {
-            norm = col;
-        }
-    }
-    if (!isfinite(norm)) {
-        free(work);
-        return -1;
-    }
-    if (norm > 5.371920351148152) {
-        s = (int)ceil(log2(norm / 5.371920351148152));
-    }
-    for (i = 0; i < nn; i++) {
-        As[i] = A[i] / ldexp(1.0, s);
-    }
-    matmul(n, As, As, A2);
-    matmul(n, A2, A2, A4);
-    matmul(n, A4, A2, A6);
-    for (i = 0; i < nn; i++) {
-        T[i] = b[13] * A6[i] + b[11] * A4[i] + b[9] * A2[i];
-    }
-    matmul(n, A6, T, U);
-    for (i = 0; i < nn; i++) {
-        U[i] += b[7] * A6[i] + b[5] * A4[i] + b[3] * A2[i];
-    }
-    for (i = 0; i < n; i++) {
-        U[i * n + i] += b[1];
-    }
-    matmul(n, As, U, T); /* U = A (...) */
-    memcpy(U, T, sizeof(double) * (size_t)nn);
-    for (i = 0; i < nn; i++) {
-        T[i] = b[12] * A6[i] + b[10] * A4[i] + b[8] * A2[i];
-    }
-    matmul(n, A6, T, V);
-    for (i = 0; i < nn; i++) {
-        V[i] += b[6] * A6[i] + b[4] * A4[i] + b[2] * A2[i];
-    }
-    for (i = 0; i < n; i++) {
-        V[i * n + i] += b[0];
-    }
-    for (i = 0; i < nn; i++) {
-        P[i] = V[i] + U[i];
-        Q[i] = V[i] - U[i];
-    }
-    if (gauss_solve(n, Q, n, P) != 0) { /* P = (V - U)^-1 (V + U) */
-        rc = -1;
-    } else {
-        for (i = 0; i < s; i++) {
-            matmul(n, P, P, T);
-            memcpy(P, T, sizeof(double) * (size_t)nn);
-        }
-        memcpy(E, P, sizeof(double) * (size_t)nn);
-    }
-    free(work);
-    return rc;
-}
-
-/* ------------------------------------------------------------------ hydrodynamics */
-static int sign(double v)
-{
-    return (v > 0.0) - (v < 0.0);
-}
-
-static double pchip_slope(double h0, double h1, double m0, double m1)
-{
-    /* three-point end slope, shape preserving (scipy's PchipInterpolator._edge_case) */
-    double d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
-    if (sign(d) != sign(m0)) {
-        return 0.0;
-    }
-    if (sign(m0) != sign(m1) && fabs(d) > 3.0 * fabs(m0)) {
-        return 3.0 * m0;
-    }
-    return d;
-}
-
-static double pchip_derivative(const double *x, const double *y, int nw, int k)
-{
-    double h0, h1, m0, m1, w1, w2;
-    if (nw == 2) {
-        return (y[1] - y[0]) / (x[1] - x[0]);
-    }
-    if (k == 0) {
-        h0 = x[1] - x[0];
-        h1 = x[2] - x[1];
-        return pchip_slope(h0, h1, (y[1] - y[0]) / h0, (y[2] - y[1]) / h1);
-    }
-    if (k == nw - 1) {
-        h0 = x[nw - 1] - x[nw - 2];
-        h1 = x[nw - 2] - x[nw - 3];
-        return pchip_slope(h0, h1, (y[nw - 1] - y[nw - 2]) / h0, (y[nw - 2] - y[nw - 3]) / h1);
-    }
-    h0 = x[k] - x[k - 1];
-    h1 = x[k + 1] - x[k];
-    m0 = (y[k] - y[k - 1]) / h0;
-    m1 = (y[k + 1] - y[k]) / h1;
-    if (sign(m0) != sign(m1) || m0 == 0.0 || m1 == 0.0) {
-        return 0.0;
-    }
-    w1 = 2.0 * h1 + h0;
-    w2 = h1 + 2.0 * h0;
-    return (w1 + w2) / (w1 / m0 + w2 / m1);
-}
-
 /* PCHIP value at w of column e of a table stored [omega][9]. */
 static double pchip(const double (*table)[9], int e, double w)
 {
-    double x[HYD_NW], y[HYD_NW];
-    int i, k = 0;
-    double h, t, d0, d1, h00, h10, h01, h11;
+    double y[HYD_NW];
+    int i;
     for (i = 0; i < HYD_NW; i++) {
-        x[i] = HYD_OMEGA[i];
         y[i] = table[i][e];
     }
-    while (k < HYD_NW - 2 && w > x[k + 1]) {
-        k++;
-    }
-    h = x[k + 1] - x[k];
-    t = (w - x[k]) / h;
-    d0 = pchip_derivative(x, y, HYD_NW, k);
-    d1 = pchip_derivative(x, y, HYD_NW, k + 1);
-    h00 = (1 + 2 * t) * (1 - t) * (1 - t);
-    h10 = t * (1 - t) * (1 - t);
-    h01 = t * t * (3 - 2 * t);
-    h11 = t * t * (t - 1);
-    return h00 * y[k] + h10 * h * d0 + h01 * y[k + 1] + h11 * h * d1;
+    return fd_pchip(HYD_OMEGA, y, HYD_NW, w);
 }
 
-static void congruence(const double *T, const double *X, double *out)
-{
-    /* out = T^T X T (3 x 3) */
-    int i, j, k, l;
-    for (i = 0; i < 3; i++) {
-        for (j = 0; j < 3; j++) {
-            double s = 0.0;
-            for (k = 0; k < 3; k++) {
-                for (l = 0; l < 3; l++) {
-                    s += T[k * 3 + i] * X[k * 3 + l] * T[l * 3 + j];
-                }
-            }
-            out[i * 3 + j] = s;
-        }
-    }
-}
-
-static void transform_matrix(double fx, double fz, double tx, double tz, double *T)
-{
-    double dx = fx - tx, dz = fz - tz;
-    T[0] = 1.0; T[1] = 0.0; T[2] = dz;
-    T[3] = 0.0; T[4] = 1.0; T[5] = -dx;
-    T[6] = 0.0; T[7] = 0.0; T[8] = 1.0;
-}
-
-static void symmetrise(double *X)
-{
-    int i, j;
-    for (i = 0; i < 3; i++) {
-        for (j = i + 1; j < 3; j++) {
-            double m = 0.5 * (X[i * 3 + j] + X[j * 3 + i]);
-            X[i * 3 + j] = X[j * 3 + i] = m;
-        }
-    }
-}
-
+/* ------------------------------------------------------------------ hydrodynamics */
 static void hydro_coefficients(State *s, double omega, double zG, int mooring)
 {
     double A[9], B[9], T[9], Tsw[9], Km[9];
@@ -509,21 +204,21 @@ static void hydro_coefficients(State *s, double omega, double zG, int mooring)
         A[e] = pchip(HYD_A, e, omega);
         B[e] = pchip(HYD_B, e, omega);
     }
-    transform_matrix(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
-    congruence(T, A, s->Ah);
-    congruence(T, B, s->Bh);
-    congruence(T, HYD_K, s->Kh);
+    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
+    fd_congruence3(T, A, s->Ah);
+    fd_congruence3(T, B, s->Bh);
+    fd_congruence3(T, HYD_K, s->Kh);
     s->Kh[8] -= HYD_RHO * HYD_G * HYD_VOL * (zG - HYD_REF[2]);
     if (mooring) {
-        transform_matrix(0.0, 0.0, 0.0, zG, Tsw);
-        congruence(Tsw, MOORING_K, Km);
+        fd_transform3(0.0, 0.0, 0.0, zG, Tsw);
+        fd_congruence3(Tsw, MOORING_K, Km);
         for (e = 0; e < 9; e++) {
             s->Kh[e] += Km[e];
         }
     }
-    symmetrise(s->Ah);
-    symmetrise(s->Bh);
-    symmetrise(s->Kh);
+    fd_symmetrise3(s->Ah);
+    fd_symmetrise3(s->Bh);
+    fd_symmetrise3(s->Kh);
 }
 
 /* Cummins radiation about the CG (HydroTable.infinite_frequency_added_mass and
@@ -534,9 +229,9 @@ static void radiation_memory(State *s, double zG)
 {
     double T[9];
     int i, j, k;
-    transform_matrix(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
-    congruence(T, HYD_AINF, s->Ah);
-    symmetrise(s->Ah);
+    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
+    fd_congruence3(T, HYD_AINF, s->Ah);
+    fd_symmetrise3(s->Ah);
     memset(s->Bh, 0, sizeof s->Bh);
     for (i = 0; i < NR; i++) {
         for (j = 0; j < 3; j++) {
@@ -597,71 +292,6 @@ static void memory_rate(const State *s, const double *y, double *dxr)
  * convention) and moved to the CG, and the Airy kinematics at the drag points' still-water
  * positions (no stretching). */
 
-/* n uniform numbers in [0, 1) of SplitMix64 seeded with seed: waves.splitmix64_uniform. */
-static void splitmix64_uniform(uint64_t seed, int n, double *out)
-{
-    uint64_t state = seed, z;
-    int i;
-    for (i = 0; i < n; i++) {
-        state += UINT64_C(0x9E3779B97F4A7C15);
-        z = state;
-        z = (z ^ (z >> 30)) * UINT64_C(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)) * UINT64_C(0x94D049BB133111EB);
-        z ^= z >> 31;
-        out[i] = (double)(z >> 11) * 0x1p-53;
-    }
-}
-
-/* JONSWAP spectral density S(w) in m^2 s/rad (waves.jonswap). */
-static double jonswap_density(double w, double hs, double tp, double gamma)
-{
-    const double wp = 2.0 * M_PI / tp;
-    double s_pm, sigma, d, peak;
-    if (!(w > 0.0)) {
-        return 0.0;
-    }
-    s_pm = 5.0 / 16.0 * pow(hs, 2.0) * pow(wp, 4.0) * pow(w, -5.0) *
-           exp(-1.25 * pow(w / wp, -4.0));
-    sigma = w <= wp ? 0.07 : 0.09;
-    d = (w - wp) / (sigma * wp);
-    peak = pow(gamma, exp(-0.5 * (d * d)));
-    return (1.0 - 0.287 * log(gamma)) * s_pm * peak;
-}
-
-/* numpy's pairwise summation of n doubles (DOUBLE_pairwise_sum, PW_BLOCKSIZE 128). */
-static double pairwise_sum(const double *a, int n)
-{
-    if (n < 8) {
-        double res = 0.0;
-        int i;
-        for (i = 0; i < n; i++) {
-            res += a[i];
-        }
-        return res;
-    }
-    if (n <= 128) {
-        double r[8], res;
-        int i, j;
-        for (j = 0; j < 8; j++) {
-            r[j] = a[j];
-        }
-        for (i = 8; i < n - (n % 8); i += 8) {
-            for (j = 0; j < 8; j++) {
-                r[j] += a[i + j];
-            }
-        }
-        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-        for (; i < n; i++) {
-            res += a[i];
-        }
-        return res;
-    } else {
-        int n2 = n / 2;
-        n2 -= n2 % 8;
-        return pairwise_sum(a, n2) + pairwise_sum(a + n2, n - n2);
-    }
-}
-
 /* Integral of the JONSWAP density (Hs = 1) over [a, b] by waves._simpson's composite rule
  * with WAVE_SIMPSON_N intervals on numpy's linspace. */
 static double simpson_jonswap(double a, double b, double tp, double gamma)
@@ -671,17 +301,17 @@ static double simpson_jonswap(double a, double b, double tp, double gamma)
     const double step = (b - a) / n;
     int i;
     for (i = 0; i < n; i++) {
-        y[i] = jonswap_density((double)i * step + a, 1.0, tp, gamma);
+        y[i] = fd_jonswap_density((double)i * step + a, 1.0, tp, gamma);
     }
-    y[n] = jonswap_density(b, 1.0, tp, gamma);
+    y[n] = fd_jonswap_density(b, 1.0, tp, gamma);
     for (i = 0; i < n / 2; i++) {
         odd[i] = y[2 * i + 1];          /* y[1:-1:2] */
     }
     for (i = 0; i < n / 2 - 1; i++) {
         even[i] = y[2 * i + 2];         /* y[2:-1:2] */
     }
-    return (b - a) / (3.0 * n) * (y[0] + y[n] + 4.0 * pairwise_sum(odd, n / 2) +
-                                  2.0 * pairwise_sum(even, n / 2 - 1));
+    return (b - a) / (3.0 * n) * (y[0] + y[n] + 4.0 * fd_pairwise_sum(odd, n / 2) +
+                                  2.0 * fd_pairwise_sum(even, n / 2 - 1));
 }
 
 /* Fraction of the JONSWAP variance between lo and hi (waves.jonswap_variance_fraction:
@@ -706,67 +336,9 @@ static double jonswap_excess(double tp, double gamma)
     return inside - (1.0 - WAVE_MAX_VARIANCE_OUTSIDE);
 }
 
-/* Root of jonswap_excess in [xa, xb]: scipy.optimize.brentq (Zeros/brentq.c) with its
- * defaults xtol 2e-12, rtol 4 eps, 100 iterations. */
-static double brentq_excess(double xa, double xb, double gamma)
+static double excess_of_period(double tp, const void *gamma)
 {
-    const double xtol = 2e-12, rtol = 4.0 * 2.220446049250313e-16;
-    double xpre = xa, xcur = xb, xblk = 0.0, fpre, fcur, fblk = 0.0, spre = 0.0, scur = 0.0;
-    double sbis, delta, stry, dpre, dblk;
-    int i;
-    fpre = jonswap_excess(xpre, gamma);
-    fcur = jonswap_excess(xcur, gamma);
-    if (fpre == 0.0) {
-        return xpre;
-    }
-    if (fcur == 0.0) {
-        return xcur;
-    }
-    for (i = 0; i < 100; i++) {
-        if (fpre != 0.0 && fcur != 0.0 && (signbit(fpre) != signbit(fcur))) {
-            xblk = xpre;
-            fblk = fpre;
-            spre = scur = xcur - xpre;
-        }
-        if (fabs(fblk) < fabs(fcur)) {
-            xpre = xcur;
-            xcur = xblk;
-            xblk = xpre;
-            fpre = fcur;
-            fcur = fblk;
-            fblk = fpre;
-        }
-        delta = (xtol + rtol * fabs(xcur)) / 2;
-        sbis = (xblk - xcur) / 2;
-        if (fcur == 0.0 || fabs(sbis) < delta) {
-            return xcur;
-        }
-        if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
-            if (xpre == xblk) { /* interpolate */
-                stry = -fcur * (xcur - xpre) / (fcur - fpre);
-            } else { /* extrapolate */
-                dpre = (fpre - fcur) / (xpre - xcur);
-                dblk = (fblk - fcur) / (xblk - xcur);
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
-            }
-            if (2 * fabs(stry) < (fabs(spre) < 3 * fabs(sbis) - delta ? fabs(spre)
-                                                                       : 3 * fabs(sbis) - delta)) {
-                spre = scur; /* good short step */
-                scur = stry;
-            } else {
-                spre = sbis;
-                scur = sbis;
-            }
-        } else {
-            spre = sbis;
-            scur = sbis;
-        }
-        xpre = xcur;
-        fpre = fcur;
-        xcur += fabs(scur) > delta ? scur : (sbis > 0 ? delta : -delta);
-        fcur = jonswap_excess(xcur, gamma);
-    }
-    return xcur;
+    return jonswap_excess(tp, *(const double *)gamma);
 }
 
 /* (shortest, longest) Tp (s) of an accepted JONSWAP sea: Sea.jonswap_period_range. The
@@ -776,45 +348,10 @@ static void jonswap_period_range(double gamma, double *t_min, double *t_max)
     const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1];
     const double t_mid = 2.0 * M_PI / sqrt(lo * hi);
     if (jonswap_excess(t_mid, gamma) > 0) {
-        *t_min = brentq_excess(2.0 * M_PI / hi * 0.2, t_mid, gamma);
-        *t_max = brentq_excess(t_mid, 2.0 * M_PI / lo * 5.0, gamma);
+        *t_min = fd_brentq(excess_of_period, &gamma, 2.0 * M_PI / hi * 0.2, t_mid);
+        *t_max = fd_brentq(excess_of_period, &gamma, t_mid, 2.0 * M_PI / lo * 5.0);
     } else {
         *t_min = *t_max = t_mid;
-    }
-}
-
-/* Wavenumbers (rad/m) of omega^2 = g k tanh(k h): waves.wavenumber, the n frequencies
- * iterated together (Newton from the deep-water value, at most 50 steps, until every step
- * is below 1e-14 k). */
-static void wavenumbers(const double *w, int n, double *k)
-{
-    const double g = WAVE_G, depth = WAVE_DEPTH;
-    int i, it;
-    for (i = 0; i < n; i++) {
-        k[i] = w[i] * w[i] / g;
-    }
-    if (!isfinite(depth)) {
-        return;
-    }
-    for (i = 0; i < n; i++) {
-        double shallow = w[i] / sqrt(g * depth);
-        k[i] = k[i] >= shallow ? k[i] : shallow;
-    }
-    for (it = 0; it < 50; it++) {
-        int done = 1;
-        for (i = 0; i < n; i++) {
-            double t = tanh(k[i] * depth);
-            double f = g * k[i] * t - w[i] * w[i];
-            double df = g * t + g * k[i] * depth * (1.0 - t * t);
-            double step = f / df;
-            k[i] = k[i] - step;
-            if (!(fabs(step) <= 1e-14 * k[i])) {
-                done = 0;
-            }
-        }
-        if (done) {
-            break;
-        }
     }
 }
 
@@ -861,7 +398,7 @@ static void sea_excitation(Sea *sea, double zG)
 #if HYD_HAS_EXCITATION
     double T[9];
     int j, i, m;
-    transform_matrix(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
+    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
     for (j = 0; j < sea->n; j++) {
         double xr[3], xi[3], cr = sea->amp[j] * cos(sea->phase[j]);
         double ci = sea->amp[j] * sin(sea->phase[j]);
@@ -986,7 +523,7 @@ static int sea_build(Sea *sea, const State *s, char *why, size_t len)
                      2 * M_PI / hi, 2 * M_PI / lo, lo, hi);
             return -1;
         }
-        wavenumbers(&w0, 1, &k0);
+        fd_wavenumbers(&w0, 1, WAVE_G, WAVE_DEPTH, &k0);
         lam = 2.0 * M_PI / k0;
         if (H / lam >= WAVE_MAX_STEEPNESS_REGULAR) {
             snprintf(why, len, "wave_height = %.17g is not allowed: expected below %.3g m for "
@@ -1020,13 +557,13 @@ static int sea_build(Sea *sea, const State *s, char *why, size_t len)
             return -1;
         }
         dw = (w_hi - w_lo) / NWC;
-        splitmix64_uniform((uint64_t)v[VR_WAVE_SEED], 2 * NWC, u);
+        fd_splitmix64_uniform((uint64_t)v[VR_WAVE_SEED], 2 * NWC, u);
         sea->n = NWC;
         sea->d_omega = dw;
         for (j = 0; j < NWC; j++) {
             sea->omega[j] = w_lo + ((double)j + u[j]) * dw;
             sea->phase[j] = 2.0 * M_PI * u[NWC + j];
-            sea->amp[j] = sqrt(2.0 * jonswap_density(sea->omega[j], H, T, gamma) * dw);
+            sea->amp[j] = sqrt(2.0 * fd_jonswap_density(sea->omega[j], H, T, gamma) * dw);
         }
     }
     if (sea->n > 0) {
@@ -1038,7 +575,7 @@ static int sea_build(Sea *sea, const State *s, char *why, size_t len)
             sea->n = 0;
             return -1;
         }
-        wavenumbers(sea->omega, sea->n, sea->k);
+        fd_wavenumbers(sea->omega, sea->n, WAVE_G, WAVE_DEPTH, sea->k);
         sea_excitation(sea, s->zG);
         if (s->drag && sea_kinematics(sea) != 0) {
             snprintf(why, len, "%s", "out of memory for the wave kinematics");
@@ -1046,8 +583,8 @@ static int sea_build(Sea *sea, const State *s, char *why, size_t len)
             return -1;
         }
         for (j = 0; j < sea->n; j++) {
-            if (!isfinite(sea->k[j]) || !isfinite(sea->amp[j]) || !all_finite(sea->Fr[j], 3) ||
-                !all_finite(sea->Fi[j], 3)) {
+            if (!isfinite(sea->k[j]) || !isfinite(sea->amp[j]) || !fd_all_finite(sea->Fr[j], 3) ||
+                !fd_all_finite(sea->Fi[j], 3)) {
                 snprintf(why, len, "%s", "the wave components are not finite for these wave "
                          "parameters");
                 sea->n = 0;
@@ -1267,7 +804,7 @@ static void moment_sum(double (*lev)[2], const double *f, double *out)
 static const char *check_mooring_domain(const double *x, const double *xd, double dt)
 {
     int i, j;
-    if (!all_finite(x, MD_NDOF) || !all_finite(xd, MD_NDOF)) {
+    if (!fd_all_finite(x, MD_NDOF) || !fd_all_finite(xd, MD_NDOF)) {
         return "a fairlead position or velocity is not finite";
     }
     for (i = 0; i < MD_NLINES; i++) {
@@ -1302,101 +839,8 @@ static double value_or(const State *s, int vr, double fallback)
  * Newton's method from its tensions at rest; the load at the pose at the start of a step,
  * less its value at rest, held over the step. */
 
-/* mooring.catenary_residual: r = (x - xF, z - zF, dx/dH, dx/dV, dz/dV) at (H, V). */
-static void catenary_residual(double H, double V, double xf, double zf, double *r)
-{
-    const double L = CAT_L, w = CAT_W, EA = CAT_EA;
-    const double a = V / H, sa = sqrt(1.0 + a * a);
-    double x, z;
-    if (V > w * L) {
-        const double b = (V - w * L) / H, sb = sqrt(1.0 + b * b);
-        x = H / w * (asinh(a) - asinh(b)) + H * L / EA;
-        z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA;
-        r[2] = (asinh(a) - asinh(b) - a / sa + b / sb) / w + L / EA;
-        r[3] = (1.0 / sa - 1.0 / sb) / w;
-        r[4] = (a / sa - b / sb) / w + L / EA;
-    } else {
-        x = L - V / w + H / w * asinh(a) + H * L / EA;
-        z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w);
-        r[2] = (asinh(a) - a / sa) / w + L / EA;
-        r[3] = (1.0 / sa - 1.0) / w;
-        r[4] = (a / sa) / w + V / (EA * w);
-    }
-    r[0] = x - xf;
-    r[1] = z - zf;
-}
-
-/* mooring.catenary_initial_guess (Peyrot and Goulois). */
-static void catenary_guess(double xf, double zf, double *H, double *V)
-{
-    double lam, h;
-    if (xf == 0.0) {
-        lam = 1e6;
-    } else {
-        const double arg = 3.0 * ((CAT_L * CAT_L - zf * zf) / (xf * xf) - 1.0);
-        lam = arg > 0.0 && sqrt(xf * xf + zf * zf) < CAT_L ? sqrt(arg) : 0.2;
-    }
-    h = fabs(CAT_W * xf / (2.0 * lam));
-    *H = h > 1.0 ? h : 1.0;
-    *V = 0.5 * CAT_W * (zf / tanh(lam) + CAT_L);
-}
-
-/* mooring.catenary_solve: Newton from (*H, *V), each step halved until H, V > 0 and the
- * residual falls. 0 with the tensions in (*H, *V), or -1. */
-static int catenary_solve(double xf, double zf, double *H, double *V)
-{
-    const double tol = CAT_TOL * CAT_L;
-    double r[5], rn[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, h = *H, v = *V, hn = 0.0, vn = 0.0;
-    double norm, normn = 0.0;
-    int it, k;
-    if (!(h > 0.0 && isfinite(h) && isfinite(v))) {
-        return -1;
-    }
-    catenary_residual(h, v, xf, zf, r);
-    norm = fabs(r[0]) + fabs(r[1]);
-    for (it = 0; it < CAT_MAX_ITER; it++) {
-        double det, dH, dV, lam = 1.0;
-        if (!isfinite(norm)) {
-            return -1;
-        }
-        if (norm <= tol) {
-            *H = h;
-            *V = v;
-            return 0;
-        }
-        det = r[2] * r[4] - r[3] * r[3];
-        if (!(isfinite(det) && det != 0.0)) {
-            return -1;
-        }
-        dH = -(r[4] * r[0] - r[3] * r[1]) / det;
-        dV = -(r[2] * r[1] - r[3] * r[0]) / det;
-        for (k = 0; k < 40; k++) {
-            hn = h + lam * dH;
-            vn = v + lam * dV;
-            if (hn > 0.0 && vn > 0.0) {
-                catenary_residual(hn, vn, xf, zf, rn);
-                normn = fabs(rn[0]) + fabs(rn[1]);
-                if (normn < norm) {
-                    break;
-                }
-            }
-            lam *= 0.5;
-        }
-        if (k == 40) {
-            return -1;
-        }
-        h = hn;
-        v = vn;
-        memcpy(r, rn, sizeof r);
-        norm = normn;
-    }
-    if (norm <= tol) {
-        *H = h;
-        *V = v;
-        return 0;
-    }
-    return -1;
-}
+/* The OC4 lines (mooring.OC4_MOORING, as model.h gives them). */
+static const FdCatenaryLine CATENARY_LINE = {CAT_L, CAT_W, CAT_EA, CAT_TOL, CAT_MAX_ITER};
 
 /* CatenaryMooring._lines: the lines' load about the CG at pose q (not less the static
  * load) into out and, unless NULL, each line's fairlead tension sqrt(H^2 + V^2) (N) into
@@ -1420,10 +864,10 @@ static int catenary_total(const State *s, const double *q, double t, double *out
         double H = CAT_REST[i][0], V = CAT_REST[i][1];
         int ok = -1;
         if (xf > 0.0 && zf > 0.0) {
-            ok = catenary_solve(xf, zf, &H, &V);
+            ok = fd_catenary_solve(&CATENARY_LINE, xf, zf, &H, &V);
             if (ok != 0) {
-                catenary_guess(xf, zf, &H, &V);
-                ok = catenary_solve(xf, zf, &H, &V);
+                fd_catenary_guess(&CATENARY_LINE, xf, zf, &H, &V);
+                ok = fd_catenary_solve(&CATENARY_LINE, xf, zf, &H, &V);
             }
         }
         if (ok != 0) {
@@ -1544,8 +988,9 @@ static int build_model(State *s, char *why, size_t len)
     s->nx = 2 * s->n_act + (s->memory ? NR : 0);
     s->n_cache = 0;
     s->next_cache = 0;
-    if (!all_finite(s->p, EOM_N_PARAM) || !all_finite(s->Ah, 9) || !all_finite(s->Bh, 9) ||
-        !all_finite(s->Kh, 9) || !all_finite(s->Br, NRX * 3) || !all_finite(s->Cr, 3 * NRX)) {
+    if (!fd_all_finite(s->p, EOM_N_PARAM) || !fd_all_finite(s->Ah, 9) ||
+        !fd_all_finite(s->Bh, 9) || !fd_all_finite(s->Kh, 9) || !fd_all_finite(s->Br, NRX * 3) ||
+        !fd_all_finite(s->Cr, 3 * NRX)) {
         snprintf(why, len, "%s", "the model parameters overflow (mass_ratio * m1 or the "
                                  "hydrodynamic matrices are not finite)");
         return -1;
@@ -1591,10 +1036,10 @@ static int linear_state_space(const State *s, double *A, double *B)
             R[i * m + 2 * na + NU + j] = s->act[i] < 3 ? s->Cr[s->act[i] * NRX + j] : 0.0;
         }
     }
-    if (!all_finite(M, na * na) || !all_finite(R, na * m)) {
+    if (!fd_all_finite(M, na * na) || !fd_all_finite(R, na * m)) {
         return -1;
     }
-    if (gauss_solve(na, M, m, R) != 0) { /* R = M^-1 [K C F P^T Cr] */
+    if (fd_gauss_solve(na, M, m, R) != 0) { /* R = M^-1 [K C F P^T Cr] */
         return -1;
     }
     memset(A, 0, sizeof(double) * (size_t)(ns * ns));
@@ -1620,7 +1065,7 @@ static int linear_state_space(const State *s, double *A, double *B)
             A[(2 * na + i) * ns + 2 * na + RAD_A_COL[j]] = RAD_A_VAL[j];
         }
     }
-    return all_finite(A, ns * ns) && all_finite(B, ns * NU) ? 0 : -1;
+    return fd_all_finite(A, ns * ns) && fd_all_finite(B, ns * NU) ? 0 : -1;
 }
 
 /* Linear state x (nx) of the full state y, and back (the frozen coordinates stay 0). */
@@ -1673,7 +1118,7 @@ static Discretisation *discretisation(State *s, double dt)
             aug[i * na_aug + ns + j] = B[i * NU + j] * dt;
         }
     }
-    if (expm(na_aug, aug, E) != 0 || !all_finite(E, na_aug * na_aug)) {
+    if (fd_expm(na_aug, aug, E) != 0 || !fd_all_finite(E, na_aug * na_aug)) {
         free(aug);
         return NULL;
     }
@@ -1723,14 +1168,15 @@ static int accelerations(const State *s, const double *y, const double *u, doubl
         }
         fa[i] = f[s->act[i]];
     }
-    if (!all_finite(Ma, na * na) || !all_finite(fa, na) || gauss_solve(na, Ma, 1, fa) != 0) {
+    if (!fd_all_finite(Ma, na * na) || !fd_all_finite(fa, na) ||
+        fd_gauss_solve(na, Ma, 1, fa) != 0) {
         return -1;
     }
     memset(qdd, 0, sizeof(double) * N);
     for (i = 0; i < na; i++) {
         qdd[s->act[i]] = fa[i];
     }
-    return all_finite(qdd, N) ? 0 : -1;
+    return fd_all_finite(qdd, N) ? 0 : -1;
 }
 
 /* y' of the full state: (q', q'', xr'), as SemisubModel.state_derivative. */
@@ -1743,106 +1189,42 @@ static int derivative(const State *s, const double *y, const double *u, double *
     return accelerations(s, y, u, dy + N);
 }
 
-#define DOPRI_SINGULAR 1
-#define DOPRI_NONFINITE 2
-#define DOPRI_UNDERFLOW 3
-#define DOPRI_TOO_MANY 4
-
 static const char *dopri_reason(int code)
 {
     switch (code) {
-    case DOPRI_SINGULAR:
+    case FD_DOPRI_SINGULAR:
         return "the mass matrix became singular or the accelerations non-finite";
-    case DOPRI_NONFINITE:
+    case FD_DOPRI_NONFINITE:
         return "the error estimate became non-finite";
-    case DOPRI_UNDERFLOW:
+    case FD_DOPRI_UNDERFLOW:
         return "the sub-step size underflowed (below 1e-12 of the communication step)";
     default:
         return "more than 100000 sub-steps were needed (use a shorter communication step)";
     }
 }
 
-/* Dormand-Prince 5(4) over dt of the full state (q, q', xr), as
- * floatdamp.mechanics.integrate.advance; 0 or a DOPRI_ code.
- * On failure s->k.y may hold a partial result: the caller restores it. */
+/* Dormand-Prince 5(4) over dt of the full state (q, q', xr) with the load u, as
+ * floatdamp.mechanics.integrate.advance; 0 or an FD_DOPRI_ code. On failure s->k.y may hold
+ * a partial result: the caller restores it. */
+typedef struct {
+    const State *s;
+    const double *u;
+} DerivativeArgs;
+
+static int state_derivative(void *ctx, const double *y, double *dy)
+{
+    const DerivativeArgs *args = (const DerivativeArgs *)ctx;
+    return derivative(args->s, y, args->u, dy);
+}
+
 static int dopri5(State *s, const double *u, double dt)
 {
-    static const double c_a[7][6] = {
-        {0, 0, 0, 0, 0, 0},
-        {1.0 / 5, 0, 0, 0, 0, 0},
-        {3.0 / 40, 9.0 / 40, 0, 0, 0, 0},
-        {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0, 0},
-        {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0, 0},
-        {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0},
-        {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
-    static const double b5[7] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
-                                 11.0 / 84, 0.0};
-    static const double b4[7] = {5179.0 / 57600, 0.0, 7571.0 / 16695, 393.0 / 640,
-                                 -92097.0 / 339200, 187.0 / 2100, 1.0 / 40};
-    double k[7][NY], yi[NY], ynew[NY];
-    double t = 0.0, h = s->k.h < dt ? s->k.h : dt;
-    double *y = s->k.y;
-    int step, st, i, j, ny = NS + (s->memory ? NR : 0); /* SemisubModel.n_state */
-    if (derivative(s, y, u, k[0]) != 0) {
-        return DOPRI_SINGULAR;
-    }
-    for (step = 0; step < MAX_SUBSTEPS; step++) {
-        double h_try, err = 0.0;
-        if (t >= dt * (1 - 1e-14)) {
-            s->k.h = h;
-            return 0;
-        }
-        h_try = h < dt - t ? h : dt - t;
-        for (st = 1; st < 7; st++) {
-            for (i = 0; i < ny; i++) {
-                double acc = 0.0;
-                for (j = 0; j < st; j++) {
-                    acc += c_a[st][j] * k[j][i];
-                }
-                yi[i] = y[i] + h_try * acc;
-            }
-            if (derivative(s, yi, u, k[st]) != 0) {
-                return DOPRI_SINGULAR;
-            }
-        }
-        for (i = 0; i < ny; i++) {
-            double acc = 0.0, e = 0.0, sc;
-            for (j = 0; j < 6; j++) {
-                acc += b5[j] * k[j][i];
-            }
-            for (j = 0; j < 7; j++) {
-                e += (b5[j] - b4[j]) * k[j][i];
-            }
-            ynew[i] = y[i] + h_try * acc;
-            sc = 1e-12 + 1e-10 * (fabs(y[i]) > fabs(ynew[i]) ? fabs(y[i]) : fabs(ynew[i]));
-            err += (h_try * e / sc) * (h_try * e / sc);
-        }
-        err = sqrt(err / ny);
-        if (!isfinite(err) || !all_finite(ynew, ny)) {
-            return DOPRI_NONFINITE;
-        }
-        if (err <= 1.0) {
-            double factor = err == 0.0 ? 5.0 : 0.9 * pow(err, -0.2);
-            if (factor > 5.0) {
-                factor = 5.0;
-            }
-            t += h_try;
-            memcpy(y, ynew, sizeof(double) * (size_t)ny);
-            memcpy(k[0], k[6], sizeof(double) * (size_t)ny);
-            if (h_try == h) {
-                h = h_try * factor;
-            }
-        } else {
-            double factor = 0.9 * pow(err, -0.2);
-            h = h_try * (factor > 0.2 ? factor : 0.2);
-            /* underflow only when a rejected step shrinks below the interval's resolution
-             * (an accepted tiny step, e.g. dt <= 1e-13, is legal) */
-            if (h < 1e-12 * dt) {
-                return DOPRI_UNDERFLOW;
-            }
-        }
-    }
-    return DOPRI_TOO_MANY;
+    double work[9 * NY];
+    DerivativeArgs args;
+    args.s = s;
+    args.u = u;
+    return fd_dopri5(NS + (s->memory ? NR : 0) /* SemisubModel.n_state */, state_derivative,
+                     &args, s->k.y, dt, &s->k.h, MAX_SUBSTEPS, work);
 }
 
 /* Height of the hub above the CG, hub_height - zG (m): floatdamp.platform.Platform.hub_lever. */
@@ -1955,7 +1337,7 @@ static int compute_outputs(const State *s, double time, const double *wave, doub
             }
         }
     }
-    return all_finite(out, N_OUT) ? 0 : -1;
+    return fd_all_finite(out, N_OUT) ? 0 : -1;
 }
 
 /* Name of the first non-finite output, for messages. */
@@ -1975,9 +1357,9 @@ static void commit_outputs(State *s, const double *out)
     memcpy(&s->k.val[VR_OUT0], out, sizeof(double) * N_OUT);
 }
 
-/* Build the model of an initialised state and its sea (into sea, unless it holds it
- * already) and check its outputs; 0 or -1 with why. */
-static int prepare_stepping(State *s, Sea *sea, char *why, size_t len)
+/* Build the model of an initialised state at `time` and its sea (into sea, unless it holds
+ * it already) and check its outputs; 0 or -1 with why. */
+static int prepare_stepping(State *s, Sea *sea, double time, char *why, size_t len)
 {
     double out[N_OUT];
     if (build_model(s, why, len) != 0) {
@@ -1987,7 +1369,7 @@ static int prepare_stepping(State *s, Sea *sea, char *why, size_t len)
         return -1;
     }
     s->sea = sea;
-    if (compute_outputs(s, s->k.time, NULL, out) != 0) {
+    if (compute_outputs(s, time, NULL, out) != 0) {
         snprintf(why, len, "%s is not finite at the initial state for these parameters",
                  bad_output(out));
         return -1;
@@ -2029,7 +1411,7 @@ static int steady_wave_state(const State *s, const Sea *sea, double t, double *y
                 rhs[nx + i] += s->Blin[i * NU + a] * sea->Fi[j][a];
             }
         }
-        ok = gauss_solve(n2, M, 1, rhs);
+        ok = fd_gauss_solve(n2, M, 1, rhs);
         for (i = 0; i < nx && ok == 0; i++) {
             x[i] += rhs[i] * c - rhs[nx + i] * sn;
         }
@@ -2063,7 +1445,7 @@ static int md_open(Component *c, char *why, size_t len)
     }
     cfg.lib_file = MD_LIB_FILE;
     cfg.input_file = MD_INPUT_FILE;
-    cfg.resource_dir = c->resource_dir;
+    cfg.resource_dir = c->frame->resource_dir;
     cfg.n_dof = MD_NDOF;
     cfg.state_words = MD_STATE_WORDS;
     cfg.node_max_distance = MD_NODE_MAX_DISTANCE;
@@ -2096,7 +1478,7 @@ static void log_md_messages(Component *c)
 {
     const char *text = fdmd_messages(c->md.rt);
     if (text != NULL && text[0] != '\0') {
-        logmsg(c, fmi2OK, "MoorDyn: %s", text);
+        frame_log(c->frame, fmi2OK, "MoorDyn: %s", text);
     }
 }
 
@@ -2238,6 +1620,7 @@ static void undo_mooring(Component *c, int moved, long n_sub)
 }
 
 /* ------------------------------------------------------------------ variables */
+/* ------------------------------------------------------------------ variables */
 static const char *check_value(int vr, double v, char *buf, size_t len)
 {
     double lo = VAR_MIN[vr], hi = VAR_MAX[vr];
@@ -2246,7 +1629,8 @@ static const char *check_value(int vr, double v, char *buf, size_t len)
     char omega_allowed[96];
     if (VAR_TYPE[vr] == TYPE_BOOLEAN) {
         if (v != 0.0 && v != 1.0) {
-            snprintf(buf, len, "%s = %.17g is not allowed: expected true or false", VAR_NAME[vr], v);
+            snprintf(buf, len, "%s = %.17g is not allowed: expected true or false", VAR_NAME[vr],
+                     v);
             return buf;
         }
         return NULL;
@@ -2273,51 +1657,45 @@ static const char *check_value(int vr, double v, char *buf, size_t len)
     return NULL;
 }
 
-static const char *TYPE_NAMES[3] = {"Real", "Integer", "Boolean"};
-
-static fmi2Status set_value(Component *c, fmi2ValueReference vr, double v)
+/* One value of a settable variable (the frame has checked its type, causality and phase). */
+static fmi2Status set_value(Frame *f, fmi2ValueReference vr, double v)
 {
+    Component *c = (Component *)f->model;
     char buf[320], why[400];
     double out[N_OUT];
     const char *msg;
     State *s = &c->s;
     int caus = VAR_CAUSALITY[vr];
-    if (caus == CAUSALITY_OUTPUT) {
-        return fail(c, "%s is an output: it cannot be set", VAR_NAME[vr]);
-    }
-    if (s->k.phase == PHASE_TERMINATED) {
-        return fail(c, "%s cannot be set after fmi2Terminate (call fmi2Reset first)", VAR_NAME[vr]);
-    }
-    if (s->k.phase == PHASE_STEPPING && caus == CAUSALITY_FIXED) {
+    if (f->phase == PHASE_STEPPING && caus == CAUSALITY_FIXED) {
         if (v == s->k.val[vr]) {
             return fmi2OK; /* re-setting the current value changes nothing */
         }
-        return fail(c, "%s is a fixed parameter: set it before fmi2ExitInitializationMode "
-                    "(the value %.17g is kept)", VAR_NAME[vr], s->k.val[vr]);
+        return frame_fail(f, "%s is a fixed parameter: set it before fmi2ExitInitializationMode "
+                          "(the value %.17g is kept)", VAR_NAME[vr], s->k.val[vr]);
     }
     msg = check_value((int)vr, v, buf, sizeof buf);
     if (msg != NULL) {
         s->k.refused[vr] = 1;
-        return fail(c, "%s", msg);
+        return frame_fail(f, "%s", msg);
     }
-    if (s->k.phase == PHASE_STEPPING && caus == CAUSALITY_TUNABLE) {
+    if (f->phase == PHASE_STEPPING && caus == CAUSALITY_TUNABLE) {
         State *trial = (State *)malloc(sizeof(State));
         int bad;
         if (trial == NULL) {
-            return fail(c, "%s: out of memory", VAR_NAME[vr]);
+            return frame_fail(f, "%s: out of memory", VAR_NAME[vr]);
         }
         *trial = *s;
         trial->k.val[vr] = v;
         bad = build_model(trial, why, sizeof why) != 0;
-        if (!bad && compute_outputs(trial, trial->k.time, NULL, out) != 0) {
+        if (!bad && compute_outputs(trial, f->time, NULL, out) != 0) {
             snprintf(why, sizeof why, "%s would not be finite", bad_output(out));
             bad = 1;
         }
         if (bad) {
             free(trial);
             s->k.refused[vr] = 1;
-            return fail(c, "%s = %.17g is refused: %s; the value %.17g is kept", VAR_NAME[vr], v,
-                        why, s->k.val[vr]);
+            return frame_fail(f, "%s = %.17g is refused: %s; the value %.17g is kept",
+                              VAR_NAME[vr], v, why, s->k.val[vr]);
         }
         commit_outputs(trial, out);
         trial->k.refused[vr] = 0;
@@ -2325,14 +1703,14 @@ static fmi2Status set_value(Component *c, fmi2ValueReference vr, double v)
         free(trial);
         return fmi2OK;
     }
-    if (s->k.phase == PHASE_STEPPING && caus == CAUSALITY_INPUT) {
+    if (f->phase == PHASE_STEPPING && caus == CAUSALITY_INPUT) {
         double old = s->k.val[vr];
         s->k.val[vr] = v;
-        if (compute_outputs(s, s->k.time, NULL, out) != 0) {
+        if (compute_outputs(s, f->time, NULL, out) != 0) {
             s->k.val[vr] = old;
             s->k.refused[vr] = 1;
-            return fail(c, "%s = %.17g is refused: %s would not be finite; the value %.17g is kept",
-                        VAR_NAME[vr], v, bad_output(out), old);
+            return frame_fail(f, "%s = %.17g is refused: %s would not be finite; the value "
+                              "%.17g is kept", VAR_NAME[vr], v, bad_output(out), old);
         }
         commit_outputs(s, out);
         s->k.refused[vr] = 0;
@@ -2362,45 +1740,24 @@ static void set_defaults(State *s)
         s->k.val[i] = VAR_START[i];
     }
     s->k.h = 0.01;
-    s->k.phase = PHASE_INSTANTIATED;
 }
 
 /* ------------------------------------------------------------------ FMU states */
-/* Serialised layout (native byte order):
- *   tag[16] "floatdamp-fmus2", guid[sizeof MODEL_GUID], int32 n_vars, int32 ny,
- *   int32 phase, int32 md_words (MD_STATE_WORDS or 0), double time, double h,
- *   double held[3], double val[N_VARS], double y[NY], uint8 refused[N_VARS],
- *   then md_words uint64 words of MoorDyn's own state (only for a stepping state with
- *   mooring_model = 2). */
-static const char SER_TAG[16] = "floatdamp-fmus2";
-#define SER_OFF_GUID 16
-#define SER_OFF_INTS (SER_OFF_GUID + sizeof(MODEL_GUID))
-#define SER_OFF_DBL (SER_OFF_INTS + 4 * sizeof(int))
-#define SER_N_DBL (5 + N_VARS + NY)
+/* The payload of a serialised state (native byte order; fmi2_frame.c frames it with the
+ * phase and time): int32 n_vars, int32 ny, int32 md_words (MD_STATE_WORDS or 0), int32 0,
+ * double h, double held[3], double val[N_VARS], double y[NY], uint8 refused[N_VARS], then
+ * md_words uint64 words of MoorDyn's own state (only for a stepping state with
+ * mooring_model = 2). */
+#define SER_OFF_DBL (4 * sizeof(int32_t))
+#define SER_N_DBL (4 + N_VARS + NY)
 #define SER_OFF_REF (SER_OFF_DBL + SER_N_DBL * sizeof(double))
 #define SER_OFF_MD (SER_OFF_REF + N_VARS)
 #define SER_SIZE_MD (SER_OFF_MD + MD_STATE_WORDS * sizeof(uint64_t))
 
 /* A state carries MoorDyn's lines exactly when it is stepping with mooring_model = 2. */
-static int needs_md(const Core *k)
+static int needs_md(const Core *k, int phase)
 {
-    return k->phase == PHASE_STEPPING && k->val[VR_MOORING_MODEL] == 2.0;
-}
-
-static size_t serialized_size(const Core *k)
-{
-    return needs_md(k) ? SER_SIZE_MD : SER_OFF_MD;
-}
-
-static int is_own_snapshot(const Component *c, const void *p)
-{
-    const Snapshot *it;
-    for (it = c->snapshots; it != NULL; it = it->next) {
-        if ((const void *)it == p) {
-            return 1;
-        }
-    }
-    return 0;
+    return phase == PHASE_STEPPING && k->val[VR_MOORING_MODEL] == 2.0;
 }
 
 /* Every field of a primary state in range; 0 or -1 with why. */
@@ -2408,19 +1765,15 @@ static int validate_core(const Core *k, char *why, size_t len)
 {
     char buf[320];
     int i, memory, held_possible;
-    if (k->phase < PHASE_INSTANTIATED || k->phase > PHASE_TERMINATED) {
-        snprintf(why, len, "phase %d is not a valid FMI phase", k->phase);
+    if (!(k->h > 0.0) || !isfinite(k->h)) {
+        snprintf(why, len, "sub-step %g s is not valid", k->h);
         return -1;
     }
-    if (!isfinite(k->time) || !(k->h > 0.0) || !isfinite(k->h)) {
-        snprintf(why, len, "time %g s or sub-step %g s is not valid", k->time, k->h);
-        return -1;
-    }
-    if (!all_finite(k->y, NY)) {
+    if (!fd_all_finite(k->y, NY)) {
         snprintf(why, len, "%s", "the mechanical state is not finite");
         return -1;
     }
-    if (!all_finite(k->held, 3)) {
+    if (!fd_all_finite(k->held, 3)) {
         snprintf(why, len, "%s", "the held drag and mooring load is not finite");
         return -1;
     }
@@ -2457,43 +1810,48 @@ static int validate_core(const Core *k, char *why, size_t len)
     return 0;
 }
 
-/* Make a validated primary state (and MoorDyn words md, NULL without MoorDyn) the
- * instance's state, rebuilding the model. The MoorDyn words go into the lines last, when
- * nothing else can fail. */
-static fmi2Status restore_core(Component *c, const Core *k, const uint64_t *md,
-                               const char *what)
+/* Make a validated primary state of `phase` at `time` (and MoorDyn words md, NULL without
+ * MoorDyn) the instance's state, rebuilding the model. The MoorDyn words go into the lines
+ * last, when nothing else can fail. */
+static fmi2Status restore_core(Frame *f, const Core *k, int phase, double time,
+                               const uint64_t *md)
 {
+    const char *what = "fmi2SetFMUstate";
+    Component *c = (Component *)f->model;
     char why[400];
     State *trial;
     Sea *sea = c->sea;
     if (validate_core(k, why, sizeof why) != 0) {
-        return fail(c, "%s: the FMU state is not valid (%s); the instance is unchanged", what, why);
+        return frame_fail(f, "%s: the FMU state is not valid (%s); the instance is unchanged",
+                          what, why);
     }
-    if ((md != NULL) != needs_md(k) || (md != NULL && md_validate(md, why, sizeof why) != 0)) {
-        return fail(c, "%s: the FMU state is not valid (%s); the instance is unchanged", what,
-                    md != NULL || !needs_md(k) ? why : "MoorDyn's line state is missing");
+    if ((md != NULL) != needs_md(k, phase) ||
+        (md != NULL && md_validate(md, why, sizeof why) != 0)) {
+        return frame_fail(f, "%s: the FMU state is not valid (%s); the instance is unchanged",
+                          what, md != NULL || !needs_md(k, phase)
+                                    ? why : "MoorDyn's line state is missing");
     }
     trial = (State *)malloc(sizeof(State));
     if (trial == NULL) {
-        return fail(c, "%s: out of memory", what);
+        return frame_fail(f, "%s: out of memory", what);
     }
     set_defaults(trial);
     trial->k = *k;
     trial->sea = c->sea;
     memcpy(trial->md_tension, &k->val[VR_FAIRLEAD_TENSION_1], sizeof trial->md_tension);
     /* another sea is built aside: the instance keeps its own until the restore succeeds */
-    if (k->phase >= PHASE_STEPPING && !sea_matches(c->sea, k) &&
+    if (phase >= PHASE_STEPPING && !sea_matches(c->sea, k) &&
         (sea = (Sea *)calloc(1, sizeof(Sea))) == NULL) {
         free(trial);
-        return fail(c, "%s: out of memory", what);
+        return frame_fail(f, "%s: out of memory", what);
     }
-    if (k->phase >= PHASE_STEPPING && prepare_stepping(trial, sea, why, sizeof why) != 0) {
+    if (phase >= PHASE_STEPPING && prepare_stepping(trial, sea, time, why, sizeof why) != 0) {
         free(trial);
         if (sea != c->sea) {
             sea_free(sea);
         }
-        return fail(c, "%s: the FMU state cannot be simulated (%s); the instance is unchanged",
-                    what, why);
+        return frame_fail(f, "%s: the FMU state cannot be simulated (%s); the instance is "
+                          "unchanged", what, why);
     }
     if (md != NULL) {
         unsigned long gen = fdmd_generation(c->md.rt);
@@ -2504,14 +1862,14 @@ static fmi2Status restore_core(Component *c, const Core *k, const uint64_t *md,
             if (sea != c->sea) {
                 sea_free(sea);
             }
-            if (needs_md(&c->s.k) && (!had || fdmd_generation(c->md.rt) != gen)) {
+            if (needs_md(&c->s.k, f->phase) && (!had || fdmd_generation(c->md.rt) != gen)) {
                 c->md.broken = 1; /* the instance's own lines were replaced on the way */
-                return fail(c, "%s: MoorDyn's lines cannot be restored (%s); the instance "
-                            "keeps its state but must be restored or reset before it steps",
-                            what, why);
+                return frame_fail(f, "%s: MoorDyn's lines cannot be restored (%s); the "
+                                  "instance keeps its state but must be restored or reset "
+                                  "before it steps", what, why);
             }
-            return fail(c, "%s: MoorDyn's lines cannot be restored (%s); the instance is "
-                        "unchanged", what, why);
+            return frame_fail(f, "%s: MoorDyn's lines cannot be restored (%s); the instance "
+                              "is unchanged", what, why);
         }
     }
     if (md != NULL) {
@@ -2527,348 +1885,86 @@ static fmi2Status restore_core(Component *c, const Core *k, const uint64_t *md,
     return fmi2OK;
 }
 
-/* The instance's state into a snapshot (MoorDyn's lines serialised when needed). */
-static int take_snapshot(Component *c, Snapshot *snap, char *why, size_t len)
+static Snapshot *new_snapshot(Frame *f)
 {
-    uint64_t *md = snap->md;
-    if (needs_md(&c->s.k)) {
-        if (c->md.broken || !fdmd_ready(c->md.rt)) {
-            snprintf(why, len, "%s", "the MoorDyn lines were lost after a failed step");
-            return -1;
-        }
-        if (md == NULL && (md = (uint64_t *)malloc(sizeof(uint64_t) * MD_STATE_WORDS)) == NULL) {
-            snprintf(why, len, "%s", "out of memory");
-            return -1;
-        }
-        if (fdmd_save(c->md.rt, md, why, len) != 0) {
-            if (md != snap->md) {
-                free(md);
-            }
-            return -1;
-        }
-    } else {
-        free(md);
-        md = NULL;
+    Snapshot *snap = (Snapshot *)calloc(1, sizeof(Snapshot));
+    if (snap == NULL) {
+        frame_fail(f, "%s", "FMU state: out of memory");
     }
-    snap->md = md;
-    snap->k = c->s.k;
-    return 0;
+    return snap;
 }
 
 static void free_snapshot(Snapshot *snap)
 {
-    free(snap->md);
-    free(snap);
-}
-
-/* ------------------------------------------------------------------ live instances */
-/* Every instance handed out by fmi2Instantiate and not yet freed: a call with any other
- * pointer (freed, made up, NULL) returns fmi2Error without touching it, and a second
- * fmi2FreeInstance does nothing. Such a call cannot be logged: the logger was the freed
- * instance's. A freed address that malloc hands out again for a new instance is that new
- * instance (it cannot be told apart). Hosts may instantiate and free from several threads:
- * a spin lock (GCC's atomic builtins; C99 has no threads) guards the list. */
-static void **live = NULL;
-static size_t n_live = 0, cap_live = 0;
-static volatile int live_busy = 0;
-
-static void live_lock(void)
-{
-    while (__sync_lock_test_and_set(&live_busy, 1)) {
+    if (snap != NULL) {
+        free(snap->md);
+        free(snap);
     }
 }
 
-static void live_unlock(void)
-{
-    __sync_lock_release(&live_busy);
-}
+/* ------------------------------------------------------------------ the model contract */
+const FrameModel FRAME_MODEL = {
+    MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-fmus3", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
+    1, N_LOG_CATEGORIES, LOG_CATEGORIES};
 
-/* 0 on success, -1 out of memory. */
-static int live_add(void *c)
-{
-    int rc = 0;
-    live_lock();
-    if (n_live == cap_live) {
-        size_t cap = cap_live ? 2 * cap_live : 16;
-        void **grown = (void **)realloc(live, cap * sizeof *grown);
-        if (grown == NULL) {
-            rc = -1;
-        } else {
-            live = grown;
-            cap_live = cap;
-        }
-    }
-    if (rc == 0) {
-        live[n_live++] = c;
-    }
-    live_unlock();
-    return rc;
-}
-
-/* 1 if c is a live instance; with remove, it is no longer one afterwards. */
-static int live_find(const void *c, int remove)
-{
-    size_t i;
-    int found = 0;
-    if (c == NULL) {
-        return 0;
-    }
-    live_lock();
-    for (i = n_live; i-- > 0;) {
-        if (live[i] == c) {
-            found = 1;
-            if (remove) {
-                live[i] = live[--n_live];
-            }
-            break;
-        }
-    }
-    if (remove && n_live == 0) { /* the last one gone: nothing left behind */
-        free(live);
-        live = NULL;
-        cap_live = 0;
-    }
-    live_unlock();
-    return found;
-}
-
-/* ------------------------------------------------------------------ FMI functions */
-#define CHECK_COMPONENT(c)                                                                     \
-    do {                                                                                       \
-        if (!live_find((c), 0)) {                                                              \
-            return fmi2Error;                                                                  \
-        }                                                                                      \
-    } while (0)
-
-static const char *PHASE_NAMES[4] = {"instantiated", "initialisation mode", "stepping",
-                                     "terminated"};
-
-static fmi2Status wrong_phase(Component *c, const char *function, const char *expected)
-{
-    return fail(c, "%s is not allowed now: the instance is %s (%s)", function,
-                PHASE_NAMES[c->s.k.phase], expected);
-}
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-static int category_bit(const char *name)
-{
-    if (name == NULL) {
-        return 0;
-    }
-    if (strcmp(name, "logStatusError") == 0) {
-        return CAT_ERROR;
-    }
-    if (strcmp(name, "logStatusDiscard") == 0) {
-        return CAT_DISCARD;
-    }
-    if (strcmp(name, "logAll") == 0) {
-        return CAT_ALL;
-    }
-    return 0;
-}
-
-fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
-{
-    Component *c = (Component *)comp;
-    int mask = 0;
-    size_t i;
-    CHECK_COMPONENT(c);
-    if (nCategories > 0 && categories == NULL) {
-        return fail(c, "fmi2SetDebugLogging: %u categories but no array", (unsigned)nCategories);
-    }
-    for (i = 0; i < nCategories; i++) {
-        int bit = category_bit(categories[i]);
-        if (bit == 0) {
-            return fail(c, "fmi2SetDebugLogging: unknown log category \"%s\" (expected "
-                        "logStatusError, logStatusDiscard or logAll)",
-                        categories[i] != NULL ? categories[i] : "(null)");
-        }
-        mask |= bit;
-    }
-    c->logging_on = loggingOn ? 1 : 0;
-    c->categories = nCategories > 0 ? mask : CAT_ALL;
-    return fmi2OK;
-}
-
-static int hex_digit(char ch)
-{
-    return ch >= '0' && ch <= '9' ? ch - '0' : ch >= 'a' && ch <= 'f' ? ch - 'a' + 10
-         : ch >= 'A' && ch <= 'F' ? ch - 'A' + 10 : -1;
-}
-
-/* fmuResourceLocation (a file URI, RFC 8089: file:///path, file://localhost/path or
- * file:/path, percent-encoded) as a local path; NULL if it is not one (the MoorDyn input is
- * then looked for next to the binary). */
-static char *resource_path(const char *uri)
-{
-    const char *p;
-    char *out, *o;
-    if (uri == NULL || strncmp(uri, "file:", 5) != 0) {
-        return NULL;
-    }
-    p = uri + 5;
-    if (strncmp(p, "//", 2) == 0) {
-        p += 2;
-        if (strncmp(p, "localhost", 9) == 0) {
-            p += 9;
-        }
-        if (*p != '/') {
-            return NULL; /* another host */
-        }
-    }
-    if (*p != '/') {
-        return NULL;
-    }
-    out = o = (char *)malloc(strlen(p) + 1);
-    if (out == NULL) {
-        return NULL;
-    }
-    for (; *p != '\0'; p++) {
-        if (*p == '%' && hex_digit(p[1]) >= 0 && hex_digit(p[2]) >= 0) {
-            *o++ = (char)(16 * hex_digit(p[1]) + hex_digit(p[2]));
-            p += 2;
-        } else {
-            *o++ = *p;
-        }
-    }
-    *o = '\0';
-    while (o > out + 1 && o[-1] == '/') { /* no trailing slash */
-        *--o = '\0';
-    }
-    return out;
-}
-
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                              fmi2String fmuResourceLocation,
-                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
-                              fmi2Boolean loggingOn)
+void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {
     Component *c;
-    const char *name = instanceName != NULL ? instanceName : MODEL_IDENTIFIER;
+    (void)uri; /* without a local resources folder, MoorDyn's input is looked for next to
+                * the binary */
     (void)visible;
-    if (functions == NULL) {
-        return NULL;
-    }
-    if (fmuType != fmi2CoSimulation || fmuGUID == NULL || strcmp(fmuGUID, MODEL_GUID) != 0) {
-        if (functions->logger != NULL) {
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "%s", fmuType != fmi2CoSimulation
-                                        ? MODEL_IDENTIFIER " is a co-simulation FMU only: "
-                                                           "model exchange is not provided"
-                                        : "wrong GUID for " MODEL_IDENTIFIER ": expected "
-                                          MODEL_GUID);
-        }
-        return NULL;
-    }
+    (void)logging_on;
     c = (Component *)calloc(1, sizeof(Component));
-    if (c == NULL) {
-        if (functions->logger != NULL) {
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "%s", "fmi2Instantiate: out of memory");
-        }
-        return NULL;
-    }
-    c->sea = (Sea *)calloc(1, sizeof(Sea));
-    if (c->sea == NULL) {
+    if (c == NULL || (c->sea = (Sea *)calloc(1, sizeof(Sea))) == NULL) {
         free(c);
-        if (functions->logger != NULL) {
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "%s", "fmi2Instantiate: out of memory");
-        }
+        frame_fail(f, "%s", "fmi2Instantiate: out of memory");
         return NULL;
     }
-    c->cb = *functions;
-    c->resource_dir = resource_path(fmuResourceLocation);
-    snprintf(c->instance_name, sizeof c->instance_name, "%s", name);
-    c->logging_on = loggingOn ? 1 : 0;
-    c->categories = CAT_ALL;
+    c->frame = f;
     set_defaults(&c->s);
-    if (live_add(c) != 0) {
-        sea_free(c->sea);
-        free(c->resource_dir);
-        free(c);
-        if (functions->logger != NULL) {
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "%s", "fmi2Instantiate: out of memory");
-        }
-        return NULL;
-    }
     return c;
 }
 
-void fmi2FreeInstance(fmi2Component comp)
+void model_free(Frame *f)
 {
-    Component *c = (Component *)comp;
-    Snapshot *it, *next;
-    if (!live_find(c, 1)) { /* NULL, made up or already freed: nothing to free */
-        return;
-    }
-    for (it = c->snapshots; it != NULL; it = next) { /* states the host did not free */
-        next = it->next;
-        free_snapshot(it);
-    }
+    Component *c = (Component *)f->model;
     fdmd_close(c->md.rt); /* MoorDyn's system, library and private directory */
     free(c->md.state0);
     free(c->md.undo);
     sea_free(c->sea);
-    free(c->resource_dir);
     free(c);
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
-                               fmi2Real tolerance, fmi2Real startTime,
-                               fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+fmi2Status model_begin_call(Frame *f, const char *function)
 {
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    (void)toleranceDefined;
+    (void)f;
+    (void)function;
+    return fmi2OK;
+}
+
+fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
+                                  double start, fmi2Boolean stop_defined, double stop)
+{
+    (void)f; (void)tolerance_defined; (void)start; (void)stop_defined; (void)stop;
     (void)tolerance; /* the integrator's tolerance is fixed (rtol 1e-10) */
-    if (c->s.k.phase != PHASE_INSTANTIATED) {
-        return wrong_phase(c, "fmi2SetupExperiment", "it must come right after fmi2Instantiate "
-                           "or fmi2Reset");
-    }
-    if (!isfinite(startTime)) {
-        return fail(c, "fmi2SetupExperiment: startTime = %g s is not finite", startTime);
-    }
-    if (stopTimeDefined && !(stopTime >= startTime)) {
-        return fail(c, "fmi2SetupExperiment: stopTime = %g s is before startTime = %g s",
-                    stopTime, startTime);
-    }
-    c->s.k.time = startTime;
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
+fmi2Status model_enter_initialization(Frame *f)
 {
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    if (c->s.k.phase != PHASE_INSTANTIATED) {
-        return wrong_phase(c, "fmi2EnterInitializationMode", "expected once after "
-                           "fmi2Instantiate or fmi2Reset");
-    }
-    c->s.k.phase = PHASE_INIT;
+    (void)f;
     return fmi2OK;
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
+fmi2Status model_exit_initialization(Frame *f)
 {
-    Component *c = (Component *)comp;
-    State *s;
+    Component *c = (Component *)f->model;
+    State *s = &c->s;
     char why[400];
-    int bad;
-    CHECK_COMPONENT(c);
-    s = &c->s;
-    if (s->k.phase != PHASE_INIT) {
-        return wrong_phase(c, "fmi2ExitInitializationMode",
-                           "expected after fmi2EnterInitializationMode");
-    }
-    bad = first_refused(s);
+    int bad = first_refused(s);
     if (bad >= 0) {
-        return fail(c, "initialisation failed: %s holds a refused value: set a valid one",
-                    VAR_NAME[bad]);
+        return frame_fail(f, "initialisation failed: %s holds a refused value: set a valid one",
+                          VAR_NAME[bad]);
     }
     memset(s->k.y, 0, sizeof s->k.y);
     memset(s->k.held, 0, sizeof s->k.held);
@@ -2877,249 +1973,109 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     s->k.y[2] = s->k.val[VR_THETA1_0];
     s->k.h = 0.01;
     memset(s->md_tension, 0, sizeof s->md_tension);
-    if (prepare_stepping(s, c->sea, why, sizeof why) != 0) {
-        return fail(c, "initialisation failed: %s; the instance stays in initialisation mode",
-                    why);
+    if (prepare_stepping(s, c->sea, f->time, why, sizeof why) != 0) {
+        return frame_fail(f, "initialisation failed: %s; the instance stays in initialisation "
+                          "mode", why);
     }
     if (s->k.val[VR_WAVE_STEADY_START] != 0.0 && s->sea != NULL && s->sea->n > 0) {
         double out[N_OUT];
-        if (steady_wave_state(s, s->sea, s->k.time, s->k.y) != 0) {
-            return fail(c, "initialisation failed: wave_steady_start: the linear model's "
-                        "response to the sea could not be solved; the instance stays in "
-                        "initialisation mode");
+        if (steady_wave_state(s, s->sea, f->time, s->k.y) != 0) {
+            return frame_fail(f, "initialisation failed: wave_steady_start: the linear model's "
+                              "response to the sea could not be solved; the instance stays in "
+                              "initialisation mode");
         }
-        if (compute_outputs(s, s->k.time, NULL, out) != 0) {
-            return fail(c, "initialisation failed: %s is not finite at the initial state; the "
-                        "instance stays in initialisation mode", bad_output(out));
+        if (compute_outputs(s, f->time, NULL, out) != 0) {
+            return frame_fail(f, "initialisation failed: %s is not finite at the initial "
+                              "state; the instance stays in initialisation mode",
+                              bad_output(out));
         }
         commit_outputs(s, out);
     }
-    if (
-        (s->moordyn && md_start(c, s, s->md_tension, why, sizeof why) != 0) ||
+    if ((s->moordyn && md_start(c, s, s->md_tension, why, sizeof why) != 0) ||
         (s->catenary && catenary_start(s, why, sizeof why) != 0)) {
-        return fail(c, "initialisation failed: %s; the instance stays in initialisation mode",
-                    why);
+        return frame_fail(f, "initialisation failed: %s; the instance stays in initialisation "
+                          "mode", why);
     }
     if (s->moordyn) { /* the outputs again, with the lines' tensions */
         double out[N_OUT];
-        if (compute_outputs(s, s->k.time, NULL, out) != 0) {
-            return fail(c, "initialisation failed: %s is not finite at the initial state; the "
-                        "instance stays in initialisation mode", bad_output(out));
+        if (compute_outputs(s, f->time, NULL, out) != 0) {
+            return frame_fail(f, "initialisation failed: %s is not finite at the initial "
+                              "state; the instance stays in initialisation mode",
+                              bad_output(out));
         }
         commit_outputs(s, out);
     }
-    s->k.phase = PHASE_STEPPING;
     return fmi2OK;
 }
 
-fmi2Status fmi2Terminate(fmi2Component comp)
+fmi2Status model_terminate(Frame *f)
 {
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    if (c->s.k.phase != PHASE_STEPPING) {
-        return wrong_phase(c, "fmi2Terminate", c->s.k.phase == PHASE_TERMINATED
-                                                    ? "it was already terminated"
-                                                    : "expected after fmi2ExitInitializationMode");
-    }
-    c->s.k.phase = PHASE_TERMINATED;
+    (void)f;
     return fmi2OK;
 }
 
-fmi2Status fmi2Reset(fmi2Component comp)
+fmi2Status model_reset(Frame *f)
 {
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    set_defaults(&c->s); /* FMU states of this instance stay valid */
+    set_defaults(&((Component *)f->model)->s);
     return fmi2OK;
 }
 
-/* 1 if the arrays are usable and every vr names a variable of the wanted type; logs if not. */
-static int valid_refs(Component *c, const fmi2ValueReference vr[], size_t nvr, const void *value,
-                      int type, const char *function)
+fmi2Status model_get(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr, void *value)
 {
+    const double *val = ((Component *)f->model)->s.k.val;
     size_t i;
-    if (nvr > 0 && (vr == NULL || value == NULL)) {
-        fail(c, "%s: NULL value-reference or value array", function);
-        return 0;
-    }
     for (i = 0; i < nvr; i++) {
-        if (vr[i] >= N_VARS || VAR_TYPE[vr[i]] != type) {
-            fail(c, "%s: no %s variable with value reference %u", function, TYPE_NAMES[type],
-                 (unsigned)vr[i]);
-            return 0;
+        double v = val[vr[i]];
+        if (type == TYPE_REAL) {
+            ((fmi2Real *)value)[i] = v;
+        } else if (type == TYPE_INTEGER) {
+            ((fmi2Integer *)value)[i] = (fmi2Integer)v;
+        } else {
+            ((fmi2Boolean *)value)[i] = v != 0.0 ? fmi2True : fmi2False;
         }
     }
-    return 1;
-}
-
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                       fmi2Real value[])
-{
-    Component *c = (Component *)comp;
-    size_t i;
-    CHECK_COMPONENT(c);
-    if (!valid_refs(c, vr, nvr, value, TYPE_REAL, "fmi2GetReal")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        value[i] = c->s.k.val[vr[i]];
-    }
     return fmi2OK;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[])
+fmi2Status model_set(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr,
+                     const void *value)
 {
-    Component *c = (Component *)comp;
-    size_t i;
-    CHECK_COMPONENT(c);
-    if (!valid_refs(c, vr, nvr, value, TYPE_INTEGER, "fmi2GetInteger")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        value[i] = (fmi2Integer)c->s.k.val[vr[i]];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Boolean value[])
-{
-    Component *c = (Component *)comp;
-    size_t i;
-    CHECK_COMPONENT(c);
-    if (!valid_refs(c, vr, nvr, value, TYPE_BOOLEAN, "fmi2GetBoolean")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        value[i] = c->s.k.val[vr[i]] != 0.0 ? fmi2True : fmi2False;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[])
-{
-    Component *c = (Component *)comp;
     fmi2Status status = fmi2OK;
     size_t i;
-    CHECK_COMPONENT(c);
-    if (!valid_refs(c, vr, nvr, value, TYPE_REAL, "fmi2SetReal")) {
-        return fmi2Error;
-    }
     for (i = 0; i < nvr; i++) {
-        if (set_value(c, vr[i], value[i]) != fmi2OK) {
+        double v = type == TYPE_REAL ? ((const fmi2Real *)value)[i]
+                 : type == TYPE_INTEGER ? (double)((const fmi2Integer *)value)[i]
+                 : ((const fmi2Boolean *)value)[i] ? 1.0 : 0.0;
+        if (set_value(f, vr[i], v) != fmi2OK) {
             status = fmi2Error;
         }
     }
     return status;
 }
 
-fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[])
+fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_state)
 {
-    Component *c = (Component *)comp;
-    fmi2Status status = fmi2OK;
-    size_t i;
-    CHECK_COMPONENT(c);
-    if (!valid_refs(c, vr, nvr, value, TYPE_INTEGER, "fmi2SetInteger")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        if (set_value(c, vr[i], (double)value[i]) != fmi2OK) {
-            status = fmi2Error;
-        }
-    }
-    return status;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Boolean value[])
-{
-    Component *c = (Component *)comp;
-    fmi2Status status = fmi2OK;
-    size_t i;
-    CHECK_COMPONENT(c);
-    if (!valid_refs(c, vr, nvr, value, TYPE_BOOLEAN, "fmi2SetBoolean")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        if (set_value(c, vr[i], value[i] ? 1.0 : 0.0) != fmi2OK) {
-            status = fmi2Error;
-        }
-    }
-    return status;
-}
-
-fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                         fmi2String value[])
-{
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    (void)vr;
-    (void)value;
-    if (nvr == 0) {
-        return fmi2OK;
-    }
-    return fail(c, "fmi2GetString: %s has no String variables", MODEL_IDENTIFIER);
-}
-
-fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
-                         const fmi2String value[])
-{
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    (void)vr;
-    (void)value;
-    if (nvr == 0) {
-        return fmi2OK;
-    }
-    return fail(c, "fmi2SetString: %s has no String variables", MODEL_IDENTIFIER);
-}
-
-fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
-{
-    Component *c = (Component *)comp;
-    State *s;
+    Component *c = (Component *)f->model;
+    State *s = &c->s;
     double u[NU], x[NY], xn[NY], saved[NY], saved_held[3], out[N_OUT], saved_h, h_sub;
     double saved_tension[MD_NLINES];
-    double t = currentCommunicationPoint, dt = communicationStepSize;
     int i, j, bad, moved = 0;
     long n_sub, sub;
-    (void)noSetFMUStatePriorToCurrentPoint;
-    CHECK_COMPONENT(c);
-    s = &c->s;
-    if (s->k.phase != PHASE_STEPPING) {
-        return wrong_phase(c, "fmi2DoStep", s->k.phase == PHASE_TERMINATED
-                                                 ? "no step after fmi2Terminate"
-                                                 : "expected after fmi2ExitInitializationMode");
-    }
+    (void)no_prior_state;
     bad = first_refused(s);
     if (bad >= 0) {
-        return fail(c, "doStep refused: %s holds a refused value: set a valid one", VAR_NAME[bad]);
-    }
-    if (!isfinite(t)) {
-        return fail(c, "doStep: currentCommunicationPoint = %g s is not finite", t);
-    }
-    if (!(fabs(t - s->k.time) <= 1e-9 * (fabs(s->k.time) > 1.0 ? fabs(s->k.time) : 1.0))) {
-        return fail(c, "doStep: currentCommunicationPoint = %.17g s does not continue the last "
-                    "communication point %.17g s (restore an FMU state to go back)", t,
-                    s->k.time);
-    }
-    if (!(dt > 0.0) || !isfinite(dt) || !isfinite(t + dt)) {
-        return fail(c, "doStep: communication step size = %g s is not allowed: expected a "
-                    "finite value > 0 s", dt);
+        return frame_fail(f, "doStep refused: %s holds a refused value: set a valid one",
+                          VAR_NAME[bad]);
     }
     if (dt > MAX_STEP) {
-        return fail(c, "doStep: communication step size = %g s is not allowed: expected at most "
-                    "%g s", dt, MAX_STEP);
+        return frame_fail(f, "doStep: communication step size = %g s is not allowed: expected at "
+                          "most %g s", dt, MAX_STEP);
     }
     n_sub = wave_substeps(s->sea, dt);
     if (n_sub == 0) {
-        return fail(c, "doStep: communication step size = %g s is not allowed with waves: "
-                    "expected at most %g s (%d sub-steps of %g s)", dt,
-                    MAX_SUBSTEPS * WAVE_SUBSTEP, MAX_SUBSTEPS, WAVE_SUBSTEP);
+        return frame_fail(f, "doStep: communication step size = %g s is not allowed with "
+                          "waves: expected at most %g s (%d sub-steps of %g s)", dt,
+                          MAX_SUBSTEPS * WAVE_SUBSTEP, MAX_SUBSTEPS, WAVE_SUBSTEP);
     }
     h_sub = dt / (double)n_sub;
     memcpy(saved, s->k.y, sizeof saved);
@@ -3135,14 +2091,14 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
         if (s->moordyn && n_sub > 1) { /* several MoorDyn steps: keep the lines to go back */
             if (c->md.undo == NULL &&
                 (c->md.undo = (uint64_t *)malloc(sizeof(uint64_t) * MD_STATE_WORDS)) == NULL) {
-                return fail(c, "%s", "doStep: out of memory");
+                return frame_fail(f, "%s", "doStep: out of memory");
             }
             if (c->md.broken || !fdmd_ready(c->md.rt) ||
                 fdmd_save(c->md.rt, c->md.undo, why, sizeof why) != 0) {
-                return fail(c, "mooring step failed at t = %g s with step %g s: %s; step "
-                            "rejected", t, dt, c->md.broken || !fdmd_ready(c->md.rt)
-                            ? "the MoorDyn lines were lost after a failed step: restore an FMU "
-                              "state or reset" : why);
+                return frame_fail(f, "mooring step failed at t = %g s with step %g s: %s; step "
+                                  "rejected", t, dt, c->md.broken || !fdmd_ready(c->md.rt)
+                                  ? "the MoorDyn lines were lost after a failed step: restore "
+                                    "an FMU state or reset" : why);
             }
         }
         for (sub = 0; sub < n_sub; sub++) {
@@ -3191,15 +2147,15 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
                 s->k.h = saved_h;
                 undo_mooring(c, moved, n_sub);
                 if (failure != NULL) {
-                    return fail(c, "mooring step failed at t = %g s with step %g s: %s; step "
-                                "rejected", ti, h_sub, failure);
+                    return frame_fail(f, "mooring step failed at t = %g s with step %g s: %s; "
+                                      "step rejected", ti, h_sub, failure);
                 }
-                return fail(c, "the nonlinear integration failed at t = %g s with step %g s: "
-                            "%s; step rejected", ti, h_sub, dopri_reason(code));
+                return frame_fail(f, "the nonlinear integration failed at t = %g s with step "
+                                  "%g s: %s; step rejected", ti, h_sub, dopri_reason(code));
             }
             memcpy(s->k.held, held, sizeof held);
         }
-        bad = !all_finite(s->k.y, NY) ? 1
+        bad = !fd_all_finite(s->k.y, NY) ? 1
             : compute_outputs(s, t + dt, NULL, out) != 0 ? 2 : 0;
     } else {
         /* PlatformStepper.step's linear hot path: equal zero-order-hold sub-steps, each
@@ -3209,8 +2165,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
         double uw[NU], wl[3] = {0.0, 0.0, 0.0};
         Discretisation *d = discretisation(s, h_sub);
         if (d == NULL) {
-            return fail(c, "the zero-order-hold discretisation overflows for step %g s at "
-                        "t = %g s; step rejected", h_sub, t);
+            return frame_fail(f, "the zero-order-hold discretisation overflows for step %g s at "
+                              "t = %g s; step rejected", h_sub, t);
         }
         load(s, 0.0, u);
         linear_from_full(s, s->k.y, x);
@@ -3232,7 +2188,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
             memcpy(x, xn, sizeof(double) * (size_t)ns);
         }
         full_from_linear(s, xn, s->k.y);
-        bad = !all_finite(s->k.y, NY) ? 1 : compute_outputs(s, t + dt, wl, out) != 0 ? 2 : 0;
+        bad = !fd_all_finite(s->k.y, NY) ? 1 : compute_outputs(s, t + dt, wl, out) != 0 ? 2 : 0;
     }
     if (bad) {
         memcpy(s->k.y, saved, sizeof saved);
@@ -3240,308 +2196,154 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
         memcpy(s->md_tension, saved_tension, sizeof saved_tension);
         s->k.h = saved_h;
         undo_mooring(c, moved, n_sub);
-        return fail(c, "%s became non-finite at t = %g s with step %g s; step rejected",
-                    bad == 1 ? "the state" : bad_output(out), t, dt);
+        return frame_fail(f, "%s became non-finite at t = %g s with step %g s; step rejected",
+                          bad == 1 ? "the state" : bad_output(out), t, dt);
     }
-    s->k.time = t + dt;
     commit_outputs(s, out);
     return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component comp)
+/* The instance's state into a snapshot (MoorDyn's lines serialised when needed). */
+fmi2Status model_get_state(Frame *f, void **data)
 {
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    return fail(c, "%s", "fmi2CancelStep: doStep runs synchronously, there is no step to cancel");
-}
-
-fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
-{
-    Component *c = (Component *)comp;
-    Snapshot *snap;
-    char why[400];
-    CHECK_COMPONENT(c);
-    if (state == NULL) {
-        return fail(c, "%s", "fmi2GetFMUstate: NULL state pointer");
+    Component *c = (Component *)f->model;
+    Snapshot *snap = (Snapshot *)*data;
+    uint64_t *md;
+    char why[400] = "";
+    if (snap == NULL && (snap = new_snapshot(f)) == NULL) {
+        return fmi2Error;
     }
-    if (*state != NULL) { /* reuse a state this instance handed out */
-        if (!is_own_snapshot(c, *state)) {
-            return fail(c, "%s", "fmi2GetFMUstate: *state is neither NULL nor an FMU state of "
-                                 "this instance");
+    md = snap->md;
+    if (needs_md(&c->s.k, f->phase)) {
+        if (c->md.broken || !fdmd_ready(c->md.rt)) {
+            snprintf(why, sizeof why, "%s", "the MoorDyn lines were lost after a failed step");
+        } else if (md == NULL &&
+                   (md = (uint64_t *)malloc(sizeof(uint64_t) * MD_STATE_WORDS)) == NULL) {
+            snprintf(why, sizeof why, "%s", "out of memory");
+        } else if (fdmd_save(c->md.rt, md, why, sizeof why) == 0) {
+            why[0] = '\0';
+        } else if (why[0] == '\0') {
+            snprintf(why, sizeof why, "%s", "MoorDyn's lines could not be saved");
         }
-        if (take_snapshot(c, (Snapshot *)*state, why, sizeof why) != 0) {
-            return fail(c, "fmi2GetFMUstate: %s", why);
+        if (why[0] != '\0') {
+            if (md != snap->md) {
+                free(md);
+            }
+            if (snap != *data) {
+                free_snapshot(snap);
+            }
+            return frame_fail(f, "fmi2GetFMUstate: %s", why);
         }
-        return fmi2OK;
+    } else {
+        free(md);
+        md = NULL;
     }
-    snap = (Snapshot *)calloc(1, sizeof(Snapshot));
-    if (snap == NULL) {
-        return fail(c, "%s", "fmi2GetFMUstate: out of memory");
-    }
-    if (take_snapshot(c, snap, why, sizeof why) != 0) {
-        free_snapshot(snap);
-        return fail(c, "fmi2GetFMUstate: %s", why);
-    }
-    snap->next = c->snapshots;
-    c->snapshots = snap;
-    *state = snap;
+    snap->md = md;
+    snap->k = c->s.k;
+    *data = snap;
     return fmi2OK;
 }
 
-fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
+fmi2Status model_set_state(Frame *f, void *data, int phase, double time)
 {
-    Component *c = (Component *)comp;
-    const Snapshot *snap;
-    CHECK_COMPONENT(c);
-    if (state == NULL) {
-        return fail(c, "%s", "fmi2SetFMUstate: NULL state");
-    }
-    if (!is_own_snapshot(c, state)) {
-        return fail(c, "%s", "fmi2SetFMUstate: not an FMU state of this instance (or already "
-                             "freed)");
-    }
-    snap = (const Snapshot *)state;
-    return restore_core(c, &snap->k, snap->md, "fmi2SetFMUstate");
+    const Snapshot *snap = (const Snapshot *)data;
+    return restore_core(f, &snap->k, phase, time, snap->md);
 }
 
-fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
+void model_free_state(Frame *f, void *data)
 {
-    Component *c = (Component *)comp;
-    Snapshot **link;
-    CHECK_COMPONENT(c);
-    if (state == NULL) {
-        return fail(c, "%s", "fmi2FreeFMUstate: NULL state pointer");
-    }
-    if (*state == NULL) {
-        return fmi2OK;
-    }
-    for (link = &c->snapshots; *link != NULL; link = &(*link)->next) {
-        if ((void *)*link == *state) {
-            Snapshot *dead = *link;
-            *link = dead->next;
-            free_snapshot(dead);
-            *state = NULL;
-            return fmi2OK;
-        }
-    }
-    return fail(c, "%s", "fmi2FreeFMUstate: not an FMU state of this instance (or already freed)");
+    (void)f;
+    free_snapshot((Snapshot *)data);
 }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
+fmi2Status model_state_size(Frame *f, void *data, int phase, size_t *size)
 {
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    if (size == NULL || !is_own_snapshot(c, state)) {
-        return fail(c, "%s", "fmi2SerializedFMUstateSize: NULL size or not an FMU state of this "
-                             "instance");
-    }
-    *size = serialized_size(&((const Snapshot *)state)->k);
+    (void)f;
+    *size = needs_md(&((const Snapshot *)data)->k, phase) ? SER_SIZE_MD : SER_OFF_MD;
     return fmi2OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte bytes[],
-                                 size_t size)
+fmi2Status model_serialize(Frame *f, void *data, int phase, unsigned char *out, size_t size)
 {
-    Component *c = (Component *)comp;
-    const Snapshot *snap;
-    const Core *k;
-    int ints[4];
+    const Snapshot *snap = (const Snapshot *)data;
+    const Core *k = &snap->k;
+    int32_t ints[4];
     double dbl[SER_N_DBL];
-    size_t want;
-    CHECK_COMPONENT(c);
-    if (!is_own_snapshot(c, state)) {
-        return fail(c, "%s", "fmi2SerializeFMUstate: not an FMU state of this instance");
-    }
-    snap = (const Snapshot *)state;
-    k = &snap->k;
-    want = serialized_size(k);
-    if (bytes == NULL || size != want) {
-        return fail(c, "fmi2SerializeFMUstate: the buffer must hold exactly %u bytes (got %u)",
-                    (unsigned)want, (unsigned)size);
-    }
+    (void)f;
+    (void)size; /* model_state_size's */
     ints[0] = N_VARS;
     ints[1] = NY;
-    ints[2] = k->phase;
-    ints[3] = needs_md(k) ? MD_STATE_WORDS : 0;
-    dbl[0] = k->time;
-    dbl[1] = k->h;
-    memcpy(dbl + 2, k->held, sizeof k->held);
-    memcpy(dbl + 5, k->val, sizeof k->val);
-    memcpy(dbl + 5 + N_VARS, k->y, sizeof k->y);
-    memcpy(bytes, SER_TAG, sizeof SER_TAG);
-    memcpy(bytes + SER_OFF_GUID, MODEL_GUID, sizeof(MODEL_GUID));
-    memcpy(bytes + SER_OFF_INTS, ints, sizeof ints);
-    memcpy(bytes + SER_OFF_DBL, dbl, sizeof dbl);
-    memcpy(bytes + SER_OFF_REF, k->refused, N_VARS);
-    if (needs_md(k)) {
-        memcpy(bytes + SER_OFF_MD, snap->md, MD_STATE_WORDS * sizeof(uint64_t));
+    ints[2] = needs_md(k, phase) ? MD_STATE_WORDS : 0;
+    ints[3] = 0;
+    dbl[0] = k->h;
+    memcpy(dbl + 1, k->held, sizeof k->held);
+    memcpy(dbl + 4, k->val, sizeof k->val);
+    memcpy(dbl + 4 + N_VARS, k->y, sizeof k->y);
+    memcpy(out, ints, sizeof ints);
+    memcpy(out + SER_OFF_DBL, dbl, sizeof dbl);
+    memcpy(out + SER_OFF_REF, k->refused, N_VARS);
+    if (ints[2] != 0) {
+        memcpy(out + SER_OFF_MD, snap->md, MD_STATE_WORDS * sizeof(uint64_t));
     }
     return fmi2OK;
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte bytes[], size_t size,
-                                   fmi2FMUstate *state)
+fmi2Status model_deserialize(Frame *f, const unsigned char *in, size_t size, int phase,
+                             double time, void **data)
 {
-    Component *c = (Component *)comp;
     Snapshot *snap;
     Core k;
-    int ints[4];
+    int32_t ints[4];
     double dbl[SER_N_DBL];
     char why[400];
     uint64_t *md = NULL;
-    CHECK_COMPONENT(c);
-    if (bytes == NULL || state == NULL) {
-        return fail(c, "%s", "fmi2DeSerializeFMUstate: NULL bytes or state pointer");
-    }
+    (void)time;
     if (size != SER_OFF_MD && size != SER_SIZE_MD) {
-        return fail(c, "fmi2DeSerializeFMUstate: %u bytes is not a serialised state of %s "
-                    "(expected %u bytes, or %u with MoorDyn's lines)", (unsigned)size,
-                    MODEL_IDENTIFIER, (unsigned)SER_OFF_MD, (unsigned)SER_SIZE_MD);
+        return frame_fail(f, "fmi2DeSerializeFMUstate: a payload of %u bytes is not a state of "
+                          "%s (expected %u bytes, or %u with MoorDyn's lines)", (unsigned)size,
+                          MODEL_IDENTIFIER, (unsigned)SER_OFF_MD, (unsigned)SER_SIZE_MD);
     }
-    if (memcmp(bytes, SER_TAG, sizeof SER_TAG) != 0 ||
-        memcmp(bytes + SER_OFF_GUID, MODEL_GUID, sizeof(MODEL_GUID)) != 0) {
-        return fail(c, "fmi2DeSerializeFMUstate: the bytes are not a state of this FMU (tag or "
-                    "GUID differ; expected %s)", MODEL_GUID);
-    }
-    memcpy(ints, bytes + SER_OFF_INTS, sizeof ints);
-    if (ints[0] != N_VARS || ints[1] != NY ||
-        ints[3] != (size == SER_SIZE_MD ? MD_STATE_WORDS : 0)) {
-        return fail(c, "fmi2DeSerializeFMUstate: layout %d variables, %d states, %d MoorDyn "
-                    "words does not match %s (%d, %d, %d)", ints[0], ints[1], ints[3],
-                    MODEL_IDENTIFIER, N_VARS, NY, size == SER_SIZE_MD ? MD_STATE_WORDS : 0);
+    memcpy(ints, in, sizeof ints);
+    if (ints[0] != N_VARS || ints[1] != NY || ints[3] != 0 ||
+        ints[2] != (size == SER_SIZE_MD ? MD_STATE_WORDS : 0)) {
+        return frame_fail(f, "fmi2DeSerializeFMUstate: layout %d variables, %d states, %d "
+                          "MoorDyn words does not match %s (%d, %d, %d)", (int)ints[0],
+                          (int)ints[1], (int)ints[2], MODEL_IDENTIFIER, N_VARS, NY,
+                          size == SER_SIZE_MD ? MD_STATE_WORDS : 0);
     }
     memset(&k, 0, sizeof k);
-    memcpy(dbl, bytes + SER_OFF_DBL, sizeof dbl);
-    k.phase = ints[2];
-    k.time = dbl[0];
-    k.h = dbl[1];
-    memcpy(k.held, dbl + 2, sizeof k.held);
-    memcpy(k.val, dbl + 5, sizeof k.val);
-    memcpy(k.y, dbl + 5 + N_VARS, sizeof k.y);
-    memcpy(k.refused, bytes + SER_OFF_REF, N_VARS);
+    memcpy(dbl, in + SER_OFF_DBL, sizeof dbl);
+    k.h = dbl[0];
+    memcpy(k.held, dbl + 1, sizeof k.held);
+    memcpy(k.val, dbl + 4, sizeof k.val);
+    memcpy(k.y, dbl + 4 + N_VARS, sizeof k.y);
+    memcpy(k.refused, in + SER_OFF_REF, N_VARS);
     if (validate_core(&k, why, sizeof why) != 0) {
-        return fail(c, "fmi2DeSerializeFMUstate: the state is not valid: %s", why);
+        return frame_fail(f, "fmi2DeSerializeFMUstate: the state is not valid: %s", why);
     }
-    if ((size == SER_SIZE_MD) != needs_md(&k)) {
-        return fail(c, "fmi2DeSerializeFMUstate: the state is not valid: %s",
-                    needs_md(&k) ? "MoorDyn's line state is missing"
-                                 : "it carries MoorDyn words its model does not have");
+    if ((size == SER_SIZE_MD) != needs_md(&k, phase)) {
+        return frame_fail(f, "fmi2DeSerializeFMUstate: the state is not valid: %s",
+                          needs_md(&k, phase) ? "MoorDyn's line state is missing"
+                                              : "it carries MoorDyn words its model does not "
+                                                "have");
     }
     if (size == SER_SIZE_MD) {
         md = (uint64_t *)malloc(MD_STATE_WORDS * sizeof(uint64_t));
         if (md == NULL) {
-            return fail(c, "%s", "fmi2DeSerializeFMUstate: out of memory");
+            return frame_fail(f, "%s", "fmi2DeSerializeFMUstate: out of memory");
         }
-        memcpy(md, bytes + SER_OFF_MD, MD_STATE_WORDS * sizeof(uint64_t));
+        memcpy(md, in + SER_OFF_MD, MD_STATE_WORDS * sizeof(uint64_t));
         if (md_validate(md, why, sizeof why) != 0) {
             free(md);
-            return fail(c, "fmi2DeSerializeFMUstate: the state is not valid: %s", why);
+            return frame_fail(f, "fmi2DeSerializeFMUstate: the state is not valid: %s", why);
         }
     }
-    snap = (Snapshot *)calloc(1, sizeof(Snapshot));
-    if (snap == NULL) {
+    if ((snap = new_snapshot(f)) == NULL) {
         free(md);
-        return fail(c, "%s", "fmi2DeSerializeFMUstate: out of memory");
+        return fmi2Error;
     }
     snap->k = k;
     snap->md = md;
-    snap->next = c->snapshots;
-    c->snapshots = snap;
-    *state = snap;
+    *data = snap;
     return fmi2OK;
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference vUnknown[],
-                                        size_t nUnknown, const fmi2ValueReference vKnown[],
-                                        size_t nKnown, const fmi2Real dvKnown[],
-                                        fmi2Real dvUnknown[])
-{
-    Component *c = (Component *)comp;
-    (void)vUnknown; (void)nUnknown; (void)vKnown; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    CHECK_COMPONENT(c);
-    return fail(c, "%s", "fmi2GetDirectionalDerivative is not provided "
-                         "(providesDirectionalDerivative = false)");
-}
-
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[],
-                                       size_t nvr, const fmi2Integer order[],
-                                       const fmi2Real value[])
-{
-    Component *c = (Component *)comp;
-    (void)vr; (void)nvr; (void)order; (void)value;
-    CHECK_COMPONENT(c);
-    return fail(c, "%s", "fmi2SetRealInputDerivatives is not provided (canInterpolateInputs = "
-                         "false: inputs are held over each step)");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[],
-                                        size_t nvr, const fmi2Integer order[],
-                                        fmi2Real value[])
-{
-    Component *c = (Component *)comp;
-    (void)vr; (void)nvr; (void)order; (void)value;
-    CHECK_COMPONENT(c);
-    return fail(c, "%s", "fmi2GetRealOutputDerivatives is not provided "
-                         "(maxOutputDerivativeOrder = 0)");
-}
-
-static fmi2Status no_status(Component *c, const char *function)
-{
-    logmsg(c, fmi2Discard, "%s: no such status (doStep runs synchronously)", function);
-    return fmi2Discard;
-}
-
-fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value)
-{
-    Component *c = (Component *)comp;
-    (void)s;
-    (void)value;
-    CHECK_COMPONENT(c);
-    return no_status(c, "fmi2GetStatus");
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value)
-{
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    if (value == NULL) {
-        return fail(c, "%s", "fmi2GetRealStatus: NULL value pointer");
-    }
-    if (s == fmi2LastSuccessfulTime) {
-        *value = c->s.k.time;
-        return fmi2OK;
-    }
-    return no_status(c, "fmi2GetRealStatus");
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value)
-{
-    Component *c = (Component *)comp;
-    (void)s;
-    (void)value;
-    CHECK_COMPONENT(c);
-    return no_status(c, "fmi2GetIntegerStatus");
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value)
-{
-    Component *c = (Component *)comp;
-    CHECK_COMPONENT(c);
-    if (value == NULL) {
-        return fail(c, "%s", "fmi2GetBooleanStatus: NULL value pointer");
-    }
-    if (s == fmi2Terminated) {
-        *value = fmi2False; /* the FMU never asks the host to stop */
-        return fmi2OK;
-    }
-    return no_status(c, "fmi2GetBooleanStatus");
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value)
-{
-    Component *c = (Component *)comp;
-    (void)s;
-    (void)value;
-    CHECK_COMPONENT(c);
-    return no_status(c, "fmi2GetStringStatus");
 }

@@ -1,0 +1,612 @@
+/*
+ * Numerical kernels of the native FMUs (floatdamp): see kernels.h.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "kernels.h"
+
+#ifndef M_PI /* not in strict C99's math.h */
+#define M_PI 3.14159265358979323846
+#endif
+
+int fd_all_finite(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        if (!isfinite(x[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Solve A X = B for X (A n x n, B n x m, both row-major, overwritten). 0 on success. */
+int fd_gauss_solve(int n, double *A, int m, double *B)
+{
+    int i, j, k, piv;
+    for (k = 0; k < n; k++) {
+        double best = fabs(A[k * n + k]);
+        piv = k;
+        for (i = k + 1; i < n; i++) {
+            if (fabs(A[i * n + k]) > best) {
+                best = fabs(A[i * n + k]);
+                piv = i;
+            }
+        }
+        if (best == 0.0 || !isfinite(best)) {
+            return -1;
+        }
+        if (piv != k) {
+            for (j = 0; j < n; j++) {
+                double t = A[k * n + j];
+                A[k * n + j] = A[piv * n + j];
+                A[piv * n + j] = t;
+            }
+            for (j = 0; j < m; j++) {
+                double t = B[k * m + j];
+                B[k * m + j] = B[piv * m + j];
+                B[piv * m + j] = t;
+            }
+        }
+        for (i = k + 1; i < n; i++) {
+            double f = A[i * n + k] / A[k * n + k];
+            if (f == 0.0) {
+                continue;
+            }
+            for (j = k; j < n; j++) {
+                A[i * n + j] -= f * A[k * n + j];
+            }
+            for (j = 0; j < m; j++) {
+                B[i * m + j] -= f * B[k * m + j];
+            }
+        }
+    }
+    for (k = n - 1; k >= 0; k--) {
+        for (j = 0; j < m; j++) {
+            double s = B[k * m + j];
+            for (i = k + 1; i < n; i++) {
+                s -= A[k * n + i] * B[i * m + j];
+            }
+            B[k * m + j] = s / A[k * n + k];
+        }
+    }
+    return 0;
+}
+
+void fd_matmul(int n, const double *A, const double *B, double *C)
+{
+    int i, j, k;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) {
+            double s = 0.0;
+            for (k = 0; k < n; k++) {
+                s += A[i * n + k] * B[k * n + j];
+            }
+            C[i * n + j] = s;
+        }
+    }
+}
+
+/* Matrix exponential, Pade(13) with scaling and squaring (Higham 2005). */
+int fd_expm(int n, const double *A, double *E)
+{
+    static const double b[14] = {64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
+                                 1187353796428800.0, 129060195264000.0, 10559470521600.0,
+                                 670442572800.0, 33522128640.0, 1323241920.0, 40840800.0,
+                                 960960.0, 16380.0, 182.0, 1.0};
+    /* nine n x n work matrices on the heap (too large for small stacks) */
+    double *work = (double *)calloc(9 * (size_t)(n * n), sizeof(double));
+    double *As, *A2, *A4, *A6, *U, *V, *T, *P, *Q;
+    double norm = 0.0;
+    int i, j, s = 0, nn = n * n, rc = 0;
+    if (work == NULL) {
+        return -1;
+    }
+    As = work; A2 = As + nn; A4 = A2 + nn; A6 = A4 + nn; U = A6 + nn;
+    V = U + nn; T = V + nn; P = T + nn; Q = P + nn;
+    for (j = 0; j < n; j++) {
+        double col = 0.0;
+        for (i = 0; i < n; i++) {
+            col += fabs(A[i * n + j]);
+        }
+        if (col > norm) {
+            norm = col;
+        }
+    }
+    if (!isfinite(norm)) {
+        free(work);
+        return -1;
+    }
+    if (norm > 5.371920351148152) {
+        s = (int)ceil(log2(norm / 5.371920351148152));
+    }
+    for (i = 0; i < nn; i++) {
+        As[i] = A[i] / ldexp(1.0, s);
+    }
+    fd_matmul(n, As, As, A2);
+    fd_matmul(n, A2, A2, A4);
+    fd_matmul(n, A4, A2, A6);
+    for (i = 0; i < nn; i++) {
+        T[i] = b[13] * A6[i] + b[11] * A4[i] + b[9] * A2[i];
+    }
+    fd_matmul(n, A6, T, U);
+    for (i = 0; i < nn; i++) {
+        U[i] += b[7] * A6[i] + b[5] * A4[i] + b[3] * A2[i];
+    }
+    for (i = 0; i < n; i++) {
+        U[i * n + i] += b[1];
+    }
+    fd_matmul(n, As, U, T); /* U = A (...) */
+    memcpy(U, T, sizeof(double) * (size_t)nn);
+    for (i = 0; i < nn; i++) {
+        T[i] = b[12] * A6[i] + b[10] * A4[i] + b[8] * A2[i];
+    }
+    fd_matmul(n, A6, T, V);
+    for (i = 0; i < nn; i++) {
+        V[i] += b[6] * A6[i] + b[4] * A4[i] + b[2] * A2[i];
+    }
+    for (i = 0; i < n; i++) {
+        V[i * n + i] += b[0];
+    }
+    for (i = 0; i < nn; i++) {
+        P[i] = V[i] + U[i];
+        Q[i] = V[i] - U[i];
+    }
+    if (fd_gauss_solve(n, Q, n, P) != 0) { /* P = (V - U)^-1 (V + U) */
+        rc = -1;
+    } else {
+        for (i = 0; i < s; i++) {
+            fd_matmul(n, P, P, T);
+            memcpy(P, T, sizeof(double) * (size_t)nn);
+        }
+        memcpy(E, P, sizeof(double) * (size_t)nn);
+    }
+    free(work);
+    return rc;
+}
+
+static int sign(double v)
+{
+    return (v > 0.0) - (v < 0.0);
+}
+
+static double pchip_slope(double h0, double h1, double m0, double m1)
+{
+    /* three-point end slope, shape preserving (scipy's PchipInterpolator._edge_case) */
+    double d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
+    if (sign(d) != sign(m0)) {
+        return 0.0;
+    }
+    if (sign(m0) != sign(m1) && fabs(d) > 3.0 * fabs(m0)) {
+        return 3.0 * m0;
+    }
+    return d;
+}
+
+double fd_pchip_derivative(const double *x, const double *y, int nw, int k)
+{
+    double h0, h1, m0, m1, w1, w2;
+    if (nw == 2) {
+        return (y[1] - y[0]) / (x[1] - x[0]);
+    }
+    if (k == 0) {
+        h0 = x[1] - x[0];
+        h1 = x[2] - x[1];
+        return pchip_slope(h0, h1, (y[1] - y[0]) / h0, (y[2] - y[1]) / h1);
+    }
+    if (k == nw - 1) {
+        h0 = x[nw - 1] - x[nw - 2];
+        h1 = x[nw - 2] - x[nw - 3];
+        return pchip_slope(h0, h1, (y[nw - 1] - y[nw - 2]) / h0, (y[nw - 2] - y[nw - 3]) / h1);
+    }
+    h0 = x[k] - x[k - 1];
+    h1 = x[k + 1] - x[k];
+    m0 = (y[k] - y[k - 1]) / h0;
+    m1 = (y[k + 1] - y[k]) / h1;
+    if (sign(m0) != sign(m1) || m0 == 0.0 || m1 == 0.0) {
+        return 0.0;
+    }
+    w1 = 2.0 * h1 + h0;
+    w2 = h1 + 2.0 * h0;
+    return (w1 + w2) / (w1 / m0 + w2 / m1);
+}
+
+double fd_pchip(const double *x, const double *y, int n, double w)
+{
+    int k = 0;
+    double h, t, d0, d1, h00, h10, h01, h11;
+    while (k < n - 2 && w > x[k + 1]) {
+        k++;
+    }
+    h = x[k + 1] - x[k];
+    t = (w - x[k]) / h;
+    d0 = fd_pchip_derivative(x, y, n, k);
+    d1 = fd_pchip_derivative(x, y, n, k + 1);
+    h00 = (1 + 2 * t) * (1 - t) * (1 - t);
+    h10 = t * (1 - t) * (1 - t);
+    h01 = t * t * (3 - 2 * t);
+    h11 = t * t * (t - 1);
+    return h00 * y[k] + h10 * h * d0 + h01 * y[k + 1] + h11 * h * d1;
+}
+
+void fd_congruence3(const double *T, const double *X, double *out)
+{
+    /* out = T^T X T (3 x 3) */
+    int i, j, k, l;
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < 3; j++) {
+            double s = 0.0;
+            for (k = 0; k < 3; k++) {
+                for (l = 0; l < 3; l++) {
+                    s += T[k * 3 + i] * X[k * 3 + l] * T[l * 3 + j];
+                }
+            }
+            out[i * 3 + j] = s;
+        }
+    }
+}
+
+void fd_transform3(double fx, double fz, double tx, double tz, double *T)
+{
+    double dx = fx - tx, dz = fz - tz;
+    T[0] = 1.0; T[1] = 0.0; T[2] = dz;
+    T[3] = 0.0; T[4] = 1.0; T[5] = -dx;
+    T[6] = 0.0; T[7] = 0.0; T[8] = 1.0;
+}
+
+void fd_symmetrise3(double *X)
+{
+    int i, j;
+    for (i = 0; i < 3; i++) {
+        for (j = i + 1; j < 3; j++) {
+            double m = 0.5 * (X[i * 3 + j] + X[j * 3 + i]);
+            X[i * 3 + j] = X[j * 3 + i] = m;
+        }
+    }
+}
+
+/* n uniform numbers in [0, 1) of SplitMix64 seeded with seed: waves.fd_splitmix64_uniform. */
+void fd_splitmix64_uniform(uint64_t seed, int n, double *out)
+{
+    uint64_t state = seed, z;
+    int i;
+    for (i = 0; i < n; i++) {
+        state += UINT64_C(0x9E3779B97F4A7C15);
+        z = state;
+        z = (z ^ (z >> 30)) * UINT64_C(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)) * UINT64_C(0x94D049BB133111EB);
+        z ^= z >> 31;
+        out[i] = (double)(z >> 11) * 0x1p-53;
+    }
+}
+
+/* JONSWAP spectral density S(w) in m^2 s/rad (waves.jonswap). */
+double fd_jonswap_density(double w, double hs, double tp, double gamma)
+{
+    const double wp = 2.0 * M_PI / tp;
+    double s_pm, sigma, d, peak;
+    if (!(w > 0.0)) {
+        return 0.0;
+    }
+    s_pm = 5.0 / 16.0 * pow(hs, 2.0) * pow(wp, 4.0) * pow(w, -5.0) *
+           exp(-1.25 * pow(w / wp, -4.0));
+    sigma = w <= wp ? 0.07 : 0.09;
+    d = (w - wp) / (sigma * wp);
+    peak = pow(gamma, exp(-0.5 * (d * d)));
+    return (1.0 - 0.287 * log(gamma)) * s_pm * peak;
+}
+
+/* numpy's pairwise summation of n doubles (DOUBLE_pairwise_sum, PW_BLOCKSIZE 128). */
+double fd_pairwise_sum(const double *a, int n)
+{
+    if (n < 8) {
+        double res = 0.0;
+        int i;
+        for (i = 0; i < n; i++) {
+            res += a[i];
+        }
+        return res;
+    }
+    if (n <= 128) {
+        double r[8], res;
+        int i, j;
+        for (j = 0; j < 8; j++) {
+            r[j] = a[j];
+        }
+        for (i = 8; i < n - (n % 8); i += 8) {
+            for (j = 0; j < 8; j++) {
+                r[j] += a[i + j];
+            }
+        }
+        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; i++) {
+            res += a[i];
+        }
+        return res;
+    } else {
+        int n2 = n / 2;
+        n2 -= n2 % 8;
+        return fd_pairwise_sum(a, n2) + fd_pairwise_sum(a + n2, n - n2);
+    }
+}
+
+/* Root of f(x, ctx) in [xa, xb]: scipy.optimize.brentq (Zeros/brentq.c) with its defaults
+ * xtol 2e-12, rtol 4 eps, 100 iterations. */
+double fd_brentq(double (*f)(double, const void *), const void *ctx, double xa, double xb)
+{
+    const double xtol = 2e-12, rtol = 4.0 * 2.220446049250313e-16;
+    double xpre = xa, xcur = xb, xblk = 0.0, fpre, fcur, fblk = 0.0, spre = 0.0, scur = 0.0;
+    double sbis, delta, stry, dpre, dblk;
+    int i;
+    fpre = f(xpre, ctx);
+    fcur = f(xcur, ctx);
+    if (fpre == 0.0) {
+        return xpre;
+    }
+    if (fcur == 0.0) {
+        return xcur;
+    }
+    for (i = 0; i < 100; i++) {
+        if (fpre != 0.0 && fcur != 0.0 && (signbit(fpre) != signbit(fcur))) {
+            xblk = xpre;
+            fblk = fpre;
+            spre = scur = xcur - xpre;
+        }
+        if (fabs(fblk) < fabs(fcur)) {
+            xpre = xcur;
+            xcur = xblk;
+            xblk = xpre;
+            fpre = fcur;
+            fcur = fblk;
+            fblk = fpre;
+        }
+        delta = (xtol + rtol * fabs(xcur)) / 2;
+        sbis = (xblk - xcur) / 2;
+        if (fcur == 0.0 || fabs(sbis) < delta) {
+            return xcur;
+        }
+        if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
+            if (xpre == xblk) { /* interpolate */
+                stry = -fcur * (xcur - xpre) / (fcur - fpre);
+            } else { /* extrapolate */
+                dpre = (fpre - fcur) / (xpre - xcur);
+                dblk = (fblk - fcur) / (xblk - xcur);
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
+            }
+            if (2 * fabs(stry) < (fabs(spre) < 3 * fabs(sbis) - delta ? fabs(spre)
+                                                                       : 3 * fabs(sbis) - delta)) {
+                spre = scur; /* good short step */
+                scur = stry;
+            } else {
+                spre = sbis;
+                scur = sbis;
+            }
+        } else {
+            spre = sbis;
+            scur = sbis;
+        }
+        xpre = xcur;
+        fpre = fcur;
+        xcur += fabs(scur) > delta ? scur : (sbis > 0 ? delta : -delta);
+        fcur = f(xcur, ctx);
+    }
+    return xcur;
+}
+
+/* Wavenumbers (rad/m) of omega^2 = g k tanh(k h): waves.wavenumber, the n frequencies
+ * iterated together (Newton from the deep-water value, at most 50 steps, until every step
+ * is below 1e-14 k). */
+void fd_wavenumbers(const double *w, int n, double g, double depth, double *k)
+{
+    int i, it;
+    for (i = 0; i < n; i++) {
+        k[i] = w[i] * w[i] / g;
+    }
+    if (!isfinite(depth)) {
+        return;
+    }
+    for (i = 0; i < n; i++) {
+        double shallow = w[i] / sqrt(g * depth);
+        k[i] = k[i] >= shallow ? k[i] : shallow;
+    }
+    for (it = 0; it < 50; it++) {
+        int done = 1;
+        for (i = 0; i < n; i++) {
+            double t = tanh(k[i] * depth);
+            double f = g * k[i] * t - w[i] * w[i];
+            double df = g * t + g * k[i] * depth * (1.0 - t * t);
+            double step = f / df;
+            k[i] = k[i] - step;
+            if (!(fabs(step) <= 1e-14 * k[i])) {
+                done = 0;
+            }
+        }
+        if (done) {
+            break;
+        }
+    }
+}
+
+/* mooring.fd_catenary_residual: r = (x - xF, z - zF, dx/dH, dx/dV, dz/dV) at (H, V). */
+void fd_catenary_residual(const FdCatenaryLine *line, double H, double V, double xf, double zf,
+                          double *r)
+{
+    const double L = line->L, w = line->w, EA = line->EA;
+    const double a = V / H, sa = sqrt(1.0 + a * a);
+    double x, z;
+    if (V > w * L) {
+        const double b = (V - w * L) / H, sb = sqrt(1.0 + b * b);
+        x = H / w * (asinh(a) - asinh(b)) + H * L / EA;
+        z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA;
+        r[2] = (asinh(a) - asinh(b) - a / sa + b / sb) / w + L / EA;
+        r[3] = (1.0 / sa - 1.0 / sb) / w;
+        r[4] = (a / sa - b / sb) / w + L / EA;
+    } else {
+        x = L - V / w + H / w * asinh(a) + H * L / EA;
+        z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w);
+        r[2] = (asinh(a) - a / sa) / w + L / EA;
+        r[3] = (1.0 / sa - 1.0) / w;
+        r[4] = (a / sa) / w + V / (EA * w);
+    }
+    r[0] = x - xf;
+    r[1] = z - zf;
+}
+
+/* mooring.catenary_initial_guess (Peyrot and Goulois). */
+void fd_catenary_guess(const FdCatenaryLine *line, double xf, double zf, double *H, double *V)
+{
+    double lam, h;
+    if (xf == 0.0) {
+        lam = 1e6;
+    } else {
+        const double arg = 3.0 * ((line->L * line->L - zf * zf) / (xf * xf) - 1.0);
+        lam = arg > 0.0 && sqrt(xf * xf + zf * zf) < line->L ? sqrt(arg) : 0.2;
+    }
+    h = fabs(line->w * xf / (2.0 * lam));
+    *H = h > 1.0 ? h : 1.0;
+    *V = 0.5 * line->w * (zf / tanh(lam) + line->L);
+}
+
+/* mooring.fd_catenary_solve: Newton from (*H, *V), each step halved until H, V > 0 and the
+ * residual falls. 0 with the tensions in (*H, *V), or -1. */
+int fd_catenary_solve(const FdCatenaryLine *line, double xf, double zf, double *H, double *V)
+{
+    const double tol = line->tol * line->L;
+    double r[5], rn[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, h = *H, v = *V, hn = 0.0, vn = 0.0;
+    double norm, normn = 0.0;
+    int it, k;
+    if (!(h > 0.0 && isfinite(h) && isfinite(v))) {
+        return -1;
+    }
+    fd_catenary_residual(line, h, v, xf, zf, r);
+    norm = fabs(r[0]) + fabs(r[1]);
+    for (it = 0; it < line->max_iter; it++) {
+        double det, dH, dV, lam = 1.0;
+        if (!isfinite(norm)) {
+            return -1;
+        }
+        if (norm <= tol) {
+            *H = h;
+            *V = v;
+            return 0;
+        }
+        det = r[2] * r[4] - r[3] * r[3];
+        if (!(isfinite(det) && det != 0.0)) {
+            return -1;
+        }
+        dH = -(r[4] * r[0] - r[3] * r[1]) / det;
+        dV = -(r[2] * r[1] - r[3] * r[0]) / det;
+        for (k = 0; k < 40; k++) {
+            hn = h + lam * dH;
+            vn = v + lam * dV;
+            if (hn > 0.0 && vn > 0.0) {
+                fd_catenary_residual(line, hn, vn, xf, zf, rn);
+                normn = fabs(rn[0]) + fabs(rn[1]);
+                if (normn < norm) {
+                    break;
+                }
+            }
+            lam *= 0.5;
+        }
+        if (k == 40) {
+            return -1;
+        }
+        h = hn;
+        v = vn;
+        memcpy(r, rn, sizeof r);
+        norm = normn;
+    }
+    if (norm <= tol) {
+        *H = h;
+        *V = v;
+        return 0;
+    }
+    return -1;
+}
+
+int fd_dopri5(int n, FdDerivative *f, void *ctx, double *y, double dt, double *h_trial,
+              long max_steps, double *work)
+{
+    static const double c_a[7][6] = {
+        {0, 0, 0, 0, 0, 0},
+        {1.0 / 5, 0, 0, 0, 0, 0},
+        {3.0 / 40, 9.0 / 40, 0, 0, 0, 0},
+        {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0, 0},
+        {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0, 0},
+        {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0},
+        {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
+    static const double b5[7] = {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784,
+                                 11.0 / 84, 0.0};
+    static const double b4[7] = {5179.0 / 57600, 0.0, 7571.0 / 16695, 393.0 / 640,
+                                 -92097.0 / 339200, 187.0 / 2100, 1.0 / 40};
+    double *k[7], *yi = work + 7 * n, *ynew = work + 8 * n;
+    double t = 0.0, h = *h_trial < dt ? *h_trial : dt;
+    long step;
+    int st, i, j, ny = n;
+    for (st = 0; st < 7; st++) {
+        k[st] = work + st * n;
+    }
+    if (f(ctx, y, k[0]) != 0) {
+        return FD_DOPRI_SINGULAR;
+    }
+    for (step = 0; step < max_steps; step++) {
+        double h_try, err = 0.0;
+        if (t >= dt * (1 - 1e-14)) {
+            *h_trial = h;
+            return 0;
+        }
+        h_try = h < dt - t ? h : dt - t;
+        for (st = 1; st < 7; st++) {
+            for (i = 0; i < ny; i++) {
+                double acc = 0.0;
+                for (j = 0; j < st; j++) {
+                    acc += c_a[st][j] * k[j][i];
+                }
+                yi[i] = y[i] + h_try * acc;
+            }
+            if (f(ctx, yi, k[st]) != 0) {
+                return FD_DOPRI_SINGULAR;
+            }
+        }
+        for (i = 0; i < ny; i++) {
+            double acc = 0.0, e = 0.0, sc;
+            for (j = 0; j < 6; j++) {
+                acc += b5[j] * k[j][i];
+            }
+            for (j = 0; j < 7; j++) {
+                e += (b5[j] - b4[j]) * k[j][i];
+            }
+            ynew[i] = y[i] + h_try * acc;
+            sc = 1e-12 + 1e-10 * (fabs(y[i]) > fabs(ynew[i]) ? fabs(y[i]) : fabs(ynew[i]));
+            err += (h_try * e / sc) * (h_try * e / sc);
+        }
+        err = sqrt(err / ny);
+        if (!isfinite(err) || !fd_all_finite(ynew, ny)) {
+            return FD_DOPRI_NONFINITE;
+        }
+        if (err <= 1.0) {
+            double factor = err == 0.0 ? 5.0 : 0.9 * pow(err, -0.2);
+            if (factor > 5.0) {
+                factor = 5.0;
+            }
+            t += h_try;
+            memcpy(y, ynew, sizeof(double) * (size_t)ny);
+            memcpy(k[0], k[6], sizeof(double) * (size_t)ny);
+            if (h_try == h) {
+                h = h_try * factor;
+            }
+        } else {
+            double factor = 0.9 * pow(err, -0.2);
+            h = h_try * (factor > 0.2 ? factor : 0.2);
+            /* underflow only when a rejected step shrinks below the interval's resolution
+             * (an accepted tiny step, e.g. dt <= 1e-13, is legal) */
+            if (h < 1e-12 * dt) {
+                return FD_DOPRI_UNDERFLOW;
+            }
+        }
+    }
+    return FD_DOPRI_TOO_MANY;
+}

@@ -1,0 +1,87 @@
+/*
+ * Numerical kernels of the native FMUs (floatdamp): pure functions of their arguments, with
+ * no model data and no state, so that each can be compiled alone and checked against its
+ * reference (tests/test_kernels.py: numpy, scipy and the Python core). Matrices are dense
+ * and row-major. Each kernel follows the Python operation it stands for, in the same order
+ * of operations, so that both give the same numbers to the last bits or so.
+ */
+#ifndef FLOATDAMP_KERNELS_H
+#define FLOATDAMP_KERNELS_H
+
+#include <stdint.h>
+
+/* ---------------------------------------------------------------- linear algebra */
+/* 1 if the n values are all finite. */
+int fd_all_finite(const double *x, int n);
+/* Solve A X = B (A n x n, B n x m, both overwritten) by Gaussian elimination with partial
+ * pivoting; 0, or -1 if A is singular or not finite. */
+int fd_gauss_solve(int n, double *A, int m, double *B);
+/* C = A B (n x n). */
+void fd_matmul(int n, const double *A, const double *B, double *C);
+/* E = exp(A) (n x n): Pade 13 with scaling and squaring (Higham 2005, scipy.linalg.expm);
+ * 0, or -1 if A is not finite, the Pade system is singular or memory runs out. */
+int fd_expm(int n, const double *A, double *E);
+/* out = T^T X T (3 x 3). */
+void fd_congruence3(const double *T, const double *X, double *out);
+/* The rigid-body transformation (3 x 3, surge-heave-pitch) of loads from point (fx, fz) to
+ * point (tx, tz). */
+void fd_transform3(double fx, double fz, double tx, double tz, double *T);
+/* X = (X + X^T) / 2 (3 x 3). */
+void fd_symmetrise3(double *X);
+
+/* ---------------------------------------------------------------- interpolation */
+/* Slope at x[k] of the monotone cubic through (x, y) (scipy's PchipInterpolator, n >= 2). */
+double fd_pchip_derivative(const double *x, const double *y, int n, int k);
+/* Value at w of the monotone cubic through (x, y), extrapolated from the end intervals. */
+double fd_pchip(const double *x, const double *y, int n, double w);
+
+/* ---------------------------------------------------------------- sums, draws, roots */
+/* numpy's pairwise summation of n doubles (DOUBLE_pairwise_sum, PW_BLOCKSIZE 128). */
+double fd_pairwise_sum(const double *a, int n);
+/* n uniform numbers in [0, 1) of SplitMix64 seeded with seed (waves.splitmix64_uniform). */
+void fd_splitmix64_uniform(uint64_t seed, int n, double *out);
+/* Root of f(x, ctx) in [xa, xb] (f changes sign): scipy.optimize.brentq with its defaults. */
+double fd_brentq(double (*f)(double, const void *), const void *ctx, double xa, double xb);
+
+/* ---------------------------------------------------------------- waves */
+/* JONSWAP spectral density S(w) in m^2 s/rad (DNV-RP-C205; waves.jonswap). */
+double fd_jonswap_density(double w, double hs, double tp, double gamma);
+/* Wavenumbers (rad/m) of omega^2 = g k tanh(k depth) (depth infinite: deep water) for the
+ * n frequencies w (waves.wavenumber). */
+void fd_wavenumbers(const double *w, int n, double g, double depth, double *k);
+
+/* ---------------------------------------------------------------- elastic catenary */
+typedef struct {
+    double L;     /* unstretched length (m) */
+    double w;     /* weight per length in water (N/m) */
+    double EA;    /* axial stiffness (N) */
+    double tol;   /* Newton's tolerance on the fairlead position, per metre of line */
+    int max_iter;
+} FdCatenaryLine;
+
+/* r = (x - xf, z - zf, dx/dH, dx/dV, dz/dV) of the line with fairlead tensions (H, V) and
+ * frictionless seabed contact (mooring.catenary_residual). */
+void fd_catenary_residual(const FdCatenaryLine *line, double H, double V, double xf, double zf,
+                          double *r);
+/* Peyrot and Goulois' starting tensions (mooring.catenary_initial_guess). */
+void fd_catenary_guess(const FdCatenaryLine *line, double xf, double zf, double *H, double *V);
+/* Newton from (*H, *V), each step halved until H, V > 0 and the residual falls
+ * (mooring.catenary_solve); 0 with the tensions in (*H, *V), or -1. */
+int fd_catenary_solve(const FdCatenaryLine *line, double xf, double zf, double *H, double *V);
+
+/* ---------------------------------------------------------------- ODE */
+#define FD_DOPRI_SINGULAR 1  /* the derivative could not be evaluated */
+#define FD_DOPRI_NONFINITE 2 /* the error estimate or the state became non-finite */
+#define FD_DOPRI_UNDERFLOW 3 /* a rejected sub-step fell below 1e-12 dt */
+#define FD_DOPRI_TOO_MANY 4  /* more than max_steps sub-steps */
+
+/* dy = f(y); 0, or non-zero if it cannot be evaluated. */
+typedef int FdDerivative(void *ctx, const double *y, double *dy);
+/* Advance y (n values) over dt with adaptive Dormand-Prince 5(4), rtol 1e-10 and atol 1e-12
+ * on every value (mechanics.integrate.advance), from the trial sub-step *h (the next trial
+ * sub-step on return). work: 9 n doubles. 0 or an FD_DOPRI_ code; on failure y may hold a
+ * partial result and *h is unchanged. */
+int fd_dopri5(int n, FdDerivative *f, void *ctx, double *y, double dt, double *h,
+              long max_steps, double *work);
+
+#endif

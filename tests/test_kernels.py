@@ -1,0 +1,250 @@
+"""The native FMUs' numerical kernels (fmu_src/native/kernels.c), compiled alone and each
+checked against its independent reference: numpy, scipy or the Python core function it
+stands for."""
+import ctypes
+import math
+import shutil
+import subprocess
+from ctypes import CFUNCTYPE, POINTER, byref, c_double, c_int, c_long, c_uint64, c_void_p
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+from scipy.interpolate import PchipInterpolator
+
+from floatdamp.hydrodynamics import mooring, waves
+from floatdamp.mechanics.integrate import advance
+from harness.native import CFLAGS, LDLIBS, NATIVE_DIR
+
+DP = POINTER(c_double)
+ROOT_FN = CFUNCTYPE(c_double, c_double, c_void_p)
+DERIVATIVE_FN = CFUNCTYPE(c_int, c_void_p, DP, DP)
+
+
+class CatenaryLine(ctypes.Structure):
+    _fields_ = [("L", c_double), ("w", c_double), ("EA", c_double), ("tol", c_double),
+                ("max_iter", c_int)]
+
+
+@pytest.fixture(scope="module")
+def k(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc not available")
+    out = tmp_path_factory.mktemp("kernels") / "kernels.so"
+    # the FMUs' flags; the kernels exported here so that ctypes can call them
+    subprocess.run(["gcc", *CFLAGS, "-fvisibility=default", str(NATIVE_DIR / "kernels.c"),
+                    "-o", str(out), *LDLIBS], check=True)
+    lib = ctypes.CDLL(str(out))
+    sig = {"fd_all_finite": (c_int, [DP, c_int]),
+           "fd_gauss_solve": (c_int, [c_int, DP, c_int, DP]),
+           "fd_expm": (c_int, [c_int, DP, DP]),
+           "fd_congruence3": (None, [DP, DP, DP]),
+           "fd_transform3": (None, [c_double] * 4 + [DP]),
+           "fd_symmetrise3": (None, [DP]),
+           "fd_pchip": (c_double, [DP, DP, c_int, c_double]),
+           "fd_pairwise_sum": (c_double, [DP, c_int]),
+           "fd_splitmix64_uniform": (None, [c_uint64, c_int, DP]),
+           "fd_brentq": (c_double, [ROOT_FN, c_void_p, c_double, c_double]),
+           "fd_jonswap_density": (c_double, [c_double] * 4),
+           "fd_wavenumbers": (None, [DP, c_int, c_double, c_double, DP]),
+           "fd_catenary_residual": (None, [POINTER(CatenaryLine)] + [c_double] * 4 + [DP]),
+           "fd_catenary_guess": (None, [POINTER(CatenaryLine), c_double, c_double, DP, DP]),
+           "fd_catenary_solve": (c_int, [POINTER(CatenaryLine), c_double, c_double, DP, DP]),
+           "fd_dopri5": (c_int, [c_int, DERIVATIVE_FN, c_void_p, DP, c_double, DP, c_long, DP])}
+    for name, (res, args) in sig.items():
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = res, args
+    return lib
+
+
+def arr(x):
+    """A C copy of x (float64, contiguous) and its pointer."""
+    a = np.ascontiguousarray(x, dtype=float).copy()
+    return a, a.ctypes.data_as(DP)
+
+
+def test_expm_equals_scipy_across_norms(k):
+    """Pade 13 with scaling and squaring: scipy's expm to 1e-14 |A| for norms from 0.1 to 1e3
+    (0 to 9 squarings) and sizes 1 to 12; a non-finite matrix is refused."""
+    rng = np.random.default_rng(7)
+    for n in (1, 2, 5, 12):
+        for scale in (1e-3, 1.0, 30.0, 1e3):
+            S = rng.standard_normal((n, n)) * scale / n
+            # skew-symmetric (exp(A) orthogonal, |exp(A)| = 1 at any norm) with damping
+            A = S - S.T - 0.1 * np.eye(n) + 0.01 * rng.standard_normal((n, n))
+            a, pa = arr(A)
+            E, pe = arr(np.zeros((n, n)))
+            assert k.fd_expm(n, pa, pe) == 0
+            ref = scipy.linalg.expm(A)
+            # squaring amplifies rounding with the norm: scipy's own accuracy
+            norm = max(1.0, np.abs(A).sum(axis=0).max())
+            assert np.abs(E - ref).max() <= 1e-14 * norm * np.abs(ref).max()
+    a, pa = arr([[0.0, np.inf], [0.0, 0.0]])
+    E, pe = arr(np.zeros((2, 2)))
+    assert k.fd_expm(2, pa, pe) == -1
+
+
+def test_gauss_solve_equals_numpy_and_refuses_singular(k):
+    rng = np.random.default_rng(1)
+    for n, m in ((1, 1), (3, 2), (9, 9)):
+        A = rng.standard_normal((n, n))
+        B = rng.standard_normal((n, m))
+        a, pa = arr(A)
+        b, pb = arr(B)
+        assert k.fd_gauss_solve(n, pa, m, pb) == 0
+        assert np.allclose(b, np.linalg.solve(A, B), rtol=1e-12, atol=1e-12)
+    a, pa = arr([[1.0, 2.0], [2.0, 4.0]])
+    b, pb = arr([1.0, 1.0])
+    assert k.fd_gauss_solve(2, pa, 1, pb) == -1
+
+
+def test_rigid_body_transform_moves_loads_like_numpy(k):
+    """T^T X T with the transformation from (1, -3) to (0, -9.9): numpy's product, and the
+    symmetric part of X."""
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((3, 3))
+    T, pt = arr(np.zeros((3, 3)))
+    k.fd_transform3(1.0, -3.0, 0.0, -9.9, pt)
+    assert np.array_equal(T, [[1, 0, -3 + 9.9], [0, 1, -1.0], [0, 0, 1]])
+    x, px = arr(X)
+    out, po = arr(np.zeros((3, 3)))
+    k.fd_congruence3(pt, px, po)
+    assert np.allclose(out, T.T @ X @ T, rtol=1e-14, atol=1e-14)
+    k.fd_symmetrise3(px)
+    assert np.allclose(x, 0.5 * (X + X.T), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [2, 3, 7, 40])
+def test_pchip_equals_scipy_inside_and_beyond_the_ends(k, n):
+    rng = np.random.default_rng(n)
+    x = np.cumsum(rng.uniform(0.05, 1.0, n))
+    xs = arr(x)  # (array, pointer): the array outlives the pointer
+    for y in (rng.standard_normal(n), np.cumsum(rng.uniform(0, 1, n)), np.zeros(n)):
+        ys = arr(y)
+        ref = PchipInterpolator(x, y, extrapolate=True)
+        for w in np.concatenate([x, np.linspace(x[0] - 0.3, x[-1] + 0.3, 97)]):
+            assert k.fd_pchip(xs[1], ys[1], n, w) == pytest.approx(float(ref(w)), rel=1e-12,
+                                                                   abs=1e-12)
+
+
+def test_pairwise_sum_is_numpys_to_the_bit(k):
+    """numpy's pairwise summation, blocks of 8 and 128 included (np.sum of float64)."""
+    rng = np.random.default_rng(5)
+    for n in (*range(0, 20), 127, 128, 129, 255, 256, 1000, 4097):
+        a = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n)
+        x, px = arr(a)
+        assert k.fd_pairwise_sum(px, n) == np.sum(a)
+
+
+def test_splitmix64_is_the_python_generator(k):
+    for seed in (0, 1, 20261890, 2**64 - 1):
+        out, po = arr(np.zeros(50))
+        k.fd_splitmix64_uniform(seed, 50, po)
+        assert np.array_equal(out, waves.splitmix64_uniform(seed, 50))
+        assert out.min() >= 0.0 and out.max() < 1.0
+
+
+def test_brentq_equals_scipy(k):
+    """scipy.optimize.brentq, ported: the same root to the bit on three functions."""
+    funcs = (lambda x: math.cos(x) - x, lambda x: x**3 - 2.0 * x - 5.0,
+             lambda x: math.exp(x) - 1e3)
+    for f, (a, b) in zip(funcs, ((0.0, 1.0), (2.0, 3.0), (0.0, 20.0))):
+        cf = ROOT_FN(lambda x, _ctx, f=f: f(x))
+        assert k.fd_brentq(cf, None, a, b) == scipy.optimize.brentq(f, a, b)
+
+
+def test_jonswap_and_wavenumbers_equal_the_python_sea(k):
+    w = np.linspace(0.05, 3.0, 60)
+    for hs, tp, gamma in ((2.5, 9.0, 3.3), (6.0, 14.0, 1.0), (1.0, 5.0, 7.0)):
+        ref = waves.jonswap(w, hs, tp, gamma)
+        got = [k.fd_jonswap_density(x, hs, tp, gamma) for x in w]
+        assert np.allclose(got, ref, rtol=1e-14, atol=0)
+    assert k.fd_jonswap_density(0.0, 2.5, 9.0, 3.3) == 0.0
+    for depth in (200.0, 20.0, math.inf):
+        kk, pk = arr(np.zeros(w.size))
+        ws, pw = arr(w)
+        k.fd_wavenumbers(pw, w.size, 9.80665, depth, pk)
+        assert np.allclose(kk, waves.wavenumber(w, depth, 9.80665), rtol=1e-14, atol=0)
+        if math.isfinite(depth):  # the dispersion relation holds
+            assert np.allclose(9.80665 * kk * np.tanh(kk * depth), w**2, rtol=1e-13)
+
+
+def test_catenary_equals_the_python_lines(k):
+    """Residual, Peyrot-Goulois start and Newton solve of the OC4 line: mooring.py's pure
+    Python functions, at fairleads from slack (seabed contact) to taut."""
+    lines = mooring.OC4_MOORING
+    L, EA = lines.unstretched_length, lines.EA
+    from floatdamp.platform import OC4
+
+    w = lines.wet_weight(OC4.rho, OC4.g)
+    line = CatenaryLine(L, w, EA, mooring.CATENARY_TOL, mooring.CATENARY_MAX_ITER)
+    for xf, zf in ((780.0, 186.0), (790.0, 190.0), (800.0, 186.0), (700.0, 186.0)):
+        r, pr = arr(np.zeros(5))
+        k.fd_catenary_residual(byref(line), 1e6, 7e5, xf, zf, pr)
+        assert np.allclose(r, mooring.catenary_residual(1e6, 7e5, xf, zf, L, w, EA),
+                           rtol=1e-14, atol=1e-9)
+        H, V = c_double(), c_double()
+        k.fd_catenary_guess(byref(line), xf, zf, byref(H), byref(V))
+        ref_start = mooring.catenary_initial_guess(xf, zf, L, w)
+        assert (H.value, V.value) == pytest.approx(ref_start, rel=1e-14)
+        ok = k.fd_catenary_solve(byref(line), xf, zf, byref(H), byref(V))
+        ref = mooring.catenary_solve(xf, zf, L, w, EA, *ref_start)
+        assert ok == 0 and ref is not None
+        assert (H.value, V.value) == pytest.approx(ref, rel=1e-12)
+        res = mooring.catenary_residual(H.value, V.value, xf, zf, L, w, EA)
+        assert abs(res[0]) + abs(res[1]) <= mooring.CATENARY_TOL * L
+    H, V = c_double(-1.0), c_double(1.0)
+    assert k.fd_catenary_solve(byref(line), 780.0, 186.0, byref(H), byref(V)) == -1
+
+
+def test_dopri5_equals_the_python_integrator(k):
+    """Adaptive Dormand-Prince 5(4) on a damped oscillator pair: mechanics.integrate.advance
+    to 1e-13, both within 1e-8 of the exact exp(A dt) y0; the next trial step agrees; a
+    failing right-hand side is reported."""
+    A = np.array([[0, 1, 0, 0], [-4.0, -0.1, 1.0, 0], [0, 0, 0, 1], [0.5, 0, -9.0, -0.3]])
+
+    @DERIVATIVE_FN
+    def rhs(_ctx, y, dy):
+        yy = np.ctypeslib.as_array(y, (4,))
+        np.ctypeslib.as_array(dy, (4,))[:] = A @ yy
+        return 0
+
+    y0 = np.array([1.0, 0.0, -0.5, 0.2])
+    for dt in (0.01, 0.7, 5.0):
+        y, py = arr(y0)
+        h = c_double(0.01)
+        work, pw = arr(np.zeros(9 * 4))
+        assert k.fd_dopri5(4, rhs, None, py, dt, byref(h), 100000, pw) == 0
+        ref, h_ref = advance(lambda v: A @ v, y0, dt, 0.01)
+        assert np.allclose(y, ref, rtol=1e-13, atol=1e-15)
+        assert h.value == pytest.approx(h_ref, rel=1e-6)  # err^-0.2 of a rounded err
+        assert np.allclose(y, scipy.linalg.expm(A * dt) @ y0, rtol=1e-8, atol=1e-10)
+
+    @DERIVATIVE_FN
+    def broken(_ctx, y, dy):
+        return -1
+
+    y, py = arr(y0)
+    work, pw = arr(np.zeros(36))
+    h = c_double(0.01)
+    assert k.fd_dopri5(4, broken, None, py, 1.0, byref(h), 100000, pw) == 1
+    assert h.value == 0.01
+    # the sub-step budget: a stiff system in 3 steps is refused, not run on
+    stiff = np.diag([-1e9, -1.0, -1.0, -1.0])
+
+    @DERIVATIVE_FN
+    def stiff_rhs(_ctx, y, dy):
+        np.ctypeslib.as_array(dy, (4,))[:] = stiff @ np.ctypeslib.as_array(y, (4,))
+        return 0
+
+    y, py = arr(y0)
+    assert k.fd_dopri5(4, stiff_rhs, None, py, 10.0, byref(h), 3, pw) == 4
+
+
+def test_all_finite(k):
+    ok, p = arr([0.0, 1e308, -1e-308])
+    assert k.fd_all_finite(p, 3) == 1
+    for bad in (np.nan, np.inf, -np.inf):
+        x, p = arr([0.0, bad])
+        assert k.fd_all_finite(p, 2) == 0
