@@ -43,7 +43,7 @@ CORE_DIR = Path(floatdamp.__file__).resolve().parent
 TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
 #: the guard's sources: the FMI 2.0 frame every floatdamp FMU shares, and the guard's model
 GUARD_SOURCES = tuple(CORE_DIR.parent / "native" / f
-                      for f in ("fmi2_frame.c", "fmi2_frame.h", "pythonfmu_guard.c"))
+                      for f in ("frame.c", "frame.h", "fmi2_frame.c", "pythonfmu_guard.c"))
 GUARD_CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-pthread",
                 "-Wall", "-Wextra", "-Werror"]
 DEFAULT_OUT = Path("build")
@@ -179,7 +179,7 @@ def fmi_headers_dir() -> Path:
 
 
 _TYPES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN",
-          "String": "TYPE_STRING"}  # fmi2_frame.h
+          "String": "TYPE_STRING"}  # frame.h
 #: pythonfmu's log categories, for a modelDescription that lists none
 _PYTHONFMU_CATEGORIES = ("logStatusWarning", "logStatusDiscard", "logStatusError",
                          "logStatusFatal", "logAll")

@@ -1,9 +1,10 @@
 """Build the native FMUs: C generated from the same sympy derivation, compiled with gcc.
 
-Each FMU is a source FMU (``sources/``: the FMI 2.0 co-simulation frame that every FMU of
-floatdamp shares, ``fmu_src/native/fmi2_frame.c/.h``, the numerical kernels ``kernels.c/.h``, the Semisub
-model ``fmu_src/native/semisub_model.c``, the MoorDyn run-time module ``moordyn_runtime.c/.h``, a
-generated ``model.h`` and the FMI headers that fmpy ships) with a compiled
+Each FMU is a source FMU (``sources/``: the co-simulation frame that every FMU of floatdamp
+shares, ``fmu_src/native/frame.c/.h``, with its FMI 2.0 layer ``fmi2_frame.c`` (FMI 3.0:
+``fmi3_frame.c``), the numerical kernels ``kernels.c/.h``, the Semisub model
+``semisub_model.c``, the MoorDyn run-time module ``moordyn_runtime.c/.h``, a generated
+``model.h`` and the FMI headers that fmpy ships) with a compiled
 ``binaries/linux64/<ModelIdentifier>.so`` that depends on libc and libm only. Variables,
 names, units, defaults and value references are those of the Python FMUs (one variable
 table, :mod:`floatdamp.engine.variables`). Everything numeric comes from the Python core,
@@ -60,8 +61,8 @@ C_SOURCE = NATIVE_DIR / "semisub_model.c"
 #: every file of the native implementation copied into ``sources/`` (C files compiled): the
 #: shared FMI 2.0 frame, the numerical kernels, the Semisub model and the MoorDyn run-time
 #: module
-C_FILES = ("fmi2_frame.c", "fmi2_frame.h", "kernels.c", "kernels.h", "semisub_model.c",
-           "moordyn_runtime.c", "moordyn_runtime.h")
+C_FILES = ("frame.c", "frame.h", "fmi2_frame.c", "kernels.c", "kernels.h",
+           "semisub_model.c", "moordyn_runtime.c", "moordyn_runtime.h")
 #: only the fmi2* functions are exported (the FMI headers mark them visible)
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-Werror"]
@@ -89,7 +90,7 @@ _ROLE_NAMES = ("mass_ratio", "hydro_omega", "x1_0", "z1_0", "theta1_0",
 #: mechanics parameters that build_model in semisub_model.c computes (P_<NAME> indices)
 _PARAMETER_NAMES = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",
                     "k", "c", "b", "kd", "zP")
-_TYPE_CODES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN"}  # fmi2_frame.h
+_TYPE_CODES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN"}  # frame.h
 
 
 def _c_double(v: float) -> str:

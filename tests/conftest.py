@@ -35,7 +35,7 @@ def pytest_unconfigure(config):
 
 
 def state_payload(blob: bytes, guid: str) -> bytes:
-    """The model's payload of a serialised FMU state (fmi2_frame.c's frame: tag[16], GUID and
+    """The model's payload of a serialised FMU state (frame.c's frame: tag[16], GUID and
     its NUL, uint64 length, double time, int32 phase, int32 0, payload, uint64 FNV-1a)."""
     return blob[_frame_head(guid):-8]
 

@@ -40,8 +40,8 @@
  *   - the FMI 2.0 co-simulation state machine (FMI 2.0.4, section 4.2.4) and the continuity
  *     of communication points are enforced as in the native FMUs.
  * The last three, and the checks of every value reference, type and causality, are the FMI
- * frame that every floatdamp FMU shares (fmi2_frame.c); this file is the guard's model
- * behind it (the contract of fmi2_frame.h), which forwards each call to the wrapper.
+ * frame that every floatdamp FMU shares (frame.c, fmi2_frame.c); this file is the guard's
+ * model behind it (the contract of frame.h), which forwards each call to the wrapper.
  *
  * Messages: fmi2Error, fmi2Discard and fmi2Fatal messages are always delivered, others only
  * with logging on. The model-specific tables (GUID, value references, types, causalities,
@@ -60,7 +60,7 @@
 #include <sys/stat.h>
 #include <wchar.h>
 
-#include "fmi2_frame.h"
+#include "frame.h"
 #include "guard_model.h"
 
 /* ------------------------------------------------------------------ the wrapped library */
@@ -323,7 +323,7 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
     if (status == fmi2Fatal && message != NULL && strstr(message, "[ctor]") != NULL) {
         g->ctor_failed = 1; /* before the slave's __init__: importing it, finding its class */
     }
-    if (f->cb.logger == NULL || (!always_delivered(status) && !f->logging_on)) {
+    if (!always_delivered(status) && !f->logging_on) {
         return;
     }
     if (message == NULL) {
@@ -336,9 +336,8 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
         msg[j++] = message[i++];
     }
     msg[j] = '\0';
-    f->cb.logger(f->cb.componentEnvironment, f->name, status,
-                 category != NULL && category[0] != '\0' ? category : category_for(status),
-                 "%s", msg);
+    frame_deliver(f, status,
+                  category != NULL && category[0] != '\0' ? category : category_for(status), msg);
 }
 
 /* The status of a forwarded call: fmi2Error if the slave logged an error; a fatal wrapper

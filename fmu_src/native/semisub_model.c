@@ -1,7 +1,8 @@
 /*
- * The Semisub model of the native FMI 2.0 co-simulation FMUs (floatdamp), behind the frame
- * every floatdamp FMU shares (fmi2_frame.c: life cycle, phases, logging, value-reference and
- * causality checks, FMU-state lists and framing; the contract is fmi2_frame.h).
+ * The Semisub model of the native co-simulation FMUs (floatdamp), behind the frame every
+ * floatdamp FMU shares (frame.c with its FMI 2.0 or 3.0 layer: life cycle, phases, logging,
+ * value-reference and causality checks, FMU-state lists and framing; the contract is
+ * frame.h).
  *
  * The model-specific parts (equations of motion generated from the sympy derivation, the
  * variable table, the hydrodynamic coefficient table, the Cummins radiation fit, the
@@ -65,7 +66,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2_frame.h"
+#include "frame.h"
 #include "kernels.h"
 #include "model.h"
 #include "moordyn_runtime.h"
@@ -1743,7 +1744,7 @@ static void set_defaults(State *s)
 }
 
 /* ------------------------------------------------------------------ FMU states */
-/* The payload of a serialised state (native byte order; fmi2_frame.c frames it with the
+/* The payload of a serialised state (native byte order; frame.c frames it with the
  * phase and time): int32 n_vars, int32 ny, int32 md_words (MD_STATE_WORDS or 0), int32 0,
  * double h, double held[3], double val[N_VARS], double y[NY], uint8 refused[N_VARS], then
  * md_words uint64 words of MoorDyn's own state (only for a stepping state with

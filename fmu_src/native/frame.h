@@ -1,10 +1,11 @@
 /*
- * The contract between the FMI 2.0 co-simulation frame (fmi2_frame.c) and a model (floatdamp).
+ * The FMI co-simulation frame of floatdamp's compiled FMUs and its contract with a model.
  *
  * The frame is written once for every FMU floatdamp compiles (the native Semisub FMUs,
  * semisub_model.c, and the guard in front of pythonfmu's wrapper, pythonfmu_guard.c), in the
- * shape of the Modelica Reference-FMUs: it owns what the standard defines and what every
- * FMU must enforce alike,
+ * shape of the Modelica Reference-FMUs: frame.c owns what every FMU must enforce alike, and
+ * a thin layer per standard maps its functions onto it (fmi2_frame.c for FMI 2.0,
+ * fmi3_frame.c for FMI 3.0; an FMU is compiled with one of them):
  *   - the co-simulation state machine (FMI 2.0.4, section 4.2.4): instantiated ->
  *     initialisation mode -> stepping -> terminated; a call out of order is refused with
  *     fmi2Error and a message and changes nothing (no FMU enters the standard's error state);
@@ -24,12 +25,14 @@
  * instance pointer the frame has not checked. Every function returning fmi2Status logs its
  * own refusals with frame_fail.
  */
-#ifndef FLOATDAMP_FMI2_FRAME_H
-#define FLOATDAMP_FMI2_FRAME_H
+#ifndef FLOATDAMP_FRAME_H
+#define FLOATDAMP_FRAME_H
 
 #include <stddef.h>
 
-#include "fmi2Functions.h"
+/* The frame and its models speak FMI 2.0's types (fmi2Status, fmi2Boolean, ...); the FMI 3.0
+ * layer converts at its edge (the status values are the same numbers). */
+#include "fmi2FunctionTypes.h"
 
 /* variable types and causalities of the model's table */
 #define TYPE_REAL 0
@@ -51,9 +54,36 @@
 
 typedef struct FrameState FrameState;
 
+/* Delivers one message to the host, in the way of the standard the FMU was built for. */
+typedef void FrameLogger(const void *host, const char *instance, fmi2Status status,
+                         const char *category, const char *message);
+
+/* The host's callbacks, as the FMI layer received them. */
+typedef union {
+    fmi2CallbackFunctions fmi2;
+    struct {
+        void *environment;
+        void (*log_message)(void); /* fmi3LogMessageCallback, cast back by fmi3_frame.c */
+    } fmi3;
+} FrameHost;
+
+/* The standard's names of the functions the frame's messages mention. */
+#define N_INSTANTIATE 0
+#define N_RESET 1
+#define N_ENTER_INIT 2
+#define N_EXIT_INIT 3
+#define N_TERMINATE 4
+#define N_DO_STEP 5
+typedef struct {
+    const char *names[6];
+} FrameNames;
+
 /* One instance as the frame holds it; the model's own data is behind `model`. */
 typedef struct {
-    fmi2CallbackFunctions cb; /* the host's */
+    FrameLogger *logger;      /* NULL: the host takes no messages */
+    FrameHost host;
+    const FrameNames *names;
+    char scratch[256];        /* a message part being composed */
     char name[128];           /* instanceName */
     char *resource_dir;       /* fmuResourceLocation as a local folder, or NULL */
     int logging_on;
@@ -83,6 +113,47 @@ extern const FrameModel FRAME_MODEL;
 /* ---------------------------------------------------------------- the frame's services */
 void frame_log(Frame *f, fmi2Status status, const char *fmt, ...);
 fmi2Status frame_fail(Frame *f, const char *fmt, ...); /* logs an fmi2Error, returns it */
+/* One message to the host as it is, whatever the logging settings (a model filters). */
+void frame_deliver(Frame *f, fmi2Status status, const char *category, const char *message);
+
+/* ---------------------------------------------------------------- for the FMI layers */
+/* The instance after the checks of the FMU type (cosimulation: 1 if the host asked for
+ * co-simulation) and of the GUID or instantiation token; resource_dir: the resources
+ * folder as a local path, or NULL; uri: as the host gave it (for the model's messages).
+ * NULL with the reason given to the host. */
+Frame *frame_instantiate(const char *name, int cosimulation, const char *token,
+                         const char *resource_dir, const char *uri, FrameLogger *logger,
+                         const FrameHost *host, const FrameNames *names, fmi2Boolean visible,
+                         fmi2Boolean logging_on);
+/* fmuResourceLocation (a file: URI) as a local folder (malloc'ed), or NULL. */
+char *frame_resource_folder(const char *uri);
+void frame_free(Frame *f);
+/* fmi2OK if f is a live instance the model lets go on; fmi2Error otherwise (no message for
+ * a pointer that is not a live instance: its logger may be gone with it). */
+fmi2Status frame_enter(Frame *f, const char *function);
+fmi2Status frame_set_debug_logging(Frame *f, fmi2Boolean on, size_t n, const char *const *names,
+                                   const char *function);
+fmi2Status frame_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
+                                  double start, fmi2Boolean stop_defined, double stop,
+                                  const char *function);
+fmi2Status frame_enter_initialization(Frame *f, const char *function);
+fmi2Status frame_exit_initialization(Frame *f, const char *function);
+fmi2Status frame_terminate(Frame *f, const char *function);
+fmi2Status frame_reset(Frame *f);
+/* value: fmi2Real, fmi2Integer, fmi2Boolean or fmi2String as `type` says */
+fmi2Status frame_get(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr,
+                     void *value, const char *function);
+fmi2Status frame_set(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr,
+                     const void *value, const char *function);
+fmi2Status frame_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_state);
+fmi2Status frame_get_state(Frame *f, void **state, const char *function);
+fmi2Status frame_set_state(Frame *f, void *state, const char *function);
+fmi2Status frame_free_state(Frame *f, void **state, const char *function);
+fmi2Status frame_state_size(Frame *f, void *state, size_t *size, const char *function);
+fmi2Status frame_serialize(Frame *f, void *state, unsigned char *bytes, size_t size,
+                           const char *function);
+fmi2Status frame_deserialize(Frame *f, const unsigned char *bytes, size_t size, void **state,
+                             const char *function);
 
 /* ---------------------------------------------------------------- what a model provides */
 /* Create the model's data after the frame has checked the type and GUID (f->resource_dir is
