@@ -932,7 +932,10 @@ def cmd_build(args) -> int:
 
         own = [load_network(path).name for path in args.networks]
     configs = tuple(dict.fromkeys((args.config or ([] if own else list(MODEL_NAMES))) + own))
-    folder = out / "native" if args.native else out
+    if args.fmi == 3 and not args.native:
+        raise FloatdampInputError("--fmi", 3, "2 without --native (the Python FMUs are FMI 2.0, "
+                                  "pythonfmu's); use --native --fmi 3")
+    folder = (out / ("native-fmi3" if args.fmi == 3 else "native")) if args.native else out
     created = [p for p in (out, folder) if not p.exists()]
     say = (lambda m: None) if args.quiet else print
     try:
@@ -944,7 +947,8 @@ def cmd_build(args) -> int:
         if args.native:
             from harness.native import build_native_all
 
-            paths = build_native_all(folder, configs=configs, hydro=args.hydro, progress=say)
+            paths = build_native_all(folder, configs=configs, hydro=args.hydro, progress=say,
+                                     fmi=args.fmi)
         else:
             from harness.build import build_all, build_force_source
 
@@ -1106,6 +1110,10 @@ def build_parser() -> argparse.ArgumentParser:
     bu.add_argument("--native", action="store_true",
                     help="build the native C FMUs into DIR/native instead (default: Python "
                          "FMUs)")
+    bu.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                    help="FMI version of the native FMUs: 3 writes FMI 3.0 co-simulation "
+                         "FMUs of the same models into DIR/native-fmi3 (only with --native; "
+                         "default 2)")
     bu.add_argument("--config", nargs="+", choices=("baseline", "tmd", "tid"),
                     help="build only these platform FMUs (default: all three and "
                          "HarmonicForce)")

@@ -58,11 +58,27 @@ from harness.build import build_each, core_tag, fmi_headers_dir  # noqa: F401 (r
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 NATIVE_DIR = CORE_DIR.parent / "native"
 C_SOURCE = NATIVE_DIR / "semisub_model.c"
-#: every file of the native implementation copied into ``sources/`` (C files compiled): the
-#: shared FMI 2.0 frame, the numerical kernels, the Semisub model and the MoorDyn run-time
-#: module
-C_FILES = ("frame.c", "frame.h", "fmi2_frame.c", "kernels.c", "kernels.h",
-           "semisub_model.c", "moordyn_runtime.c", "moordyn_runtime.h")
+#: the FMI versions a native FMU is built for, and the frame's layer for each
+FMI_LAYERS = {2: "fmi2_frame.c", 3: "fmi3_frame.c"}
+#: the FMI headers (from fmpy) each version compiles with; the frame speaks FMI 2.0's types
+FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+               3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h",
+                   "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")}
+
+
+#: the binaries' folder of this platform in each FMI version (FMI 3.0: <arch>-<sys>)
+BINARY_FOLDER = {2: "linux64", 3: "x86_64-linux"}
+
+
+def c_files(fmi: int = 2) -> tuple[str, ...]:
+    """Every file of the native implementation copied into ``sources/`` (C files compiled):
+    the frame and its FMI layer, the numerical kernels, the Semisub model and the MoorDyn
+    run-time module."""
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "kernels.c", "kernels.h", "semisub_model.c",
+            "moordyn_runtime.c", "moordyn_runtime.h")
+
+
+C_FILES = c_files(2)
 #: only the fmi2* functions are exported (the FMI headers mark them visible)
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-Werror"]
@@ -446,10 +462,12 @@ def value_range(v, omega_range=None) -> dict:
     return out
 
 
-def model_description(config: str, guid: str, hydro=None) -> bytes:
+def model_description(config: str, guid: str, hydro=None, fmi: int = 2) -> bytes:
     """The native FMU's ``modelDescription.xml`` (pretty-printed UTF-8)."""
     from xml.etree.ElementTree import indent
 
+    if fmi == 3:
+        return _model_description_fmi3(config, guid, hydro)
     variables = variables_for(config)
     name = model_name(config)
     lo_hi = tuple(float(w) for w in as_table(hydro).frequency_range)
@@ -503,9 +521,86 @@ def model_description(config: str, guid: str, hydro=None) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
-def native_tag(hydro=None) -> str:
+def _model_description_fmi3(config: str, guid: str, hydro=None) -> bytes:
+    """The FMI 3.0 ``modelDescription.xml`` of the same model: the same variables, value
+    references, units and ranges (Real -> Float64, Integer -> Int32), the GUID as its
+    instantiation token; its sources are listed in ``sources/buildDescription.xml``."""
+    from xml.etree.ElementTree import indent
+
+    variables = variables_for(config)
+    name = model_name(config)
+    lo_hi = tuple(float(w) for w in as_table(hydro).frequency_range)
+    root = Element("fmiModelDescription", fmiVersion="3.0", modelName=name,
+                   instantiationToken=guid,
+                   description=f"OC4 DeepCwind semisubmersible + NREL 5 MW ({config}), native C, "
+                               f"floatdamp {floatdamp.__version__}",
+                   author=AUTHOR, license=LICENSE, version=floatdamp.__version__,
+                   generationTool=f"floatdamp {floatdamp.__version__} (harness.native, gcc)",
+                   variableNamingConvention="structured")
+    SubElement(root, "CoSimulation", modelIdentifier=name, needsExecutionTool="false",
+               canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="true",
+               canSerializeFMUState="true", providesDirectionalDerivatives="false",
+               providesAdjointDerivatives="false", canHandleVariableCommunicationStepSize="true",
+               maxOutputDerivativeOrder="0", providesIntermediateUpdate="false",
+               canReturnEarlyAfterIntermediateUpdate="false", hasEventMode="false",
+               providesEvaluateDiscreteStates="false")
+    units = SubElement(root, "UnitDefinitions")
+    for u in sorted({v.unit for v in variables if v.unit} | {"s"}):
+        SubElement(units, "Unit", name=u)
+    cats = SubElement(root, "LogCategories")
+    for cat, text in _LOG_CATEGORIES:
+        SubElement(cats, "Category", name=cat, description=text)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="250.0", stepSize="0.01")
+    mv = SubElement(root, "ModelVariables")
+    for vr, v in enumerate(variables):
+        attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
+                     causality=v.causality, variability=v.variability)
+        if v.causality == "output":
+            attrs["initial"] = "calculated"
+        if v.type == "Boolean":
+            SubElement(mv, "Boolean", **attrs, start="true" if v.start else "false")
+        elif v.type == "Integer":
+            SubElement(mv, "Int32", **attrs, start=str(int(v.start)), **value_range(v))
+        else:
+            if v.causality != "output":
+                attrs["start"] = repr(float(v.start))
+            if v.unit:
+                attrs["unit"] = v.unit
+            attrs.update(value_range(v, lo_hi))
+            SubElement(mv, "Float64", **attrs)
+    # FMI 3.0 declares its independent variable: the frame's time, after the model's table
+    SubElement(mv, "Float64", name="time", valueReference=str(len(variables)),
+               causality="independent", variability="continuous", unit="s",
+               description="simulation time")
+    ms = SubElement(root, "ModelStructure")
+    outputs = [vr for vr, v in enumerate(variables) if v.causality == "output"]
+    for vr in outputs:
+        SubElement(ms, "Output", valueReference=str(vr))
+    for vr in outputs:
+        SubElement(ms, "InitialUnknown", valueReference=str(vr))
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def build_description(config: str, fmi: int = 3) -> bytes:
+    """``sources/buildDescription.xml`` (FMI 3.0, 2.5.1): how a host builds the binary from
+    ``sources/``."""
+    from xml.etree.ElementTree import indent
+
+    root = Element("fmiBuildDescription", fmiVersion="3.0")
+    build = SubElement(root, "BuildConfiguration", modelIdentifier=model_name(config))
+    files = SubElement(build, "SourceFileSet", language="C99")
+    for f in c_files(fmi):
+        if f.endswith(".c"):
+            SubElement(files, "SourceFile", name=f)
+    SubElement(build, "Library", name="m")
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def native_tag(hydro=None, fmi: int = 2) -> str:
     """Build tag of the native FMUs: the Python core tag plus the C implementation."""
-    text = core_tag(hydro) + "".join((NATIVE_DIR / f).read_text() for f in C_FILES)
+    text = core_tag(hydro) + "".join((NATIVE_DIR / f).read_text() for f in c_files(fmi))
     h = hashlib.sha256((text + _moordyn_library().name).encode())
     table = as_table(hydro)  # the excitation goes into model.h too (core_tag omits it)
     h.update(b"no excitation" if table.X is None else table.X.tobytes())
@@ -523,24 +618,30 @@ def _moordyn_license() -> Path | None:
     return None
 
 
-def build_native_fmu(config: str, out_dir, hydro=None) -> Path:
-    """Generate, compile (gcc, warnings as errors) and zip one native FMU (a copy from
-    :mod:`harness.fmu_cache` when its sources, data and compiler are unchanged)."""
+def build_native_fmu(config: str, out_dir, hydro=None, fmi: int = 2) -> Path:
+    """Generate, compile (gcc, warnings as errors) and zip one native FMU for FMI ``fmi``
+    (2 or 3; a copy from :mod:`harness.fmu_cache` when its sources, data and compiler are
+    unchanged)."""
     from importlib import metadata
 
     from harness.fmu_cache import cached_build, compiler_key
 
-    key = ["native", config, fingerprint(config), native_tag(hydro), metadata.version("fmpy"),
-           metadata.version("moordyn"), *compiler_key(CFLAGS + LDLIBS)]
+    if fmi not in FMI_LAYERS:
+        raise ValueError(f"fmi = {fmi!r}: expected one of {sorted(FMI_LAYERS)}")
+    # this generator is part of what is built: a change to it is a new FMU
+    generator = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
+    key = ["native", config, fingerprint(config), native_tag(hydro, fmi), generator,
+           metadata.version("fmpy"), metadata.version("moordyn"),
+           *compiler_key(CFLAGS + LDLIBS), *(["fmi3"] if fmi == 3 else [])]
     return cached_build(model_name(config), key, out_dir,
-                        lambda folder: _build_native_fmu(config, folder, hydro))
+                        lambda folder: _build_native_fmu(config, folder, hydro, fmi))
 
 
-def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
+def _build_native_fmu(config: str, out_dir, hydro=None, fmi: int = 2) -> Path:
     from floatdamp.hydrodynamics.mooring import write_moordyn_input
 
     name = model_name(config)
-    sources_text = {f: (NATIVE_DIR / f).read_text() for f in C_FILES}
+    sources_text = {f: (NATIVE_DIR / f).read_text() for f in c_files(fmi)}
     src_all = "".join(sources_text.values())
     probe = model_header(config, "", hydro)
     guid = "{" + str(uuid.UUID(hashlib.md5((probe + src_all).encode()).hexdigest())) + "}"
@@ -550,18 +651,20 @@ def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
     with tempfile.TemporaryDirectory(prefix="floatdamp_native_") as tmp:
         root = Path(tmp)
         sources = root / "sources"
-        binaries = root / "binaries" / "linux64"
+        binaries = root / "binaries" / BINARY_FOLDER[fmi]
         sources.mkdir()
         binaries.mkdir(parents=True)
         for f, text in sources_text.items():
             (sources / f).write_text(text)
         (sources / "model.h").write_text(header)
-        for h in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+        for h in FMI_HEADERS[fmi]:
             shutil.copy(fmi_headers_dir() / h, sources / h)
-        (root / "modelDescription.xml").write_bytes(model_description(config, guid, hydro))
+        (root / "modelDescription.xml").write_bytes(model_description(config, guid, hydro, fmi))
+        if fmi == 3:
+            (sources / "buildDescription.xml").write_bytes(build_description(config, fmi))
         (root / "documentation").mkdir()
         (root / "documentation" / "floatdamp_tag.txt").write_text(
-            native_tag(hydro) + tag_suffix(config) + "\n")
+            native_tag(hydro, fmi) + tag_suffix(config) + "\n")
         # MoorDyn: its input in resources/, its library next to the binary (loaded at run
         # time by instances with mooring_model = 2), its license with the documentation
         (root / "resources").mkdir()
@@ -572,7 +675,7 @@ def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
             (root / "documentation" / "licenses").mkdir()
             shutil.copy(lic, root / "documentation" / "licenses" / "MoorDyn-LICENSE.txt")
         cmd = ["gcc", *CFLAGS, f"-I{sources}",
-               *[str(sources / f) for f in C_FILES if f.endswith(".c")], "-o",
+               *[str(sources / f) for f in c_files(fmi) if f.endswith(".c")], "-o",
                str(binaries / f"{name}.so"), *LDLIBS]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
@@ -587,6 +690,8 @@ def _build_native_fmu(config: str, out_dir, hydro=None) -> Path:
     return fmu
 
 
-def build_native_all(out_dir, configs=CONFIGS, hydro=None, progress=print) -> list[Path]:
-    """The three native FMUs in ``out_dir``."""
-    return build_each(build_native_fmu, out_dir, configs, hydro, progress)
+def build_native_all(out_dir, configs=CONFIGS, hydro=None, progress=print,
+                     fmi: int = 2) -> list[Path]:
+    """The native FMUs of ``configs`` (FMI ``fmi``) in ``out_dir``."""
+    return build_each(lambda c, d, h: build_native_fmu(c, d, h, fmi), out_dir, configs, hydro,
+                      progress)
