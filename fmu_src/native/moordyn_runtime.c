@@ -6,19 +6,107 @@
  * MoorDyn 2.7 C API used (source/MoorDyn2.h of FloatingArrayDesign/MoorDyn v2.7;
  * BSD-3-Clause). Return codes: 0 (MOORDYN_SUCCESS) or a negative error.
  */
+#ifndef _WIN32
 #define _GNU_SOURCE /* dladdr, mkdtemp */
+#endif
 #include "moordyn_runtime.h"
 
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#ifdef _WIN32
+/* ------------------------------------------------------------------ win64 */
+/* No MoorDyn DLL is built for Windows, and this module's run-time machinery (dlopen,
+ * dladdr, mkdtemp, flock, dup2) is POSIX: the win64 binary refuses mooring_model = 2
+ * cleanly, at fdmd_open (the FMU's initialisation then fails with this message), and
+ * every other entry sees no system. fdmd_validate (plain C) is shared, at the end. */
+FdMoorDyn *fdmd_open(const FdMoorDynConfig *cfg, char *why, size_t len)
+{
+    (void)cfg;
+    if (why != NULL && len > 0) {
+        snprintf(why, len, "%s", FDMD_UNAVAILABLE);
+    }
+    return NULL;
+}
+
+void fdmd_close(FdMoorDyn *m)
+{
+    (void)m;
+}
+
+const char *fdmd_messages(const FdMoorDyn *m)
+{
+    (void)m;
+    return "";
+}
+
+double fdmd_grid_step(FdMoorDyn *m, double dt)
+{
+    (void)m;
+    return dt;
+}
+
+int fdmd_ready(const FdMoorDyn *m)
+{
+    (void)m;
+    return 0;
+}
+
+unsigned long fdmd_generation(const FdMoorDyn *m)
+{
+    (void)m;
+    return 0;
+}
+
+static int no_system(char *why, size_t len)
+{
+    if (why != NULL && len > 0) {
+        snprintf(why, len, "%s", FDMD_UNAVAILABLE);
+    }
+    return -1;
+}
+
+int fdmd_build(FdMoorDyn *m, const double *x, const double *xd, double *f, char *why,
+               size_t len)
+{
+    (void)m, (void)x, (void)xd, (void)f;
+    return no_system(why, len);
+}
+
+int fdmd_step(FdMoorDyn *m, const double *x, const double *xd, double t, double dt, double *f,
+              char *why, size_t len)
+{
+    (void)m, (void)x, (void)xd, (void)t, (void)dt, (void)f;
+    return no_system(why, len);
+}
+
+int fdmd_undo(FdMoorDyn *m)
+{
+    (void)m;
+    return -1;
+}
+
+int fdmd_save(FdMoorDyn *m, uint64_t *out, char *why, size_t len)
+{
+    (void)m, (void)out;
+    return no_system(why, len);
+}
+
+int fdmd_load(FdMoorDyn *m, const uint64_t *in, char *why, size_t len)
+{
+    (void)m, (void)in;
+    return no_system(why, len);
+}
+
+#else /* POSIX */
 #include <dirent.h>
 #include <dlfcn.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
-#include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <pthread.h>
-#include <string.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -745,6 +833,9 @@ int fdmd_load(FdMoorDyn *m, const uint64_t *in, char *why, size_t len)
     return 0;
 }
 
+#endif /* POSIX */
+
+/* ------------------------------------------------------------------ state layout */
 /* MoorDyn 2.7 packs a real x != 0 as sign | (e + 1023) << 52 | mantissa (IO.cpp pack754,
  * IEEE layout) and unpacks any word w != 0 as (1 + mantissa 2^-52) 2^(e - 1023): an
  * exponent field of 2047 would unpack to inf or beyond. */

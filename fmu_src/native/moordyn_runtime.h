@@ -36,6 +36,11 @@
  *     a layout known at build time (which words are counts, which are reals).
  *
  * No global mutable state: everything lives in one FdMoorDyn per FMU instance.
+ *
+ * Windows (_WIN32, the win64 binary cross-built with mingw-w64): there is no MoorDyn DLL,
+ * so fdmd_open fails with FDMD_UNAVAILABLE (the FMU refuses mooring_model = 2 at
+ * initialisation with that message) and the other entries see no system; fdmd_validate
+ * works everywhere.
  */
 #ifndef FLOATDAMP_MOORDYN_RUNTIME_H
 #define FLOATDAMP_MOORDYN_RUNTIME_H
@@ -43,7 +48,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(_WIN32) /* a DLL exports only its dllexport symbols */
 #define FDMD_HIDDEN __attribute__((visibility("hidden")))
 #else
 #define FDMD_HIDDEN
@@ -56,6 +61,12 @@
 #define FDMD_GRID_TOL 1e-9
 /* Largest number of coupled degrees of freedom supported (three coupled points = 9). */
 #define FDMD_MAX_DOF 18
+
+/* Why the win64 binary refuses mooring_model = 2 (the whole message). */
+#define FDMD_UNAVAILABLE                                                                       \
+    "MoorDyn (mooring_model = 2) is not available in the win64 binary: no MoorDyn library "    \
+    "is built for Windows; use mooring_model = 1 (linear) or 3 (quasi-static catenary), or "   \
+    "the linux64 binary"
 
 typedef struct FdMoorDyn FdMoorDyn;
 
