@@ -1,0 +1,193 @@
+"""Windows binaries of the native FMUs (binaries/win64/<model>.dll, cross-built with
+mingw-w64): a PE32+ DLL exporting the FMI 2.0 co-simulation functions, importing Windows
+system DLLs only, whose decays under wine64 are the linux64 binary's; MoorDyn
+(mooring_model = 2) refused with a clear message.
+
+Both binaries of one SemisubTMD FMU are driven by the same small C host
+(tests/data/fmi2_host.c), cross-built for Windows and built for Linux; the Linux host is
+itself checked against fmpy (harness.fmu_runner).
+"""
+import math
+import os
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+
+from harness.win64 import MACHINE_AMD64, build_win64_binary, mingw_compiler, pe_exports
+
+HOST_C = Path(__file__).parent / "data" / "fmi2_host.c"
+DT, STOP = 0.01, 250.0
+TOL = 1e-12
+#: first wine run in a new prefix (wineboot) and each host run, with room for a slow CI
+BOOT_TIMEOUT_S, RUN_TIMEOUT_S = 300, 300
+#: FMI 2.0 standard, section 2.1 (common to both kinds) and 4.2 (co-simulation)
+FMI2_COMMON = ("fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging",
+               "fmi2Instantiate", "fmi2FreeInstance", "fmi2SetupExperiment",
+               "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
+               "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
+               "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString",
+               "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+               "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+               "fmi2GetDirectionalDerivative")
+FMI2_COSIMULATION = ("fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+                     "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus", "fmi2GetRealStatus",
+                     "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus")
+MOORDYN_REFUSED = "MoorDyn (mooring_model = 2) is not available in the win64 binary"
+
+
+def wine64_program():
+    """Debian's wine64 loader (the package puts it in /usr/lib/wine, not on PATH)."""
+    found = shutil.which("wine64")
+    if found is None and os.access("/usr/lib/wine/wine64", os.X_OK):
+        found = "/usr/lib/wine/wine64"
+    return found
+
+
+WINE64 = wine64_program()
+pytestmark = [
+    pytest.mark.skipif(mingw_compiler() is None,
+                       reason="mingw-w64 not installed (apt-get install gcc-mingw-w64-x86-64)"),
+    pytest.mark.skipif(WINE64 is None, reason="wine64 not installed (apt-get install wine64)"),
+    pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not available"),
+]
+
+
+def windows_path(path: Path) -> str:
+    """The path as a Windows program under wine sees it (wine maps Z: to /)."""
+    return "Z:" + str(path).replace("/", "\\")
+
+
+class Win64:
+    """One native SemisubTMD FMU unzipped with its cross-built DLL, and the host built both
+    ways; run() drives either binary."""
+
+    def __init__(self, root: Path):
+        from harness.native import build_native_fmu
+
+        fmu = build_native_fmu("tmd", root / "fmu")
+        self.unzip = root / "SemisubTMD"
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(self.unzip)
+        md = ElementTree.parse(self.unzip / "modelDescription.xml").getroot()
+        self.guid = md.get("guid")
+        self.name = md.find("CoSimulation").get("modelIdentifier")
+        self.vr = {v.get("name"): int(v.get("valueReference")) for v in md.iter("ScalarVariable")}
+        sources = self.unzip / "sources"
+        self.dll = self.unzip / "binaries" / "win64" / f"{self.name}.dll"
+        self.so = self.unzip / "binaries" / "linux64" / f"{self.name}.so"
+        build_win64_binary(sources, self.name, self.dll)
+        self.host_exe, self.host = root / "fmi2_host.exe", root / "fmi2_host"
+        for cmd in ([mingw_compiler(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
+                     f"-I{sources}", str(HOST_C), "-o", str(self.host_exe), "-static-libgcc"],
+                    ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{sources}",
+                     str(HOST_C), "-o", str(self.host), "-lm", "-ldl"]):
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            assert proc.returncode == 0, proc.stderr
+        # a private prefix, no desktop, no Mono/Gecko installers: wineboot only
+        self.env = {**os.environ, "WINEPREFIX": str(root / "wineprefix"), "WINEDEBUG": "-all",
+                    "WINEDLLOVERRIDES": "mscoree,mshtml=", "DISPLAY": ""}
+        subprocess.run([WINE64, "wineboot", "--init"], env=self.env, capture_output=True,
+                       timeout=BOOT_TIMEOUT_S)
+
+    def run(self, windows: bool, values: dict, stop=STOP, output="heave"):
+        """(return code, heave after every step, the host's RMS, log lines) of one run."""
+        types = {"mooring_model": "i", "radiation_model": "i", "viscous_drag": "b"}
+        args = []
+        for name, value in values.items():
+            args += [types.get(name, "r"), str(self.vr[name]),
+                     str(int(value)) if name in types else repr(float(value))]
+        tail = [self.guid, "", repr(stop), repr(DT), str(self.vr[output]), *args]
+        resources = self.unzip / "resources"
+        if windows:  # fmuResourceLocation as a Windows host passes it: file:///Z:/...
+            tail[1] = "file:///" + windows_path(resources).replace("\\", "/")
+            cmd = [WINE64, str(self.host_exe), windows_path(self.dll), *tail]
+        else:
+            tail[1] = resources.as_uri()
+            cmd = [str(self.host), str(self.so), *tail]
+        proc = subprocess.run(cmd, env=self.env, capture_output=True, text=True,
+                              timeout=RUN_TIMEOUT_S)
+        lines = proc.stdout.splitlines()
+        y = np.array([float(s.split()[1]) for s in lines if s.startswith("y ")])
+        rms = [float(s.split()[1]) for s in lines if s.startswith("rms ")]
+        logs = [s for s in lines if s.startswith(("log ", "error "))]
+        return proc.returncode, y, (rms[0] if rms else math.nan), logs
+
+    def close(self):
+        server = shutil.which("wineserver") or "/usr/lib/wine/wineserver"
+        if os.access(server, os.X_OK):  # this prefix's server only
+            subprocess.run([server, "-k"], env=self.env, capture_output=True, timeout=60)
+
+
+@pytest.fixture(scope="module")
+def win64(tmp_path_factory):
+    w = Win64(tmp_path_factory.mktemp("win64"))
+    yield w
+    w.close()
+
+
+def test_dll_is_pe32plus_exporting_the_fmi2_cosimulation_functions(win64):
+    """x86-64 PE32+, exactly the FMI 2.0 common and co-simulation functions exported (the
+    linux64 binary's set), and only Windows system DLLs imported."""
+    machine, names = pe_exports(win64.dll)
+    assert machine == MACHINE_AMD64
+    assert names == set(FMI2_COMMON + FMI2_COSIMULATION)
+    objdump = shutil.which("x86_64-w64-mingw32-objdump")
+    if objdump is not None:
+        text = subprocess.run([objdump, "-p", str(win64.dll)], capture_output=True,
+                              text=True).stdout
+        imports = {s.split(":", 1)[1].strip().lower() for s in text.splitlines()
+                   if "DLL Name:" in s}
+        assert imports == {"kernel32.dll", "msvcrt.dll"}
+
+
+def test_pe_exports_refuses_what_is_not_pe32plus(win64):
+    with pytest.raises(ValueError, match="no MZ header"):
+        pe_exports(win64.so)
+
+
+def assert_same_decay(win64, values):
+    """The win64 binary under wine and the linux64 binary, same host, same calls: heave
+    after every step within TOL of its largest magnitude, RMS within TOL relative."""
+    rc_w, y_w, rms_w, logs_w = win64.run(True, values)
+    rc_l, y_l, rms_l, logs_l = win64.run(False, values)
+    assert rc_w == 0 and rc_l == 0, (logs_w, logs_l)
+    n = int(round(STOP / DT))
+    assert len(y_w) == len(y_l) == n
+    # a decay from the 1 m release, not a platform at rest
+    assert 0.05 < rms_l < 1.0 and np.abs(y_l[-1000:]).max() < 0.5 * np.abs(y_l[:1000]).max()
+    assert abs(rms_w / rms_l - 1.0) <= TOL
+    np.testing.assert_allclose(y_w, y_l, rtol=0, atol=TOL * np.abs(y_l).max())
+    return y_l, rms_l
+
+
+def test_heave_decay_under_wine_equals_linux64(win64):
+    """250 s heave decay from z1_0 = 1 m at 0.01 s; the Linux host is fmpy's run too."""
+    from harness.fmu_runner import FMURunner
+
+    y_l, rms_l = assert_same_decay(win64, {"z1_0": 1.0})
+    fmu = next((win64.unzip.parent / "fmu").glob("*.fmu"))
+    with FMURunner(fmu, "win64_reference") as r:
+        y_f = r.run({"z1_0": 1.0}, len(y_l), DT)[:, 0]
+    np.testing.assert_allclose(y_l, y_f, rtol=0, atol=TOL * np.abs(y_f).max())
+
+
+def test_catenary_cummins_drag_decay_under_wine_equals_linux64(win64):
+    """mooring_model = 3 (quasi-static catenary), Cummins radiation and Morison drag."""
+    assert_same_decay(win64, {"z1_0": 1.0, "mooring_model": 3, "radiation_model": 1,
+                              "viscous_drag": True})
+
+
+def test_moordyn_is_refused_under_wine_with_its_reason(win64):
+    """mooring_model = 2 fails at fmi2ExitInitializationMode with fmi2Error and the reason,
+    under wine; the same call works on linux64."""
+    rc, y, _, logs = win64.run(True, {"z1_0": 1.0, "mooring_model": 2}, stop=1.0)
+    assert rc == 1 and len(y) == 0
+    assert "error fmi2ExitInitializationMode 3" in logs  # fmi2Error, not fatal
+    assert any(s.startswith("log 3 ") and MOORDYN_REFUSED in s for s in logs), logs
+    rc, y, _, logs = win64.run(False, {"z1_0": 1.0, "mooring_model": 2}, stop=1.0)
+    assert rc == 0 and len(y) == 100, logs
