@@ -3,7 +3,6 @@ FMI 3.0 layer (fmu_src/native/fmi3_frame.c), validated by fmpy, with the FMI 2.0
 interface and decays."""
 import math
 import shutil
-import subprocess
 import zipfile
 from xml.etree import ElementTree
 
@@ -158,29 +157,26 @@ def test_fmi3_states_types_and_refusals(fmi3, tmp_path):
     assert len(result) == 501 and abs(result["heave"][0] - 1.0) < 1e-12
 
 
-def test_fmi3_sources_rebuild_to_the_same_binary_behaviour(fmi3, tmp_path):
-    """The FMU's sources/ alone (and its buildDescription) build a binary that steps the
-    same decay."""
-    from harness.native import CFLAGS, LDLIBS
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_fmpy_rebuilds_the_fmu_from_its_sources(fmi3, native_dir, fmi):
+    """fmpy's source-FMU builder (fmpy.build.build_platform_binary, CMake) compiles the
+    binary from the FMU's own sources/ (FMI 2.0: SourceFiles; FMI 3.0: buildDescription.xml)
+    and the rebuilt FMU steps the same decay bit for bit."""
+    import os
 
-    path = fmi3["tmd"]
-    with zipfile.ZipFile(path) as z:
-        z.extractall(tmp_path / "u")
-    src = tmp_path / "u" / "sources"
-    files = [e.get("name") for e in
-             ElementTree.parse(src / "buildDescription.xml").iter("SourceFile")]
-    lib = tmp_path / "u" / "binaries" / "x86_64-linux" / "SemisubTMD.so"
-    lib.unlink()
-    proc = subprocess.run(["gcc", *CFLAGS, f"-I{src}", *[str(src / f) for f in files], "-o",
-                           str(lib), *LDLIBS], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    rebuilt = tmp_path / "rebuilt.fmu"
-    with zipfile.ZipFile(rebuilt, "w") as z:
-        for p in sorted((tmp_path / "u").rglob("*")):
-            if p.is_file():
-                z.write(p, p.relative_to(tmp_path / "u").as_posix())
-    a = simulate_fmu(str(path), start_values={"z1_0": 1.0}, stop_time=20.0, step_size=0.01,
-                     output_interval=0.01, output=["heave"])
-    b = simulate_fmu(str(rebuilt), start_values={"z1_0": 1.0}, stop_time=20.0, step_size=0.01,
-                     output_interval=0.01, output=["heave"])
-    assert np.array_equal(a["heave"], b["heave"])
+    from fmpy import extract
+    from fmpy.build import build_platform_binary
+
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake not available (pip install cmake)")
+    path = fmi3["tmd"] if fmi == 3 else native_dir / "SemisubTMD.fmu"
+    unzipped = extract(str(path))
+    folder = "x86_64-linux" if fmi == 3 else "linux64"
+    os.remove(f"{unzipped}/binaries/{folder}/SemisubTMD.so")
+    build_platform_binary(unzipped)
+    kwargs = dict(start_values={"z1_0": 1.0}, stop_time=20.0, step_size=0.01,
+                  output_interval=0.01, output=["heave", "pitch"])
+    a = simulate_fmu(str(path), **kwargs)
+    b = simulate_fmu(unzipped, **kwargs)
+    shutil.rmtree(unzipped, ignore_errors=True)
+    assert np.array_equal(a["heave"], b["heave"]) and np.array_equal(a["pitch"], b["pitch"])
