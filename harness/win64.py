@@ -15,6 +15,7 @@ tests.
 """
 from __future__ import annotations
 
+import functools
 import shutil
 import struct
 import subprocess
@@ -36,15 +37,19 @@ def mingw_compiler() -> str | None:
     return shutil.which(MINGW_GCC)
 
 
+@functools.lru_cache(maxsize=1)
+def _mingw_version() -> str:
+    gcc = mingw_compiler()
+    if gcc is None:
+        return "none"
+    proc = subprocess.run([gcc, "--version"], capture_output=True, text=True)
+    return proc.stdout.splitlines()[0] if proc.stdout else "unknown"
+
+
 def compiler_key() -> list[str]:
     """What a win64 binary depends on beyond its sources (for harness.fmu_cache keys): the
     cross compiler's version ("none" without one) and the flags."""
-    gcc = mingw_compiler()
-    version = "none"
-    if gcc is not None:
-        proc = subprocess.run([gcc, "--version"], capture_output=True, text=True)
-        version = proc.stdout.splitlines()[0] if proc.stdout else "unknown"
-    return ["win64", version, " ".join(CFLAGS + LDFLAGS)]
+    return ["win64", _mingw_version(), " ".join(CFLAGS + LDFLAGS)]
 
 
 def build_win64_binary(sources_dir: Path, name: str, out_dll: Path) -> None:
