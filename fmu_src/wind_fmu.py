@@ -15,7 +15,8 @@ FMI logger.
 import importlib
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import (DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave,
+                       Fmi2Variability, Integer, Real)
 from pythonfmu.enums import Fmi2Status
 
 CORE_PACKAGE = "floatdamp"  # turbine_build: replaced by the FMU's private core copy
@@ -55,6 +56,8 @@ class Wind(Fmi2Slave):
     author = "floatdamp developers"
     license = "Apache-2.0"
     version = core_version
+    # one hour (a design load case) at the system's base step
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=3600.0, step_size=0.025)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -122,6 +125,10 @@ class Wind(Fmi2Slave):
         for u in units:
             SubElement(defs, "Unit", name=u)
         root.insert(1, defs)  # right after <CoSimulation>
+        # the outputs follow the state (set in doStep), never the inputs directly: no
+        # algebraic loop through this FMU
+        for unknown in root.find("ModelStructure").find("Outputs"):
+            unknown.set("dependencies", "")
         initial = SubElement(root.find("ModelStructure"), "InitialUnknowns")
         for i, v in enumerate(self.vars.values()):
             if v.causality == Fmi2Causality.output:

@@ -52,7 +52,7 @@ def cmd_system(args) -> int:
         out = Path(args.ssp_out) if args.ssp_out else Path("build") / f"{spec.name}.ssp"
         if out.suffix != ".ssp" or out.is_dir():
             raise FloatdampInputError("--out", str(out), "a file name ending in .ssp")
-        files = write_system(spec, out)
+        files = write_system(spec, out, stop_time=args.stop_time)
     except FloatdampInputError as exc:
         return _bad(exc)
     except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
@@ -62,8 +62,8 @@ def cmd_system(args) -> int:
     problems = check_ssp(files.ssp)
     if problems:
         return _fail(f"{files.ssp} does not check: " + "; ".join(problems[:3]), 1)
-    print(f"wrote {files.ssp} (SystemStructure.ssd valid against SSP 1.0, "
-          f"resources/FloatingTurbine.ssv, 3 FMUs)")
+    print(f"wrote {files.ssp} (SystemStructure.ssd valid against SSP 1.0, one .ssv per "
+          f"component, 3 FMUs)")
     print(f"wrote {files.osp} (beside its FMUs)")
     return 0
 
@@ -305,7 +305,7 @@ def add_parsers(subparsers) -> None:
     from harness.rosco_setup import add_parser as add_install_rosco
     from floatdamp.aero.wind import WIND_VARIABLES
     from floatdamp.dynamics.model import DEFAULT_PARAMETERS
-    from harness.ssp import MOORINGS, tp_range
+    from harness.ssp import DEFAULT_STOP_TIME, MOORINGS, tp_range
     from harness.cosim_system import DEFAULT_TRANSIENT, ENGINES, MAX_STEP
     from harness.loadcase import DEFAULT_STEP
 
@@ -326,6 +326,9 @@ def add_parsers(subparsers) -> None:
                         "(or k, c, b, kd)")
     s.add_argument("--native", action="store_true", help="native C platform FMU (default: "
                    "Python)")
+    s.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME, dest="stop_time",
+                   metavar="T", help="the SSD's DefaultExperiment stopTime (s, > 0; default "
+                                     f"{DEFAULT_STOP_TIME:g}: one hour)")
     s.add_argument("--model", choices=("paper", "oc4"), default="paper",
                    help="paper: constant radiation, no drag; oc4: Cummins radiation, Morison "
                         "drag, MoorDyn mooring, ballast compensation (default: paper)")

@@ -5,8 +5,9 @@ shares, ``fmu_src/native/frame.c/.h``, with its FMI 2.0 layer ``fmi2_frame.c`` (
 ``fmi3_frame.c``), the numerical kernels ``kernels.c/.h``, the Semisub model
 ``semisub_model.c``, the MoorDyn run-time module ``moordyn_runtime.c/.h``, a generated
 ``model.h`` and the FMI headers that fmpy ships) with a compiled
-``binaries/linux64/<ModelIdentifier>.so`` that depends on libc and libm only. Variables,
-names, units, defaults and value references are those of the Python FMUs (one variable
+``binaries/linux64/<ModelIdentifier>.so`` that depends on libc and libm only (and, where
+mingw-w64 is installed, ``binaries/win64/<ModelIdentifier>.dll``, :mod:`harness.win64`).
+Variables, names, units, defaults and value references are those of the Python FMUs (one variable
 table, :mod:`floatdamp.engine.variables`). Everything numeric comes from the Python core,
 printed with 17 significant digits (exact round trip), so no coefficient exists twice:
 
@@ -52,7 +53,7 @@ from floatdamp.mechanics.networks import fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import model_name, variables_for
-from harness import files
+from harness import files, win64
 from harness.build import build_each, core_tag, fmi_headers_dir  # noqa: F401 (re-export)
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
@@ -68,6 +69,8 @@ FMI_HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.
 
 #: the binaries' folder of this platform in each FMI version (FMI 3.0: <arch>-<sys>)
 BINARY_FOLDER = {2: "linux64", 3: "x86_64-linux"}
+#: the Windows binaries' folder (harness.win64: cross-built when mingw-w64 is installed)
+WIN64_FOLDER = {2: "win64", 3: "x86_64-windows"}
 
 
 def c_files(fmi: int = 2) -> tuple[str, ...]:
@@ -462,6 +465,59 @@ def value_range(v, omega_range=None) -> dict:
     return out
 
 
+def feedthrough_outputs(config: str) -> set[str]:
+    """The outputs of ``config`` that depend directly on the inputs (Variable.feedthrough;
+    None: the damper forces, when the derived force on the column top holds the acceleration
+    of a coordinate that the mass matrix couples to the platform's, on which the inputs act:
+    the inputs then reach that acceleration at once)."""
+    d = derive(config)
+    n = d.n
+    group = list(range(n))  # the mass matrix's coupling, as connected coordinates
+
+    def root(i):
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for i in range(n):
+        for j in range(n):
+            if d.M[i, j] != 0:
+                group[root(i)] = root(j)
+    platform = {root(i) for i in range(3)}  # surge, heave, pitch take the inputs
+    inertial = any(f.diff(a) != 0 and root(i) in platform
+                   for f in d.top_force for i, a in enumerate(d.qdd))
+    return {v.name for v in variables_for(config) if v.causality == "output"
+            and (v.feedthrough or (v.feedthrough is None and inertial))}
+
+
+def _knowns(variables, base: int) -> tuple[list[str], list[str]]:
+    """(inputs, parameters) as ModelStructure dependencies: indices from ``base`` (FMI 2.0:
+    1-based indices, FMI 3.0: value references from 0)."""
+    return tuple([str(vr + base) for vr, v in enumerate(variables) if v.causality == kind]
+                 for kind in ("input", "parameter"))
+
+
+def _shared_elements(root, variables, extra_units=frozenset()):
+    """UnitDefinitions, LogCategories and DefaultExperiment, as both FMI versions write them;
+    returns the ModelVariables element."""
+    units = SubElement(root, "UnitDefinitions")
+    for u in sorted({v.unit for v in variables if v.unit} | set(extra_units)):
+        SubElement(units, "Unit", name=u)
+    cats = SubElement(root, "LogCategories")
+    for cat, text in _LOG_CATEGORIES:
+        SubElement(cats, "Category", name=cat, description=text)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="250.0", stepSize="0.01")
+    return SubElement(root, "ModelVariables")
+
+
+def _variable_attributes(vr: int, v) -> dict:
+    attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
+                 causality=v.causality, variability=v.variability)
+    if v.causality == "output":
+        attrs["initial"] = "calculated"
+    return attrs
+
+
 def model_description(config: str, guid: str, hydro=None, fmi: int = 2) -> bytes:
     """The native FMU's ``modelDescription.xml`` (pretty-printed UTF-8)."""
     from xml.etree.ElementTree import indent
@@ -486,20 +542,9 @@ def model_description(config: str, guid: str, hydro=None, fmi: int = 2) -> bytes
     for f in C_FILES:
         if f.endswith(".c"):
             SubElement(files, "File", name=f)
-    units = SubElement(root, "UnitDefinitions")
-    for u in sorted({v.unit for v in variables if v.unit}):
-        SubElement(units, "Unit", name=u)
-    cats = SubElement(root, "LogCategories")
-    for cat, text in _LOG_CATEGORIES:
-        SubElement(cats, "Category", name=cat, description=text)
-    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="250.0", stepSize="0.01")
-    mv = SubElement(root, "ModelVariables")
+    mv = _shared_elements(root, variables)
     for vr, v in enumerate(variables):
-        attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
-                     causality=v.causality, variability=v.variability)
-        if v.causality == "output":
-            attrs["initial"] = "calculated"
-        sv = SubElement(mv, "ScalarVariable", **attrs)
+        sv = SubElement(mv, "ScalarVariable", **_variable_attributes(vr, v))
         if v.type == "Boolean":
             SubElement(sv, "Boolean", start="true" if v.start else "false")
         elif v.type == "Integer":
@@ -513,10 +558,14 @@ def model_description(config: str, guid: str, hydro=None, fmi: int = 2) -> bytes
     ms = SubElement(root, "ModelStructure")
     outs = SubElement(ms, "Outputs")
     init = SubElement(ms, "InitialUnknowns")
+    direct, (inputs, parameters) = feedthrough_outputs(config), _knowns(variables, 1)
     for vr, v in enumerate(variables):
-        if v.causality == "output":
-            SubElement(outs, "Unknown", index=str(vr + 1))
-            SubElement(init, "Unknown", index=str(vr + 1))
+        if v.causality == "output":  # indices of the inputs it depends on directly, or none
+            SubElement(outs, "Unknown", index=str(vr + 1),
+                       dependencies=" ".join(inputs if v.name in direct else []))
+            # at initialisation: the parameters too (the start pose, the model switches)
+            SubElement(init, "Unknown", index=str(vr + 1), dependencies=" ".join(
+                parameters + (inputs if v.name in direct else [])))
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
@@ -544,19 +593,9 @@ def _model_description_fmi3(config: str, guid: str, hydro=None) -> bytes:
                maxOutputDerivativeOrder="0", providesIntermediateUpdate="false",
                canReturnEarlyAfterIntermediateUpdate="false", hasEventMode="false",
                providesEvaluateDiscreteStates="false")
-    units = SubElement(root, "UnitDefinitions")
-    for u in sorted({v.unit for v in variables if v.unit} | {"s"}):
-        SubElement(units, "Unit", name=u)
-    cats = SubElement(root, "LogCategories")
-    for cat, text in _LOG_CATEGORIES:
-        SubElement(cats, "Category", name=cat, description=text)
-    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="250.0", stepSize="0.01")
-    mv = SubElement(root, "ModelVariables")
+    mv = _shared_elements(root, variables, extra_units={"s"})  # s: time's
     for vr, v in enumerate(variables):
-        attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
-                     causality=v.causality, variability=v.variability)
-        if v.causality == "output":
-            attrs["initial"] = "calculated"
+        attrs = _variable_attributes(vr, v)
         if v.type == "Boolean":
             SubElement(mv, "Boolean", **attrs, start="true" if v.start else "false")
         elif v.type == "Integer":
@@ -574,10 +613,13 @@ def _model_description_fmi3(config: str, guid: str, hydro=None) -> bytes:
                description="simulation time")
     ms = SubElement(root, "ModelStructure")
     outputs = [vr for vr, v in enumerate(variables) if v.causality == "output"]
+    direct, (inputs, parameters) = feedthrough_outputs(config), _knowns(variables, 0)
+    for vr in outputs:  # value references of the inputs it depends on directly, or none
+        SubElement(ms, "Output", valueReference=str(vr), dependencies=" ".join(
+            inputs if variables[vr].name in direct else []))
     for vr in outputs:
-        SubElement(ms, "Output", valueReference=str(vr))
-    for vr in outputs:
-        SubElement(ms, "InitialUnknown", valueReference=str(vr))
+        SubElement(ms, "InitialUnknown", valueReference=str(vr), dependencies=" ".join(
+            parameters + (inputs if variables[vr].name in direct else [])))
     indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
@@ -632,7 +674,8 @@ def build_native_fmu(config: str, out_dir, hydro=None, fmi: int = 2) -> Path:
     generator = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
     key = ["native", config, fingerprint(config), native_tag(hydro, fmi), generator,
            metadata.version("fmpy"), metadata.version("moordyn"),
-           *compiler_key(CFLAGS + LDLIBS), *(["fmi3"] if fmi == 3 else [])]
+           *compiler_key(CFLAGS + LDLIBS), *win64.compiler_key(),
+           *(["fmi3"] if fmi == 3 else [])]
     return cached_build(model_name(config), key, out_dir,
                         lambda folder: _build_native_fmu(config, folder, hydro, fmi))
 
@@ -680,6 +723,11 @@ def _build_native_fmu(config: str, out_dir, hydro=None, fmi: int = 2) -> Path:
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"gcc failed for {name}:\n{proc.stderr[-4000:]}")
+        # the Windows DLL from the same sources when mingw-w64 is installed (no MoorDyn in
+        # it: moordyn_runtime.c refuses mooring_model = 2 there)
+        if win64.mingw_compiler() is not None:
+            win64.build_win64_binary(sources, name,
+                                     root / "binaries" / WIN64_FOLDER[fmi] / f"{name}.dll")
         fmu = out_dir / f"{name}.fmu"
         # a unique temporary name, renamed into place: concurrent builds into one folder
         # both succeed, and a killed build never leaves a truncated FMU

@@ -6,10 +6,14 @@ Parameterization 1.0, Modelica Association 2019) holding
 * ``SystemStructure.ssd``: the components ``Wind`` (``Wind.fmu``), ``Rotor5MW``
   (``Rotor5MW.fmu``) and ``Platform`` (``SemisubBaseline/TMD/TID.fmu``, Python or native),
   their connectors (every input and output of each FMU and the parameters set), the
-  connections of :data:`CONNECTIONS`, the unit definitions and a default experiment whose
-  ``com.opensimulationplatform`` annotation names libcosim's fixed-step algorithm;
-* ``resources/FloatingTurbine.ssv``: one parameter set (SSP 1.0 SystemStructureParameterValues)
-  with the damper values, the platform model switches, the wind and the sea state;
+  connections of :data:`CONNECTIONS`, the unit definitions, a default experiment whose
+  ``com.opensimulationplatform`` annotation names libcosim's fixed-step algorithm, and the
+  system's ``org.openmodelica`` annotation naming OMSimulator's fixed-step master (the only
+  place its importer takes the system type from) with the same step;
+* ``resources/<component>.ssv``: one parameter set (SSP 1.0 SystemStructureParameterValues)
+  per component, bound to it alone and naming only its own variables: ``Wind.ssv`` (mean
+  wind, turbulence, seed), ``Rotor5MW.ssv`` (controller and rotor state), ``Platform.ssv``
+  (damper values, platform model switches, start and sea state);
 * ``resources/*.fmu``: the three FMUs;
 * ``resources/Rotor5MW_DISCON.IN``: the DISCON.IN that Rotor5MW runs with the parameters in
   the set (``--controller``, ``--peak-shaving``; :func:`rotor_parameters`): the FMU builds the
@@ -35,12 +39,12 @@ positive downwind) is the platform's ``F_hub`` at the 90 m hub, whose moment abo
 platform FMU applies. Every connection is a plain signal (no unit conversion): both ends carry
 the same unit (checked by :func:`check_ssp`).
 
-Parameter binding: the one ``.ssv`` carries bare variable names and is bound to each
-component that has parameters in it (Wind and Platform); each component takes the names it
-has. libcosim applies component-level bindings only and ignores the SSP ``prefix`` attribute,
-so hierarchical names (``Platform.k``) bound at the system level would be lost in OSP; a name
-that two components share is refused when the system is written, so the reading is
-unambiguous. libcosim logs a warning for each name a component does not have.
+Parameter binding: each component's ``.ssv`` carries bare names of its own variables only and
+is bound at the component (libcosim applies component-level bindings only and ignores the
+SSP ``prefix`` attribute, so hierarchical names bound at the system level would be lost in
+OSP; OMSimulator refuses a name the component lacks). The SSD's ``DefaultExperiment`` gives
+the start and stop time (``floatdamp system --stop-time``) and the fixed step of both
+engines' annotations.
 
 Start: by default the platform starts at rest and the rotor at ROSCO's steady operating
 point, so the thrust comes on as a step and the first several hundred seconds are a
@@ -75,16 +79,21 @@ NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    # OMSimulator's vendor annotations (it matches the prefixed names literally: oms:)
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 SSP_VERSION = "1.0"
 OSP_FILE = "OspSystemStructure.xml"
 SSD_FILE = "SystemStructure.ssd"
-SSV_FILE = "resources/FloatingTurbine.ssv"
 SYSTEM_NAME = "FloatingTurbine"
 
 WIND, ROTOR, PLATFORM = "Wind", "Rotor5MW", "Platform"
 COMPONENTS = (WIND, ROTOR, PLATFORM)
+#: each component's parameter set in the archive
+SSV_FILES = {c: f"resources/{c}.ssv" for c in COMPONENTS}
+#: the SSD's default stop time (s): one hour, the design-load-case length
+DEFAULT_STOP_TIME = 3600.0
 #: (from component, output, to component, input)
 CONNECTIONS = (
     (WIND, "wind_speed", ROTOR, "wind_speed"),
@@ -515,6 +524,46 @@ def fmu_variables(path) -> dict[str, FmuVariable]:
     return out
 
 
+def direct_dependencies(path) -> dict[str, set[str] | None]:
+    """output -> the inputs it depends on directly, as the FMU's ModelStructure declares them
+    (None: undeclared, so a host must assume all)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(path), validate=False)
+    return {u.variable.name: (None if u.dependencies is None
+                              else {d.name for d in u.dependencies}) for u in md.outputs}
+
+
+def algebraic_loops(connections, dependencies: dict) -> list[list[str]]:
+    """The cycles of ``connections`` ((component, output, component, input), ...) that pass
+    through components only where an output depends directly on an input
+    (``dependencies``: component -> :func:`direct_dependencies`): a host must solve those
+    by iteration. Each loop as the list of its ``component.variable`` steps."""
+    into = {}  # component -> [(input, from component, output)]
+    for a, out, b, inp in connections:
+        into.setdefault(b, []).append((inp, a, out))
+    loops, seen = [], set()
+
+    def walk(comp, out, path):
+        """Follow comp.out back through what it depends on."""
+        step = f"{comp}.{out}"
+        if step in path:
+            cycle = path[path.index(step):]
+            key = frozenset(cycle)
+            if key not in seen:
+                seen.add(key)
+                loops.append(cycle)
+            return
+        deps = dependencies.get(comp, {}).get(out)
+        for inp, src, src_out in into.get(comp, ()):
+            if deps is None or inp in deps:
+                walk(src, src_out, path + [step])
+
+    for a, out, _, _ in connections:
+        walk(a, out, [])
+    return loops
+
+
 def fmu_model_name(path) -> str:
     from fmpy import read_model_description
 
@@ -586,13 +635,6 @@ def parameter_values(spec: SystemSpec, variables: dict[str, dict[str, FmuVariabl
             if not var.admits(vals[name]):  # the FMU would refuse it at initialisation
                 raise FloatdampInputError(PARAMETER_FLAGS.get(name, name), vals[name],
                                           f"{var.allowed()} ({comp} FMU {name})")
-    # one set, bound to every component with values: each name must belong to one of them
-    bound = [c for c in COMPONENTS if values[c]]
-    for name in {n for c in bound for n in values[c]}:
-        owners = [c for c in bound if name in variables[c]]
-        if len(owners) != 1:
-            raise RuntimeError(f"parameter {name!r} is a variable of {owners}: the shared "
-                               "parameter set would be ambiguous")
     for comp, a, b_ in (("Platform", "F_hub", "input"), ("Platform", "hub_velocity", "output")):
         if variables[PLATFORM].get(a) is None or variables[PLATFORM][a].causality != b_:
             raise RuntimeError(f"the platform FMU has no {b_} {a} (needed by the coupling)")
@@ -628,32 +670,36 @@ def _units_element(parent, tag_prefix: str, used) -> None:
         ET.SubElement(u, _q("ssc", "BaseUnit"), attrs)
 
 
-def ssv_document(values: dict, variables: dict) -> bytes:
-    """The parameter set (SSP 1.0 SystemStructureParameterValues) as XML bytes."""
+_SET_DESCRIPTIONS = {WIND: "mean wind, turbulence and seed",
+                     ROTOR: "controller tuning and rotor state",
+                     PLATFORM: "damper values, platform model, start and sea state"}
+
+
+def ssv_document(comp: str, values: dict, variables: dict) -> bytes:
+    """Component ``comp``'s parameter set (SSP 1.0 SystemStructureParameterValues) as XML
+    bytes: ``values`` (name -> value) of its ``variables`` only."""
     _register_namespaces()
-    root = ET.Element(_q("ssv", "ParameterSet"), version=SSP_VERSION, name=SYSTEM_NAME,
-                      description="damper values, platform model, wind and sea state; bare "
-                      "names, bound to each component that has them",
-                      generationTool=_tool())
+    root = ET.Element(_q("ssv", "ParameterSet"), version=SSP_VERSION, name=comp,
+                      description=f"{comp}: {_SET_DESCRIPTIONS[comp]}; bare names of its "
+                      "own variables, bound to it alone", generationTool=_tool())
     params = ET.SubElement(root, _q("ssv", "Parameters"))
     used = set()
-    for comp in COMPONENTS:
-        for name, value in values[comp].items():
-            var = variables[comp][name]
-            kind, text = _typed(var, value)
-            par = ET.SubElement(params, _q("ssv", "Parameter"), name=name)
-            attrs = {"value": text}
-            if kind == "Real" and var.unit in UNITS:
-                attrs["unit"] = var.unit
-                used.add(var.unit)
-            ET.SubElement(par, _q("ssv", kind), attrs)
+    for name, value in values.items():
+        var = variables[name]
+        kind, text = _typed(var, value)
+        par = ET.SubElement(params, _q("ssv", "Parameter"), name=name)
+        attrs = {"value": text}
+        if kind == "Real" and var.unit in UNITS:
+            attrs["unit"] = var.unit
+            used.add(var.unit)
+        ET.SubElement(par, _q("ssv", kind), attrs)
     if used:
         _units_element(root, "ssv", used)
     return _xml_bytes(root)
 
 
 def ssd_document(spec: SystemSpec, values: dict, variables: dict, sources: dict,
-                 step: float) -> bytes:
+                 step: float, stop_time: float = DEFAULT_STOP_TIME) -> bytes:
     """``SystemStructure.ssd`` as XML bytes; ``sources``: component -> path in the archive."""
     _register_namespaces()
     root = ET.Element(_q("ssd", "SystemStructureDescription"), version=SSP_VERSION,
@@ -682,14 +728,22 @@ def ssd_document(spec: SystemSpec, values: dict, variables: dict, sources: dict,
             ET.SubElement(c, _q("ssc", var.type), attrs)
         if values[comp]:
             binding = ET.SubElement(ET.SubElement(el, _q("ssd", "ParameterBindings")),
-                                    _q("ssd", "ParameterBinding"), source=SSV_FILE)
+                                    _q("ssd", "ParameterBinding"), source=SSV_FILES[comp])
             binding.set("type", "application/x-ssp-parameter-set")
     connections = ET.SubElement(system, _q("ssd", "Connections"))
     for a, out, b, inp in CONNECTIONS:
         ET.SubElement(connections, _q("ssd", "Connection"), startElement=a,
                       startConnector=out, endElement=b, endConnector=inp)
+    # OMSimulator takes the system's type (here weakly coupled, its fixed-step master) only
+    # from this annotation, the first of the system's annotations
+    sim = ET.SubElement(ET.SubElement(ET.SubElement(
+        ET.SubElement(system, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+        type="org.openmodelica"), _q("oms", "Annotations")), _q("oms", "SimulationInformation"))
+    ET.SubElement(sim, _q("oms", "FixedStepMaster"), description="oms-ma",
+                  stepSize=repr(float(step)), relativeTolerance="1e-4")
     _units_element(root, "ssd", used)
-    exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0")
+    exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0",
+                        stopTime=repr(float(stop_time)))
     ann = ET.SubElement(ET.SubElement(exp, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
                         type="com.opensimulationplatform")
     ET.SubElement(ET.SubElement(ann, _q("osp", "Algorithm")), _q("osp", "FixedStepAlgorithm"),
@@ -764,7 +818,8 @@ def _zip_write(z: zipfile.ZipFile, name: str, data: bytes) -> None:
 
 
 def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
-                 step: float = DEFAULT_STEP) -> SystemFiles:
+                 step: float = DEFAULT_STEP,
+                 stop_time: float = DEFAULT_STOP_TIME) -> SystemFiles:
     """Write the SSP archive ``out`` (default ``build/FloatingTurbine_<config>.ssp``) and,
     in the folder :func:`system_folder` beside it, the FMUs and ``OspSystemStructure.xml``.
 
@@ -772,6 +827,7 @@ def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
     folder). Returns the paths written. Validates ``spec`` first (FloatdampInputError)."""
     spec = spec.checked()
     step = check_range("step", step, 0.0, 10.0, lo_open=True)
+    stop_time = check_range("--stop-time", stop_time, 0.0, 1e7, lo_open=True)
     out = Path(out) if out is not None else Path("build") / f"{spec.name}.ssp"
     if out.suffix != ".ssp":
         raise FloatdampInputError("--out", str(out), "a file name ending in .ssp")
@@ -787,13 +843,14 @@ def write_system(spec: SystemSpec, out=None, fmus: dict | None = None,
         values = parameter_values(spec, variables)
         names = {c: fmus[c].name for c in COMPONENTS}
         ssd = ssd_document(spec, values, variables,
-                           {c: f"resources/{names[c]}" for c in COMPONENTS}, step)
-        ssv = ssv_document(values, variables)
+                           {c: f"resources/{names[c]}" for c in COMPONENTS}, step, stop_time)
+        sets = {c: ssv_document(c, values[c], variables[c]) for c in COMPONENTS if values[c]}
         discon = discon_of(values[ROTOR]).text().encode()
         out.parent.mkdir(parents=True, exist_ok=True)  # only now: a refused system leaves nothing
         with _files.atomic_path(out) as part, zipfile.ZipFile(part, "w") as z:
             _zip_write(z, SSD_FILE, ssd)
-            _zip_write(z, SSV_FILE, ssv)
+            for c, xml in sets.items():
+                _zip_write(z, SSV_FILES[c], xml)
             _zip_write(z, DISCON_FILE, discon)
             for c in COMPONENTS:
                 _zip_write(z, f"resources/{names[c]}", fmus[c].read_bytes())
@@ -878,6 +935,14 @@ def ssv_parameters(xml: bytes) -> dict:
     return out
 
 
+def archive_parameters(path) -> dict[str, dict]:
+    """component -> {name: (type, value text, unit)} of every parameter set bound to it in
+    the archive ``path``."""
+    parts = read_ssp(path)
+    return {comp: {name: p for src in sets for name, p in ssv_parameters(parts["ssv"][src]).items()}
+            for comp, (_, sets) in parts["components"].items()}
+
+
 def check_ssp(path) -> list[str]:
     """Everything wrong with an SSP archive (empty list: none).
 
@@ -886,7 +951,7 @@ def check_ssp(path) -> list[str]:
     modelDescription with the same causality, type and unit; each connection goes from an
     output to an input of the same type and unit; each unit is defined; each parameter of a
     bound set has a type matching its FMU variable in exactly one of the components bound to
-    the set."""
+    the set; no algebraic loop through outputs that depend directly on inputs."""
     errors = []
     parts = read_ssp(path)
     errors += schema_errors(parts["ssd"], "SystemStructureDescription.xsd")
@@ -898,11 +963,11 @@ def check_ssp(path) -> list[str]:
             if unit and unit not in defined:
                 errors.append(f"{name}: parameter {pname} uses undefined unit {unit!r}")
     with tempfile.TemporaryDirectory(prefix="floatdamp_sspcheck_") as tmp:
-        md = {}
+        md, deps = {}, {}
         for comp, (src, _) in parts["components"].items():
             f = Path(tmp) / f"{comp}.fmu"
             f.write_bytes(parts["fmus"][src])
-            md[comp] = fmu_variables(f)
+            md[comp], deps[comp] = fmu_variables(f), direct_dependencies(f)
     for comp, conns in parts["connectors"].items():
         for cname, (kind, typ, unit) in conns.items():
             var = md[comp].get(cname)
@@ -927,6 +992,9 @@ def check_ssp(path) -> list[str]:
             errors.append(f"connection {a}.{out} -> {b}.{inp}: not output -> input")
         if ca[1:] != cb[1:]:
             errors.append(f"connection {a}.{out} -> {b}.{inp}: type/unit {ca[1:]} vs {cb[1:]}")
+    for loop in algebraic_loops(parts["connections"], deps):
+        errors.append("algebraic loop: " + " -> ".join(loop) + " (an output in it depends "
+                      "directly on an input: declare its dependencies)")
     for sname, xml in parts["ssv"].items():
         bound = [c for c, (_, bs) in parts["components"].items() if sname in bs]
         for pname, (typ, _, _) in ssv_parameters(xml).items():

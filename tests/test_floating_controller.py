@@ -36,8 +36,8 @@ def fmus(tmp_path_factory):
 
 
 def _ssv_values(archive: Path) -> dict:
-    with zipfile.ZipFile(archive) as z:
-        return {k: v for k, (_t, v, _u) in ssp.ssv_parameters(z.read(ssp.SSV_FILE)).items()}
+    return {k: v for sets in ssp.archive_parameters(archive).values()
+            for k, (_t, v, _u) in sets.items()}
 
 
 def _offset_start(archive: Path, name: str, delta: float) -> None:
@@ -48,7 +48,7 @@ def _offset_start(archive: Path, name: str, delta: float) -> None:
     with zipfile.ZipFile(io.BytesIO(src)) as zin, zipfile.ZipFile(buf, "w") as zout:
         for item in zin.infolist():
             data = zin.read(item)
-            if item.filename == ssp.SSV_FILE:
+            if item.filename == ssp.SSV_FILES[ssp.PLATFORM]:
                 ssp._register_namespaces()
                 root = ET.fromstring(data)
                 hits = [p for p in root.iter(f"{{{ssp.NS['ssv']}}}Parameter")

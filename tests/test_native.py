@@ -4,6 +4,7 @@ import math
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -563,3 +564,49 @@ def test_foreign_and_freed_state_pointers_are_refused(tmd):
     assert "not an FMU state" in refused(tmd, s.setFMUstate, stale)
     assert "not an FMU state" in refused(tmd, s.setFMUstate, c_void_p(12345))
     assert "NULL" in refused(tmd, s.setFMUstate, None)
+
+
+@pytest.mark.parametrize("config, nonlinear", [("tmd", False), ("tid", True),
+                                               ("tmd_inerter", False)])
+def test_declared_output_dependencies_are_the_direct_feedthrough(native_dir, tmp_path, config,
+                                                                  nonlinear):
+    """ModelStructure declares which outputs depend directly on the inputs (the tower-base
+    moment through the hub force and the accelerations; the damper forces where an inerter
+    at the column top couples them to the platform's acceleration: examples/networks/
+    tmd_inerter.toml's, not the TMD's or the TID's, whose inerter ends at a massless node)
+    and that the others depend on none: setting an input between two steps moves no output
+    that does not declare it (so hosts see no algebraic loop through hub_velocity), and each
+    declared output is moved by some input."""
+    if config == "tmd_inerter":
+        from floatdamp.mechanics.networks import load_network
+        from harness.native import build_native_fmu
+
+        root = Path(__file__).resolve().parents[1]
+        name = load_network(root / "examples" / "networks" / "tmd_inerter.toml").name
+        r = FMURunner(build_native_fmu(name, tmp_path))
+    else:
+        r = FMURunner(native_dir / f"{FMU_NAMES[config]}.fmu")
+    md = r.md
+    declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    forces = ({"damper_force_2", "damper_force_3", "damper_force_4"}
+              if config == "tmd_inerter" else set())
+    assert {n for n, deps in declared.items() if deps} == {"tower_base_moment"} | forces
+    assert all(deps in (set(), set(inputs)) for deps in declared.values())
+    tmd = r
+    s = _start(tmd, {"z1_0": 0.5, "theta1_0": 0.02, "nonlinear": nonlinear})
+    for i in range(5):
+        s.doStep(i * 0.1, 0.1)
+    names = list(declared)
+    vrs = [tmd.vr[n] for n in names]
+    moved_by_any = set()
+    for inp, value in zip(inputs, (2e5, 3e5, 4e6, 5e5)):
+        before = s.getReal(vrs)
+        s.setReal([tmd.vr[inp]], [value])
+        after = s.getReal(vrs)
+        moved = {n for n, a, b in zip(names, before, after) if a != b}
+        assert moved <= {n for n, deps in declared.items() if inp in deps}, inp
+        moved_by_any |= moved
+        s.setReal([tmd.vr[inp]], [0.0])
+    assert moved_by_any == {n for n, deps in declared.items() if deps}
+    r.close()

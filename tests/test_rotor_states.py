@@ -80,7 +80,7 @@ def test_parked_rotor_in_waves_is_the_platform_alone(tmp_path, fmus):
     assert np.all(r.series["blade_pitch"] == 90.0)
 
     with zipfile.ZipFile(files.ssp) as z:
-        params = ssp.ssv_parameters(z.read(ssp.SSV_FILE))
+        params = ssp.ssv_parameters(z.read(ssp.SSV_FILES[ssp.PLATFORM]))
     platform = ssp.fmu_variables(fmus[ssp.PLATFORM])
     start = {k: v for k, (_t, v, _u) in params.items() if k in platform}
     start = {k: (v.lower() == "true" if platform[k].type == "Boolean" else

@@ -11,6 +11,7 @@ import math
 import subprocess
 import sys
 import zipfile
+from xml.etree import ElementTree as ET
 
 import numpy as np
 import pytest
@@ -69,14 +70,25 @@ def test_archive_validates_against_the_ssp_1_0_schema(tmp_path, turbine_fmus, fm
     assert ssp.check_ssp(files.ssp) == []
     parts = ssp.read_ssp(files.ssp)
     assert ssp.schema_errors(parts["ssd"], "SystemStructureDescription.xsd") == []
-    (ssv,) = parts["ssv"].values()
-    assert ssp.schema_errors(ssv, "SystemStructureParameterValues.xsd") == []
+    # one parameter set per component, bound to it alone, naming only its own variables
+    assert {c: sets for c, (_, sets) in parts["components"].items()} == {
+        c: [ssp.SSV_FILES[c]] for c in ssp.COMPONENTS}
+    for comp, (src, (set_file,)) in parts["components"].items():
+        xml = parts["ssv"][set_file]
+        assert ssp.schema_errors(xml, "SystemStructureParameterValues.xsd") == []
+        with zipfile.ZipFile(files.ssp) as z:
+            (tmp_path / f"{comp}.fmu").write_bytes(z.read(src))
+        own = ssp.fmu_variables(tmp_path / f"{comp}.fmu")
+        assert set(ssp.ssv_parameters(xml)) <= set(own), comp
+    exp = ET.fromstring(parts["ssd"]).find(f"{{{ssp.NS['ssd']}}}DefaultExperiment")
+    assert (exp.get("startTime"), float(exp.get("stopTime"))) == ("0.0", ssp.DEFAULT_STOP_TIME)
     # the three components, their FMUs inside resources/, the three connections
     assert {c: s for c, (s, _) in parts["components"].items()} == {
         "Wind": "resources/Wind.fmu", "Rotor5MW": "resources/Rotor5MW.fmu",
         "Platform": "resources/SemisubTID.fmu"}
     assert sorted(parts["connections"]) == sorted(ssp.CONNECTIONS)
-    values = ssp.ssv_parameters(ssv)
+    values = {n: p for sets in ssp.archive_parameters(files.ssp).values()
+              for n, p in sets.items()}
     assert {n: float(values[n][1]) for n in ("mass_ratio", "k", "c", "b", "kd",
                                              "mean_wind_speed", "turbulence_intensity")} == {
         "mass_ratio": 0.03, "k": 2.5e4, "c": 1.9e4, "b": 1.5e5, "kd": 9e4,
@@ -121,8 +133,7 @@ def test_oc4_model_sets_the_platform_options(tmp_path, turbine_fmus, fmu_dir):
     files = ssp.write_system(ssp.SystemSpec("tmd", model="oc4"),
                              tmp_path / "FloatingTurbine_tmd.ssp",
                              fmus=_fmus(turbine_fmus, fmu_dir, "tmd"))
-    (ssv,) = ssp.read_ssp(files.ssp)["ssv"].values()
-    values = ssp.ssv_parameters(ssv)
+    values = ssp.archive_parameters(files.ssp)[ssp.PLATFORM]
     assert {n: values[n][:2] for n in ("radiation_model", "viscous_drag", "mooring_model",
                                         "ballast_compensation")} == {
         "radiation_model": ("Integer", "1"), "viscous_drag": ("Boolean", "true"),
@@ -328,3 +339,32 @@ def test_cosim_refuses_a_file_that_is_not_a_system(tmp_path):
     proc = _cli("cosim", "--system", bad, "--stop-time", 10, "--step", STEP,
                 "--transient", 1, timeout=120)
     assert proc.returncode == 2 and "an SSP archive" in proc.stderr
+
+
+def test_algebraic_loops_are_found_through_direct_dependencies_only():
+    """The coupling Rotor5MW.thrust -> Platform.F_hub -> Platform.hub_velocity ->
+    Rotor5MW.hub_velocity is a loop only if both outputs depend directly on the inputs (an
+    undeclared ModelStructure counts as all); the FMUs declare the rotor's thrust and the
+    platform's hub velocity independent of their inputs, which breaks it."""
+    rotor_direct = {"thrust": {"wind_speed", "hub_velocity"}}
+    assert ssp.algebraic_loops(ssp.CONNECTIONS, {"Rotor5MW": rotor_direct,
+                                                 "Platform": {"hub_velocity": None}}) == [
+        ["Rotor5MW.thrust", "Platform.hub_velocity"]]
+    for deps in ({"Rotor5MW": {"thrust": set()}, "Platform": {"hub_velocity": None}},
+                 {"Rotor5MW": rotor_direct, "Platform": {"hub_velocity": set()}}):
+        assert ssp.algebraic_loops(ssp.CONNECTIONS, deps) == []
+
+
+def test_every_fmu_of_the_system_declares_its_experiment_and_dependencies(turbine_fmus,
+                                                                         native_dir):
+    """DefaultExperiment with a stop time in every FMU of the system; the rotor's and the
+    native platform's coupled outputs depend on none of their inputs."""
+    from fmpy import read_model_description
+
+    paths = {**turbine_fmus, ssp.PLATFORM: native_dir / "SemisubTMD.fmu"}
+    for comp, path in paths.items():
+        md = read_model_description(str(path))
+        assert md.defaultExperiment is not None and md.defaultExperiment.stopTime, comp
+    assert ssp.direct_dependencies(paths["Rotor5MW"])["thrust"] == set()
+    assert ssp.direct_dependencies(paths["Wind"])["wind_speed"] == set()
+    assert ssp.direct_dependencies(paths["Platform"])["hub_velocity"] == set()

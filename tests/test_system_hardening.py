@@ -101,7 +101,7 @@ def _hostile_copy(src, dst, name, value):
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
         for item in zin.infolist():
             data = zin.read(item.filename)
-            if item.filename == ssp.SSV_FILE:
+            if item.filename in ssp.SSV_FILES.values():
                 root = ET.fromstring(data)
                 for p in root.iter(f"{{{ssp.NS['ssv']}}}Parameter"):
                     if p.get("name") == name:

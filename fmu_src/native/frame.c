@@ -27,7 +27,7 @@ static const char *const PHASE_NAMES[4] = {"instantiated", "initialisation mode"
 static const char *const TYPE_NAMES[4] = {"Real", "Integer", "Boolean", "String"};
 
 /* ------------------------------------------------------------------ logging */
-static const char *category_of(fmi2Status status)
+const char *frame_category(fmi2Status status)
 {
     switch (status) {
     case fmi2Warning:
@@ -60,7 +60,7 @@ static void deliver(Frame *f, fmi2Status status, const char *msg)
     if (f == NULL || (!always_delivered(status) && !(f->logging_on && f->categories != 0))) {
         return;
     }
-    frame_deliver(f, status, category_of(status), msg);
+    frame_deliver(f, status, frame_category(status), msg);
 }
 
 void frame_log(Frame *f, fmi2Status status, const char *fmt, ...)
@@ -275,6 +275,14 @@ char *frame_resource_folder(const char *uri)
         *o++ = (char)ch;
     }
     *o = '\0';
+#ifdef _WIN32
+    /* file:///C:/dir (RFC 8089, appendix E.2): the drive letter follows the slash */
+    if (((out[1] >= 'A' && out[1] <= 'Z') || (out[1] >= 'a' && out[1] <= 'z')) &&
+        out[2] == ':') {
+        memmove(out, out + 1, (size_t)(o - out)); /* with the NUL */
+        o--;
+    }
+#endif
     while (o > out + 1 && o[-1] == '/') {
         *--o = '\0';
     }

@@ -113,6 +113,8 @@ extern const FrameModel FRAME_MODEL;
 /* ---------------------------------------------------------------- the frame's services */
 void frame_log(Frame *f, fmi2Status status, const char *fmt, ...);
 fmi2Status frame_fail(Frame *f, const char *fmt, ...); /* logs an fmi2Error, returns it */
+/* The log category of a status: logStatusWarning, ...Discard, ...Error, ...Fatal, logAll. */
+const char *frame_category(fmi2Status status);
 /* One message to the host as it is, whatever the logging settings (a model filters). */
 void frame_deliver(Frame *f, fmi2Status status, const char *category, const char *message);
 

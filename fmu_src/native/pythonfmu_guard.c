@@ -287,22 +287,6 @@ static int always_delivered(fmi2Status status)
     return status == fmi2Discard || status == fmi2Error || status == fmi2Fatal;
 }
 
-static const char *category_for(fmi2Status status)
-{
-    switch (status) {
-    case fmi2Warning:
-        return "logStatusWarning";
-    case fmi2Discard:
-        return "logStatusDiscard";
-    case fmi2Error:
-        return "logStatusError";
-    case fmi2Fatal:
-        return "logStatusFatal";
-    default:
-        return "logAll";
-    }
-}
-
 /* The wrapper's logger: record the worst status of the call and pass the message on. The
  * wrapper hands messages over as printf formats without arguments; the slave writes "%%"
  * for "%", so only that sequence is undone (no format is ever interpreted). */
@@ -337,7 +321,7 @@ static void inner_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
     }
     msg[j] = '\0';
     frame_deliver(f, status,
-                  category != NULL && category[0] != '\0' ? category : category_for(status), msg);
+                  category != NULL && category[0] != '\0' ? category : frame_category(status), msg);
 }
 
 /* The status of a forwarded call: fmi2Error if the slave logged an error; a fatal wrapper

@@ -42,6 +42,12 @@ class Variable:
         description: one line with the meaning.
         configs: configurations that have it.
         field: the platform field it sets, for platform properties.
+        feedthrough: an output that depends directly on the inputs (through the
+            accelerations, or the hub force itself), not only on the state: a host must set
+            the inputs before reading it (the modelDescription's output dependencies). The
+            others follow the state and break any algebraic loop through the platform.
+            None: as the derived equations say (the damper forces feed through when the
+            network's force on the column top carries an inertance, e.g. the TID's).
     """
 
     name: str
@@ -56,6 +62,7 @@ class Variable:
     max: float = INF
     lo_open: bool = False
     field: str | None = None
+    feedthrough: bool | None = False
 
     def allowed(self) -> str:
         left = "(" if self.lo_open or math.isinf(self.min) else "["
@@ -164,7 +171,7 @@ TABLE: tuple[Variable, ...] = (
     Variable(f"damper_force_{i}", "output", "continuous", "Real", "N", 0.0,
              f"axial force of the column {i} damper on the centre of its column top (body "
              f"frame x = {'-2 Lx' if i == 3 else 'Lx'}, Lz above the CG), along the column "
-             "axis, positive pulling the top down the column", DAMPED)
+             "axis, positive pulling the top down the column", DAMPED, feedthrough=None)
     for i in (2, 3, 4)
 ) + (
     Variable("hub_surge", "output", "continuous", "Real", "m", 0.0,
@@ -177,7 +184,8 @@ TABLE: tuple[Variable, ...] = (
     Variable("tower_base_moment", "output", "continuous", "Real", "N.m", 0.0,
              "tower-base fore-aft bending moment about the tower base (10 m above still "
              "water; rigid tower: hub thrust, tower and rotor-nacelle weight and inertia on "
-             "the pose; linear model: linearised), positive tilting the tower downwind"),
+             "the pose; linear model: linearised), positive tilting the tower downwind",
+             feedthrough=True),
 ) + tuple(
     Variable(f"fairlead_tension_{i}", "output", "continuous", "Real", "N", 0.0,
              f"line {i} ({where}) tension at its fairlead: MoorDyn (2) the line's force on "
