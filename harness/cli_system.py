@@ -48,6 +48,11 @@ def cmd_system(args) -> int:
     from harness.ssp import check_ssp, write_system
 
     try:
+        if args.fmi == 3:  # measured: libcosimpy 0.0.6 segfaults adding an FMI 3.0 FMU
+            raise FloatdampInputError(
+                "--fmi", 3, "2: the system's engines cannot run FMI 3.0 here (libcosim 0.0.6 "
+                "crashes loading an FMI 3.0 FMU, and Rotor5MW and Wind are pythonfmu's FMI 2.0 "
+                "FMUs); the platform alone: floatdamp build --native --fmi 3")
         spec = spec_from_args(args)
         out = Path(args.ssp_out) if args.ssp_out else Path("build") / f"{spec.name}.ssp"
         if out.suffix != ".ssp" or out.is_dir():
@@ -326,6 +331,9 @@ def add_parsers(subparsers) -> None:
                         "(or k, c, b, kd)")
     s.add_argument("--native", action="store_true", help="native C platform FMU (default: "
                    "Python)")
+    s.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the system's FMUs: 2 (3 is refused, with the reason: "
+                        "its engines cannot run FMI 3.0 here)")
     s.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME, dest="stop_time",
                    metavar="T", help="the SSD's DefaultExperiment stopTime (s, > 0; default "
                                      f"{DEFAULT_STOP_TIME:g}: one hour)")

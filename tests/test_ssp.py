@@ -368,3 +368,23 @@ def test_every_fmu_of_the_system_declares_its_experiment_and_dependencies(turbin
     assert ssp.direct_dependencies(paths["Rotor5MW"])["thrust"] == set()
     assert ssp.direct_dependencies(paths["Wind"])["wind_speed"] == set()
     assert ssp.direct_dependencies(paths["Platform"])["hub_velocity"] == set()
+
+
+def test_fmi3_systems_are_refused_and_the_reason_holds(tmp_path, native_dir):
+    """`system --fmi 3` is refused (exit 2, nothing written) because libcosim 0.0.6 cannot
+    load an FMI 3.0 FMU: checked here, in a child process, on the FMI 3.0 platform FMU (when
+    libcosim learns FMI 3.0 this test fails, and the refusal can go)."""
+    proc = _cli("system", "--config", "tmd", "--fmi", "3", "--out", tmp_path / "x.ssp")
+    assert proc.returncode == 2 and "--fmi = 3" in proc.stderr and "libcosim" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+    from harness.native import build_native_fmu
+
+    fmu3 = build_native_fmu("tmd", tmp_path / "fmi3", fmi=3)
+    child = ("from libcosimpy.CosimExecution import CosimExecution\n"
+             "from libcosimpy.CosimSlave import CosimLocalSlave\n"
+             "ex = CosimExecution.from_step_size(step_size=10**7)\n"
+             f"ex.add_local_slave(local_slave=CosimLocalSlave(fmu_path={str(fmu3)!r}, "
+             "instance_name='p'))\nprint('loaded')\n")
+    run = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode != 0 and "loaded" not in run.stdout
