@@ -35,7 +35,7 @@ import floatdamp
 from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
 from floatdamp.engine.variables import model_name
 from floatdamp.mechanics.codegen import network_module, network_module_name
-from floatdamp.mechanics.networks import NETWORKS, fingerprint, network, tag_suffix
+from floatdamp.mechanics.networks import CONFIGS, NETWORKS, fingerprint, network, tag_suffix
 from harness import files
 from harness.fmu_cache import python_record
 
@@ -47,7 +47,6 @@ GUARD_SOURCES = tuple(CORE_DIR.parent / "native" / f
 GUARD_CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-pthread",
                 "-Wall", "-Wextra", "-Werror"]
 DEFAULT_OUT = Path("build")
-CONFIGS = ("baseline", "tmd", "tid")
 
 
 def _template_path() -> Path:

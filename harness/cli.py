@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from floatdamp.mechanics.networks import NETWORKS
+from floatdamp.mechanics.networks import CONFIGS, NETWORKS
 
 #: Field names used by the core and the harness -> the option the user typed.
 FIELD_FLAGS = {
@@ -982,9 +982,9 @@ def _parents() -> dict:
         P[name] = argparse.ArgumentParser(add_help=False, formatter_class=_Help)
         return P[name]
 
-    from floatdamp.dynamics.model import DEFAULT_PARAMETERS, MOORING_MODELS
+    from floatdamp.dynamics.model import DEFAULT_PARAMETERS, MODELS, MOORING_MODELS
 
-    for name, choices in (("config", ("baseline", "tmd", "tid")), ("damped", ("tmd", "tid"))):
+    for name, choices in (("config", CONFIGS), ("damped", tuple(NETWORKS))):
         p = parent(name)
         g = p.add_mutually_exclusive_group(required=True)
         g.add_argument("--config", choices=choices,
@@ -1032,7 +1032,7 @@ def _parents() -> dict:
                         "build --out DIR`; missing FMUs are built there, others' FMUs never "
                         "replaced (default: build)")
     p = parent("model")
-    p.add_argument("--model", choices=("paper", "oc4"), default="paper",
+    p.add_argument("--model", choices=tuple(MODELS), default="paper",
                    help="paper: the reference study's setting (constant A, B at --omega, no "
                         "drag, no mooring); oc4: the platform as it floats (Cummins "
                         "radiation, Morison drag, MoorDyn mooring, dampers replacing ballast)")
@@ -1114,7 +1114,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="FMI version of the native FMUs: 3 writes FMI 3.0 co-simulation "
                          "FMUs of the same models into DIR/native-fmi3 (only with --native; "
                          "default 2)")
-    bu.add_argument("--config", nargs="+", choices=("baseline", "tmd", "tid"),
+    bu.add_argument("--config", nargs="+", choices=CONFIGS,
                     help="build only these platform FMUs (default: all three and "
                          "HarmonicForce)")
     bu.add_argument("--network", action="append", dest="networks", metavar="FILE",

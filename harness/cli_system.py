@@ -309,7 +309,8 @@ def add_parsers(subparsers) -> None:
     action."""
     from harness.rosco_setup import add_parser as add_install_rosco
     from floatdamp.aero.wind import WIND_VARIABLES
-    from floatdamp.dynamics.model import DEFAULT_PARAMETERS
+    from floatdamp.dynamics.model import DEFAULT_PARAMETERS, MODELS
+    from floatdamp.mechanics.networks import CONFIGS
     from harness.ssp import DEFAULT_STOP_TIME, MOORINGS, tp_range
     from harness.cosim_system import DEFAULT_TRANSIENT, ENGINES, MAX_STEP
     from harness.loadcase import DEFAULT_STEP
@@ -321,7 +322,7 @@ def add_parsers(subparsers) -> None:
             "and an OspSystemStructure.xml"
     s = subparsers.add_parser("system", help=help_, description=help_)
     g = s.add_mutually_exclusive_group(required=True)
-    g.add_argument("--config", choices=("baseline", "tmd", "tid"),
+    g.add_argument("--config", choices=CONFIGS,
                    help="platform: baseline, tmd or tid")
     g.add_argument("--network", metavar="FILE",
                    help="instead of --config: the platform with your own damper network, a "
@@ -337,7 +338,7 @@ def add_parsers(subparsers) -> None:
     s.add_argument("--stop-time", type=float, default=DEFAULT_STOP_TIME, dest="stop_time",
                    metavar="T", help="the SSD's DefaultExperiment stopTime (s, > 0; default "
                                      f"{DEFAULT_STOP_TIME:g}: one hour)")
-    s.add_argument("--model", choices=("paper", "oc4"), default="paper",
+    s.add_argument("--model", choices=tuple(MODELS), default="paper",
                    help="paper: constant radiation, no drag; oc4: Cummins radiation, Morison "
                         "drag, MoorDyn mooring, ballast compensation (default: paper)")
     s.add_argument("--mooring", choices=MOORINGS,
@@ -413,7 +414,7 @@ def add_parsers(subparsers) -> None:
     lc.add_argument("--seeds", type=int, required=True, metavar="N",
                     help="seeds 1..N (wind and wave seed of each case)")
     lc.add_argument("--out", required=True, metavar="DIR", help="output folder (rerun to resume)")
-    lc.add_argument("--model", choices=("paper", "oc4"), default="paper",
+    lc.add_argument("--model", choices=tuple(MODELS), default="paper",
                     help="platform model, as for system (default: paper)")
     lc.add_argument("--native", action="store_true", help="native C platform FMUs")
     lc.add_argument("--study", metavar="STUDY_CSV",
@@ -473,6 +474,7 @@ def cmd_dlc(args) -> int:
 
 
 def add_dlc_parser(subparsers) -> None:
+    from floatdamp.dynamics.model import MODELS
     from harness import loadcase as _lc
     from harness.cosim_system import MAX_STEP
 
@@ -497,7 +499,7 @@ def add_dlc_parser(subparsers) -> None:
                    help="Weibull shape of the wind speed (default: 2)")
     p.add_argument("--weibull-mean", type=float, default=10.0, dest="weibull_mean",
                    metavar="U", help="Weibull mean wind speed (m/s; default: 10)")
-    p.add_argument("--model", choices=("paper", "oc4"), default="paper",
+    p.add_argument("--model", choices=tuple(MODELS), default="paper",
                    help="platform model (default: paper)")
     p.add_argument("--native", action="store_true", help="native C platform FMUs")
     p.add_argument("--mass-ratio", type=float, dest="mass_ratio", metavar="MU",

@@ -76,15 +76,15 @@ from pathlib import Path
 import numpy as np
 
 from floatdamp.errors import FloatdampInputError, check_range
+from floatdamp.mechanics.networks import CONFIGS, NETWORKS
 from harness import files as _files
 
-CONFIGS = ("baseline", "tmd", "tid")
 SIGNALS = ("surge", "heave", "pitch", "hub_velocity", "thrust", "rotor_speed", "blade_pitch",
            "generator_power")
 STROKES = ("stroke_2", "stroke_3", "stroke_4")
 DEFAULT_STEP = 0.025
 #: The flags of the damper values of each configuration (messages name what the user typed).
-DAMPER_FLAGS = {c: {f"--{n}": f"--{c}-{n}" for n in ("k", "c", "b", "kd")} for c in ("tmd", "tid")}
+DAMPER_FLAGS = {c: {f"--{n}": f"--{c}-{n}" for n in ("k", "c", "b", "kd")} for c in NETWORKS}
 #: e-folding times of the slowest thrust-driven platform mode in the default transient
 #: (an amplitude left of e^-3 = 5 %): see :func:`default_transient`.
 TRANSIENT_EFOLDINGS = 3.0

@@ -49,7 +49,7 @@ import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
 from floatdamp.dynamics.model import TUNABLES
 from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
-from floatdamp.mechanics.networks import fingerprint, network, tag_suffix
+from floatdamp.mechanics.networks import CONFIGS, fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import model_name, variables_for
@@ -96,7 +96,6 @@ from floatdamp.hydrodynamics.mooring import MAX_FAIRLEAD_SPEED as MOORDYN_MAX_SP
 MOORDYN_NODE_MAX_DISTANCE = 1.0e5
 MOORDYN_NODE_MAX_SPEED = 1.0e4
 MOORDYN_REAL_MAX = 1.0e15
-CONFIGS = ("baseline", "tmd", "tid")
 _ROLE_NAMES = ("mass_ratio", "hydro_omega", "x1_0", "z1_0", "theta1_0",
                "nonlinear", "radiation_model", "viscous_drag", "mooring_model",
                "ballast_compensation", "m1", "J1",

@@ -11,11 +11,11 @@ import math
 from dataclasses import dataclass, replace
 
 from ..dynamics.model import DEFAULT_OMEGA, DEFAULT_PARAMETERS, MASS_RATIO_RANGE, TUNABLES
-from ..mechanics.networks import BUILTIN_FMU_NAMES, network
+from ..mechanics.networks import BUILTIN_FMU_NAMES, CONFIGS, NETWORKS, network
 from ..platform import OC4
 
-ALL = ("baseline", "tmd", "tid")
-DAMPED = ("tmd", "tid")
+ALL = CONFIGS
+DAMPED = tuple(NETWORKS)
 INF = math.inf
 
 #: Smallest mass_ratio the damped FMUs accept (see the mass_ratio row of TABLE).

@@ -21,9 +21,9 @@ import sympy as sp
 from sympy.printing.pycode import pycode
 
 from .derive import Derivation, derive
+from .networks import CONFIGS
 
 GENERATED_DIR = Path(__file__).with_name("_generated")
-CONFIGS = ("baseline", "tmd", "tid")
 
 
 def _py(expr) -> str:

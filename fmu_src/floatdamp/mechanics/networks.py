@@ -334,7 +334,9 @@ TID = parse_network((BUILTIN_DIR / "tid.toml").read_text(encoding="utf-8"),
 point that connects to the top through a dashpot c and an inerter b in parallel."""
 
 NETWORKS = {"tmd": TMD, "tid": TID}
-CONFIGS = ("baseline", "tmd", "tid")
+#: the built-in configurations: the bare platform and the built-in networks (every other
+#: module takes them from here)
+CONFIGS = ("baseline", *NETWORKS)
 _REGISTERED: dict[str, DamperNetwork] = {}
 
 
