@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from floatdamp.errors import FloatdampInputError
+from floatdamp.mechanics.networks import NETWORKS
 
 PROG = "floatdamp"
 
@@ -245,7 +246,7 @@ def cmd_loadcase(args) -> int:
              f"{'tid std':>20s}"]
     for sig in ("surge", "heave", "pitch", "hub_velocity", "thrust", "generator_power"):
         cells = [f"{st[c][sig]['std']:.4g} ({st[c][sig]['std_reduction_pct']:+.1f} %)"
-                 for c in ("tmd", "tid")]
+                 for c in NETWORKS]
         lines.append(f"  {sig:16s} {UNITS[sig]:5s} {st['baseline'][sig]['std']:12.4g}  "
                      + "  ".join(f"{c:>20s}" for c in cells))
     fat = summary["fatigue"]
@@ -254,7 +255,7 @@ def cmd_loadcase(args) -> int:
         lines.append("  damage-equivalent loads (1 Hz; reduction vs baseline):")
         for name in names:
             cells = [_del_cell(fat[c][name])
-                     if name in fat[c] else "-" for c in ("tmd", "tid")]
+                     if name in fat[c] else "-" for c in NETWORKS]
             unit = summary["units"].get(name, "")
             m = next(fat[c][name]["wohler_exponent"] for c in fat if name in fat[c])
             base = f"{fat['baseline'][name]['del']:12.4g}" if name in fat["baseline"] else \
@@ -460,7 +461,7 @@ def cmd_dlc(args) -> int:
              f"{args.weibull_k:g}, mean {args.weibull_mean:g} m/s; reduction vs baseline):"]
     for name in sorted({n for c in life for n in life[c]}):
         cells = [_del_cell(life[c][name]) if name in life[c] else "-"
-                 for c in ("tmd", "tid")]
+                 for c in NETWORKS]
         base = (f"{life['baseline'][name]['del']:12.4g}" if name in life["baseline"]
                 else f"{'-':>12s}")
         lines.append(f"  {name:18s} {base}  " + "  ".join(f"{c:>20s}" for c in cells))

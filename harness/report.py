@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from floatdamp.dynamics.model import options_need_nonlinear
+from floatdamp.mechanics.networks import NETWORKS
 from floatdamp.platform import OC4
 from harness import files as _files
 from harness.results import PARAMETER_KEYS, TESTS, model_label, parameters_of
@@ -217,7 +218,7 @@ def make_figures(rows, out: Path, hydro=None) -> list[str]:
             mu = np.array([p["mass_ratio"] for p in pts])
             red = np.array([p["reduction_pct"] for p in pts])
             h, = ax.plot(mu, red, "o", color=color)
-            label = config.upper() if config in ("tmd", "tid") else config
+            label = config.upper() if config in NETWORKS else config
             handles[label] = h
             if len(pts) >= 3:
                 coef = log_fit(mu, red)
@@ -308,8 +309,8 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
     lines += ["| test | config | mu | omega (rad/s) | RMS | baseline RMS | reduction (%) "
               "| k (N/m) | c (N s/m) | b (kg) | kd (N/m) | RMS via FMU | evaluations |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    builtin = [r for r in run if r["config"] in ("tmd", "tid")]
-    own = [r for r in run if r["config"] not in ("tmd", "tid")]
+    builtin = [r for r in run if r["config"] in NETWORKS]
+    own = [r for r in run if r["config"] not in NETWORKS]
     for r in builtin:
         unit = r["rms_unit"]
         flagged = {f.split(":")[0] for f in r["on_bound"].split(";") if f}
@@ -367,7 +368,7 @@ def write_report(rows, out: Path, mass_ratios=None, hydro=None, options=None) ->
             if len(pts) >= 3:
                 r0, r1, r2 = log_fit([p["mass_ratio"] for p in pts],
                                      [p["reduction_pct"] for p in pts])
-                name = config.upper() if config in ("tmd", "tid") else config
+                name = config.upper() if config in NETWORKS else config
                 lines.append(f"| {test} | {name} | {r0:.4f} | {r1:.4f} | {r2:.4f} |")
     lines += ["", "## Equal performance: TID mass ratio matching a TMD", "",
               "From the fitted curves. *Extrapolated*: the TID mass ratio lies outside the "
