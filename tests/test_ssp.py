@@ -7,6 +7,7 @@ Every libcosim or fmpy run is a separate process (``python -m harness.cli_system
 FMUs share the host's interpreter, and a crash in one run must not take the test run down.
 """
 import json
+import shutil
 import math
 import subprocess
 import sys
@@ -388,3 +389,32 @@ def test_fmi3_systems_are_refused_and_the_reason_holds(tmp_path, native_dir):
     run = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True,
                          timeout=120)
     assert run.returncode != 0 and "loaded" not in run.stdout
+
+
+@pytest.mark.parametrize("controller", ["land", "floating"])
+def test_a_normal_rotor_initialisation_returns_ok(turbine_fmus, controller):
+    """Rotor5MW's fmi2ExitInitializationMode returns fmi2OK (not fmi2Warning, which
+    OMSimulator and fmusim take for failure) with the system's parameters, below, at and
+    above rated: ROSCO's informational output is logged at fmi2OK."""
+    import fmpy.fmi2 as f2
+    from fmpy import extract, read_model_description
+
+    path = turbine_fmus[ssp.ROTOR]
+    md = read_model_description(str(path))
+    unzipped = extract(str(path))
+    var = {v.name: v for v in md.modelVariables}
+    for wind in (5.0, 11.4, 20.0):
+        s = f2.FMU2Slave(guid=md.guid, unzipDirectory=unzipped, instanceName="rotor",
+                         modelIdentifier=md.coSimulation.modelIdentifier)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        values = ssp.rotor_parameters(ssp.SystemSpec("tmd", controller=controller, wind=wind))
+        for name, value in {**values, "wind_speed": wind}.items():
+            v = var[name]
+            setter = {"Real": s.setReal, "Integer": s.setInteger, "Boolean": s.setBoolean}
+            setter[v.type]([v.valueReference], [value])
+        assert s.fmi2ExitInitializationMode(s.component) == 0, (controller, wind)
+        s.terminate()
+        s.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
