@@ -51,7 +51,9 @@ def k(tmp_path_factory):
            "fd_catenary_residual": (None, [POINTER(CatenaryLine)] + [c_double] * 4 + [DP]),
            "fd_catenary_guess": (None, [POINTER(CatenaryLine), c_double, c_double, DP, DP]),
            "fd_catenary_solve": (c_int, [POINTER(CatenaryLine), c_double, c_double, DP, DP]),
-           "fd_dopri5": (c_int, [c_int, DERIVATIVE_FN, c_void_p, DP, c_double, DP, c_long, DP])}
+           "fd_dopri5": (c_int, [c_int, DERIVATIVE_FN, c_void_p, DP, c_double, DP, c_long, DP]),
+           "fd_mt19937_uniform": (None, [ctypes.c_uint32, c_long, DP]),
+           "fd_inverse_dft": (c_int, [c_long, DP, DP])}
     for name, (res, args) in sig.items():
         fn = getattr(lib, name)
         fn.restype, fn.argtypes = res, args
@@ -248,3 +250,24 @@ def test_all_finite(k):
     for bad in (np.nan, np.inf, -np.inf):
         x, p = arr([0.0, bad])
         assert k.fd_all_finite(p, 2) == 0
+
+
+def test_mt19937_is_numpys_legacy_generator(k):
+    """numpy.random.seed(seed); numpy.random.rand(n), to the bit (PyConTurb's phases)."""
+    for seed in (0, 1, 7, 2**31 - 1, 2**32 - 1):
+        out, po = arr(np.zeros(1500))  # more than one 624-word block
+        k.fd_mt19937_uniform(seed, 1500, po)
+        assert np.array_equal(out, np.random.RandomState(seed).random_sample(1500))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 16, 100, 1000, 10007, 163840])
+def test_inverse_dft_equals_numpy(k, n):
+    """Bluestein over radix-2 FFTs: numpy's n ifft(X) to 1e-14 of the largest value, for
+    powers of two, primes and the Wind FMU's default record (163840 = 2^15 5)."""
+    rng = np.random.default_rng(n)
+    X = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    x, px = arr(np.stack([X.real, X.imag], axis=1).ravel())
+    y, py = arr(np.zeros(2 * n))
+    assert k.fd_inverse_dft(n, px, py) == 0
+    ref = np.fft.ifft(X) * n
+    assert np.max(np.abs(y[0::2] + 1j * y[1::2] - ref)) <= 1e-14 * np.max(np.abs(ref))

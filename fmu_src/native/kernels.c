@@ -610,3 +610,123 @@ int fd_dopri5(int n, FdDerivative *f, void *ctx, double *y, double dt, double *h
     }
     return FD_DOPRI_TOO_MANY;
 }
+
+
+void fd_mt19937_uniform(uint32_t seed, long n, double *out)
+{
+    uint32_t mt[624];
+    long i;
+    int k, idx = 624;
+    mt[0] = seed;
+    for (k = 1; k < 624; k++) {
+        mt[k] = 1812433253U * (mt[k - 1] ^ (mt[k - 1] >> 30)) + (uint32_t)k;
+    }
+    for (i = 0; i < n; i++) {
+        uint32_t w[2];
+        int d;
+        for (d = 0; d < 2; d++) {
+            uint32_t y;
+            if (idx >= 624) { /* regenerate the state */
+                for (k = 0; k < 624; k++) {
+                    y = (mt[k] & 0x80000000U) | (mt[(k + 1) % 624] & 0x7fffffffU);
+                    mt[k] = mt[(k + 397) % 624] ^ (y >> 1) ^ ((y & 1U) ? 0x9908b0dfU : 0U);
+                }
+                idx = 0;
+            }
+            y = mt[idx++];
+            y ^= y >> 11;
+            y ^= (y << 7) & 0x9d2c5680U;
+            y ^= (y << 15) & 0xefc60000U;
+            y ^= y >> 18;
+            w[d] = y;
+        }
+        out[i] = ((double)(w[0] >> 5) * 67108864.0 + (double)(w[1] >> 6)) / 9007199254740992.0;
+    }
+}
+
+/* In-place radix-2 FFT of m (a power of two) complex values, exp(sign 2 pi i j k / m). */
+static void fft_radix2(long m, double *z, int sign)
+{
+    long i, j, len;
+    for (i = 1, j = 0; i < m; i++) { /* bit reversal */
+        long bit = m >> 1;
+        for (; j & bit; bit >>= 1) {
+            j ^= bit;
+        }
+        j ^= bit;
+        if (i < j) {
+            double tr = z[2 * i], ti = z[2 * i + 1];
+            z[2 * i] = z[2 * j];
+            z[2 * i + 1] = z[2 * j + 1];
+            z[2 * j] = tr;
+            z[2 * j + 1] = ti;
+        }
+    }
+    for (len = 2; len <= m; len <<= 1) {
+        long half = len / 2, start, q;
+        for (q = 0; q < half; q++) { /* each twiddle from its own angle: no recurrence */
+            double ang = sign * 2.0 * M_PI * (double)q / (double)len;
+            double wr = cos(ang), wi = sin(ang);
+            for (start = 0; start < m; start += len) {
+                double *a = z + 2 * (start + q), *b = z + 2 * (start + q + half);
+                double tr = b[0] * wr - b[1] * wi, ti = b[0] * wi + b[1] * wr;
+                b[0] = a[0] - tr;
+                b[1] = a[1] - ti;
+                a[0] += tr;
+                a[1] += ti;
+            }
+        }
+    }
+}
+
+int fd_inverse_dft(long n, const double *X, double *y)
+{
+    long m = 1, j;
+    double *a, *b, *chirp;
+    while (m < 2 * n - 1) {
+        m <<= 1;
+    }
+    a = (double *)calloc(2 * (size_t)m, sizeof(double));
+    b = (double *)calloc(2 * (size_t)m, sizeof(double));
+    chirp = (double *)malloc(2 * (size_t)n * sizeof(double));
+    if (a == NULL || b == NULL || chirp == NULL) {
+        free(a);
+        free(b);
+        free(chirp);
+        return -1;
+    }
+    for (j = 0; j < n; j++) { /* c_j = exp(i pi j^2 / n), the angle from j^2 mod 2n exactly */
+        long long r = ((long long)j * (long long)j) % (2LL * n);
+        double ang = M_PI * (double)r / (double)n;
+        chirp[2 * j] = cos(ang);
+        chirp[2 * j + 1] = sin(ang);
+    }
+    for (j = 0; j < n; j++) { /* a_j = X_j c_j; b_m = conj(c_m) for m = -(n-1)..(n-1) */
+        a[2 * j] = X[2 * j] * chirp[2 * j] - X[2 * j + 1] * chirp[2 * j + 1];
+        a[2 * j + 1] = X[2 * j] * chirp[2 * j + 1] + X[2 * j + 1] * chirp[2 * j];
+        b[2 * j] = chirp[2 * j];
+        b[2 * j + 1] = -chirp[2 * j + 1];
+        if (j > 0) {
+            b[2 * (m - j)] = chirp[2 * j];
+            b[2 * (m - j) + 1] = -chirp[2 * j + 1];
+        }
+    }
+    fft_radix2(m, a, -1);
+    fft_radix2(m, b, -1);
+    for (j = 0; j < m; j++) {
+        double re = a[2 * j] * b[2 * j] - a[2 * j + 1] * b[2 * j + 1];
+        double im = a[2 * j] * b[2 * j + 1] + a[2 * j + 1] * b[2 * j];
+        a[2 * j] = re;
+        a[2 * j + 1] = im;
+    }
+    fft_radix2(m, a, 1);
+    for (j = 0; j < n; j++) { /* y_k = c_k conv_k / m */
+        double re = a[2 * j] / (double)m, im = a[2 * j + 1] / (double)m;
+        y[2 * j] = re * chirp[2 * j] - im * chirp[2 * j + 1];
+        y[2 * j + 1] = re * chirp[2 * j + 1] + im * chirp[2 * j];
+    }
+    free(a);
+    free(b);
+    free(chirp);
+    return 0;
+}

@@ -43,6 +43,14 @@ void fd_splitmix64_uniform(uint64_t seed, int n, double *out);
 /* Root of f(x, ctx) in [xa, xb] (f changes sign): scipy.optimize.brentq with its defaults. */
 double fd_brentq(double (*f)(double, const void *), const void *ctx, double xa, double xb);
 
+/* n uniform numbers in [0, 1) of numpy's legacy generator, numpy.random.seed(seed) then
+ * numpy.random.rand(n): MT19937 seeded by init_genrand, 53-bit doubles from two draws. */
+void fd_mt19937_uniform(uint32_t seed, long n, double *out);
+/* y_t = sum_k X_k exp(+2 pi i k t / n), t = 0..n-1: the unnormalised inverse DFT of any
+ * length n >= 1 (Bluestein's chirp-z transform over radix-2 FFTs), complex values as
+ * (re, im) pairs; 0, or -1 if memory runs out. */
+int fd_inverse_dft(long n, const double *X, double *y);
+
 /* ---------------------------------------------------------------- waves */
 /* JONSWAP spectral density S(w) in m^2 s/rad (DNV-RP-C205; waves.jonswap). */
 double fd_jonswap_density(double w, double hs, double tp, double gamma);

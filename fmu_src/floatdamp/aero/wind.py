@@ -135,6 +135,8 @@ WIND_VARIABLES = (
 #: grow with the step; the bound is the platform FMUs' (floatdamp.engine.cosim.MAX_STEP), so
 #: that no FMU of a turbine system takes a step that no host needs.
 MAX_STEP = 100.0
+#: Most samples a turbulent record may have (record_length / time_step; refused beyond).
+MAX_SAMPLES = 4.0e6
 
 
 class WindStepper:
@@ -166,9 +168,9 @@ class WindStepper:
         if msg is not None:
             return msg
         v = self.store.values
-        if v["record_length"] / v["time_step"] > 4.0e6:
+        if v["record_length"] / v["time_step"] > MAX_SAMPLES:
             return (f"record_length / time_step = {v['record_length'] / v['time_step']:.0f} "
-                    "samples is not allowed: expected at most 4e6")
+                    f"samples is not allowed: expected at most {MAX_SAMPLES:g}")
         try:
             self.field = WindField(v["mean_wind_speed"], v["turbulence_intensity"],
                                    v["wind_seed"], v["record_length"], v["time_step"])
