@@ -59,6 +59,8 @@ def test_the_interface_is_the_python_wind_fmus(winds):
     {"mean_wind_speed": 11.0, "turbulence_intensity": 0.1, "wind_seed": 7},  # even record
     {"mean_wind_speed": 25.0, "turbulence_intensity": 0.05, "wind_seed": 123456,
      "record_length": 600.3, "time_step": 0.1},                           # odd, repeats
+    {"mean_wind_speed": 8.0, "turbulence_intensity": 0.2, "wind_seed": 1,
+     "record_length": 1000.0, "time_step": 0.07},                         # between samples
 ])
 def test_the_turbulence_equals_the_python_fmus_for_an_hour(winds, values):
     """One hour at 0.025 s: the native series equals the Python FMU's (PyConTurb) to 1e-12
