@@ -716,24 +716,31 @@ def _build_native_fmu(config: str, out_dir, hydro=None, fmi: int = 2) -> Path:
         if lic is not None:
             (root / "documentation" / "licenses").mkdir()
             shutil.copy(lic, root / "documentation" / "licenses" / "MoorDyn-LICENSE.txt")
-        cmd = ["gcc", *CFLAGS, f"-I{sources}",
-               *[str(sources / f) for f in c_files(fmi) if f.endswith(".c")], "-o",
-               str(binaries / f"{name}.so"), *LDLIBS]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"gcc failed for {name}:\n{proc.stderr[-4000:]}")
-        # the Windows DLL from the same sources when mingw-w64 is installed (no MoorDyn in
-        # it: moordyn_runtime.c refuses mooring_model = 2 there)
-        if win64.mingw_compiler() is not None:
-            win64.build_win64_binary(sources, name,
-                                     root / "binaries" / WIN64_FOLDER[fmi] / f"{name}.dll")
-        fmu = out_dir / f"{name}.fmu"
-        # a unique temporary name, renamed into place: concurrent builds into one folder
-        # both succeed, and a killed build never leaves a truncated FMU
-        with files.atomic_path(fmu) as part, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    z.write(path, path.relative_to(root).as_posix())
+        # no MoorDyn in the Windows DLL: moordyn_runtime.c refuses mooring_model = 2 there
+        return compile_and_pack(root, name, c_files(fmi), fmi, out_dir)
+
+
+def compile_and_pack(root: Path, name: str, files_: tuple, fmi: int, out_dir: Path) -> Path:
+    """Compile ``root/sources`` (its C files among ``files_``) into ``root/binaries`` (gcc,
+    warnings as errors; and the Windows DLL when mingw-w64 is installed), then zip ``root``
+    into ``out_dir/<name>.fmu``."""
+    sources = root / "sources"
+    cmd = ["gcc", *CFLAGS, f"-I{sources}",
+           *[str(sources / f) for f in files_ if f.endswith(".c")], "-o",
+           str(root / "binaries" / BINARY_FOLDER[fmi] / f"{name}.so"), *LDLIBS]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"gcc failed for {name}:\n{proc.stderr[-4000:]}")
+    if win64.mingw_compiler() is not None:
+        win64.build_win64_binary(sources, name,
+                                 root / "binaries" / WIN64_FOLDER[fmi] / f"{name}.dll")
+    fmu = Path(out_dir) / f"{name}.fmu"
+    # a unique temporary name, renamed into place: concurrent builds into one folder both
+    # succeed, and a killed build never leaves a truncated FMU
+    with files.atomic_path(fmu) as part, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+        for path in sorted(root.rglob("*")):
+            if path.is_file():
+                z.write(path, path.relative_to(root).as_posix())
     return fmu
 
 

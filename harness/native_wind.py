@@ -11,20 +11,18 @@ from __future__ import annotations
 
 import hashlib
 import shutil
-import subprocess
 import tempfile
 import uuid
-import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import floatdamp
 from floatdamp.aero import wind
-from harness import files, win64
+from harness import win64
 from harness.build import fmi_headers_dir
 from harness.native import (AUTHOR, BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS,
-                            LICENSE, NATIVE_DIR, WIN64_FOLDER, _LOG_CATEGORIES, _c_double,
-                            _c_string)
+                            LICENSE, NATIVE_DIR, _LOG_CATEGORIES, _c_double, _c_string,
+                            compile_and_pack)
 
 NAME = "Wind"
 #: the variables' types and causalities in the frame's codes (frame.h)
@@ -166,18 +164,4 @@ def _build(out_dir, fmi: int, text: str) -> Path:
         for h in FMI_HEADERS[fmi]:
             shutil.copy(fmi_headers_dir() / h, sources / h)
         (root / "modelDescription.xml").write_bytes(model_description(guid, fmi))
-        cmd = ["gcc", *CFLAGS, f"-I{sources}",
-               *[str(sources / f) for f in c_files(fmi) if f.endswith(".c")], "-o",
-               str(binaries / f"{NAME}.so"), *LDLIBS]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"gcc failed for {NAME}:\n{proc.stderr[-4000:]}")
-        if win64.mingw_compiler() is not None:
-            win64.build_win64_binary(sources, NAME,
-                                     root / "binaries" / WIN64_FOLDER[fmi] / f"{NAME}.dll")
-        fmu = out_dir / f"{NAME}.fmu"
-        with files.atomic_path(fmu) as part, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    z.write(path, path.relative_to(root).as_posix())
-    return fmu
+        return compile_and_pack(root, NAME, c_files(fmi), fmi, out_dir)
