@@ -54,10 +54,9 @@ WORKERS = 2
 SEED = 20261224
 MISSING_TYPES = ("Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64",
                  "String")
-# fmi3_frame.c's NO_SUCH_TYPE getters and setters read vr[0] for their message even when vr
-# is NULL (a segmentation fault): until that is fixed the fuzz passes them a real array, and
-# test_missing_type_with_null_value_references_is_refused shows the crash (xfail, strict).
-NULL_REFS_FOR_MISSING_TYPES = False
+# the types the FMU has no variables of also get NULL value-reference arrays (fmi3_frame.c
+# once read vr[0] of one for its message: test_missing_type_with_null_value_references_...)
+NULL_REFS_FOR_MISSING_TYPES = True
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not available")
 
@@ -656,8 +655,6 @@ for name in sys.argv[3:]:
 """
 
 
-@pytest.mark.xfail(strict=True, reason="fmi3_frame.c NO_SUCH_TYPE reads vr[0] of a NULL "
-                                       "value-reference array (segmentation fault)")
 def test_missing_type_with_null_value_references_is_refused(fmi3_fmus, tmp_path):
     """fmi3GetString(instance, NULL, 1, NULL, 1) and the other types the FMU has no variables
     of return fmi3Error with a message (the Float64, Int32 and Boolean functions do), not a

@@ -70,8 +70,11 @@ def test_the_turbulence_equals_the_python_fmus_for_an_hour(winds, values):
     u, ti = values["mean_wind_speed"], values["turbulence_intensity"]
     assert abs(nat.std() / (ti * u) - 1.0) < 0.15
     assert abs(nat.mean() / u - 1.0) < 0.02
-    if values.get("record_length", 8192.0) < 3600.0:  # periodic: the record repeats
-        n = int(round(values["record_length"] / 0.025))
+    ts = values.get("time_step", 0.05)
+    period = round(values.get("record_length", 8192.0) / ts) * ts  # whole samples
+    n = period / 0.025
+    if period < 3600.0 and abs(n - round(n)) < 1e-9:  # periodic: the record repeats
+        n = int(round(n))
         assert np.allclose(nat[: len(nat) - n], nat[n:], rtol=0, atol=1e-9)
 
 

@@ -283,8 +283,8 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
     if ((copy = (fmi2Boolean *)calloc(nvr > 0 ? nvr : 1, sizeof *copy)) == NULL) {
         return (fmi3Status)frame_fail(f, "%s", "fmi3SetBoolean: out of memory");
     }
-    for (i = 0; i < nvr; i++) {
-        copy[i] = values[i] ? fmi2True : fmi2False;
+    for (i = 0; i < nvr; i++) { /* any byte but 0 is true, also one a host left at 2 */
+        copy[i] = ((const unsigned char *)values)[i] != 0 ? fmi2True : fmi2False;
     }
     st = frame_set(f, TYPE_BOOLEAN, vr, nvr, copy, "fmi3SetBoolean");
     free(copy);
@@ -299,9 +299,11 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
         ENTER(f, instance, #get);                                                              \
         (void)values;                                                                          \
         (void)nValues;                                                                         \
-        return nvr == 0 ? fmi3OK                                                               \
-                        : (fmi3Status)frame_fail(f, "%s: no variable of this type with value " \
-                                                 "reference %u", #get, (unsigned)vr[0]);       \
+        return nvr == 0     ? fmi3OK                                                           \
+               : vr == NULL ? (fmi3Status)frame_fail(f, "%s: NULL value-reference array", #get) \
+                            : (fmi3Status)frame_fail(f, "%s: no variable of this type with "   \
+                                                     "value reference %u", #get,               \
+                                                     (unsigned)vr[0]);                         \
     }                                                                                          \
     fmi3Status set(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,           \
                    const ctype values[], size_t nValues)                                       \
@@ -309,9 +311,11 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
         ENTER(f, instance, #set);                                                              \
         (void)values;                                                                          \
         (void)nValues;                                                                         \
-        return nvr == 0 ? fmi3OK                                                               \
-                        : (fmi3Status)frame_fail(f, "%s: no variable of this type with value " \
-                                                 "reference %u", #set, (unsigned)vr[0]);       \
+        return nvr == 0     ? fmi3OK                                                           \
+               : vr == NULL ? (fmi3Status)frame_fail(f, "%s: NULL value-reference array", #set) \
+                            : (fmi3Status)frame_fail(f, "%s: no variable of this type with "   \
+                                                     "value reference %u", #set,               \
+                                                     (unsigned)vr[0]);                         \
     }
 
 NO_SUCH_TYPE(fmi3GetFloat32, fmi3SetFloat32, fmi3Float32)
