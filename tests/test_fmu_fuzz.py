@@ -20,7 +20,8 @@ categories. The invariants, checked after every call:
   or do nothing (no crash, no fmi2OK).
 
 The platform FMUs (native and Python) and the turbine FMUs (Python Rotor5MW and Wind, each
-1,000 sessions; no native turbine FMU exists) are fuzzed by the same session generator.
+1,000 sessions; the native Wind in test_native_wind.py) are fuzzed by the same session
+generator; the FMI 3.0 FMUs by test_fmi3_fuzz.py.
 
 About 40 % of the sessions that initialise normally switch on parts of the ``oc4`` model
 first (any subset of Cummins radiation, Morison drag, MoorDyn mooring, ballast
