@@ -1,16 +1,19 @@
-"""Windows binaries of the native FMUs (binaries/win64/<model>.dll, cross-built with
-mingw-w64): a PE32+ DLL exporting the FMI 2.0 co-simulation functions, importing Windows
-system DLLs only, whose decays under wine64 are the linux64 binary's; MoorDyn
-(mooring_model = 2) refused with a clear message.
+"""Windows binaries of the native FMUs (FMI 2.0: binaries/win64/<model>.dll, FMI 3.0:
+binaries/x86_64-windows/<model>.dll, cross-built with mingw-w64): a PE32+ DLL exporting the
+FMI co-simulation functions, importing Windows system DLLs only, whose decays under wine64
+are the Linux binary's; MoorDyn (mooring_model = 2) refused with a clear message.
 
 Both binaries of one SemisubTMD FMU are driven by the same small C host
-(tests/data/fmi2_host.c), cross-built for Windows and built for Linux; the Linux host is
-itself checked against fmpy (harness.fmu_runner).
+(tests/data/fmi2_host.c, tests/data/fmi3_host.c), cross-built for Windows and built for
+Linux; the FMI 2.0 Linux host is itself checked against fmpy (harness.fmu_runner), and the
+FMI 3.0 decays against the FMI 2.0 ones.
 """
 import math
 import os
+import re
 import shutil
 import subprocess
+import tempfile
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
@@ -18,9 +21,11 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
+from harness.build import fmi_headers_dir
+from harness.native import BINARY_FOLDER, WIN64_FOLDER
 from harness.win64 import MACHINE_AMD64, build_win64_binary, mingw_compiler, pe_exports
 
-HOST_C = Path(__file__).parent / "data" / "fmi2_host.c"
+HOST_C = {fmi: Path(__file__).parent / "data" / f"fmi{fmi}_host.c" for fmi in (2, 3)}
 DT, STOP = 0.01, 250.0
 TOL = 1e-12
 #: first wine run in a new prefix (wineboot) and each host run, with room for a slow CI
@@ -49,6 +54,7 @@ def wine64_program():
 
 
 WINE64 = wine64_program()
+WINESERVER = shutil.which("wineserver") or "/usr/lib/wine/wineserver"
 pytestmark = [
     pytest.mark.skipif(mingw_compiler() is None,
                        reason="mingw-w64 not installed (apt-get install gcc-mingw-w64-x86-64)"),
@@ -63,36 +69,45 @@ def windows_path(path: Path) -> str:
 
 
 class Win64:
-    """One native SemisubTMD FMU unzipped with its cross-built DLL, and the host built both
-    ways; run() drives either binary."""
+    """One native SemisubTMD FMU of FMI ``fmi`` unzipped with its cross-built DLL, and the
+    host of that version built both ways; run() drives either binary. ``env``: the wine
+    environment of another instance (its prefix, booted once), else a new prefix."""
 
-    def __init__(self, root: Path):
+    def __init__(self, root: Path, fmi: int = 2, env: dict | None = None):
         from harness.native import build_native_fmu
 
-        fmu = build_native_fmu("tmd", root / "fmu")
+        fmu = build_native_fmu("tmd", root / "fmu", fmi=fmi)
+        self.fmi = fmi
         self.unzip = root / "SemisubTMD"
         with zipfile.ZipFile(fmu) as z:
             z.extractall(self.unzip)
         md = ElementTree.parse(self.unzip / "modelDescription.xml").getroot()
-        self.guid = md.get("guid")
+        self.guid = md.get("guid" if fmi == 2 else "instantiationToken")
         self.name = md.find("CoSimulation").get("modelIdentifier")
-        self.vr = {v.get("name"): int(v.get("valueReference")) for v in md.iter("ScalarVariable")}
+        variables = md.iter("ScalarVariable") if fmi == 2 else md.find("ModelVariables")
+        self.vr = {v.get("name"): int(v.get("valueReference")) for v in variables}
         sources = self.unzip / "sources"
-        self.dll = self.unzip / "binaries" / "win64" / f"{self.name}.dll"
-        self.so = self.unzip / "binaries" / "linux64" / f"{self.name}.so"
-        build_win64_binary(sources, self.name, self.dll)
-        self.host_exe, self.host = root / "fmi2_host.exe", root / "fmi2_host"
+        self.dll = self.unzip / "binaries" / WIN64_FOLDER[fmi] / f"{self.name}.dll"
+        self.so = self.unzip / "binaries" / BINARY_FOLDER[fmi] / f"{self.name}.so"
+        if fmi == 2:  # rebuilt from the FMU's own sources/; FMI 3.0: the DLL as shipped
+            build_win64_binary(sources, self.name, self.dll)
+        host_c = HOST_C[fmi]
+        self.host_exe, self.host = root / f"{host_c.stem}.exe", root / host_c.stem
+        headers = f"-I{fmi_headers_dir()}"  # fmpy's FMI headers (sources/ has a copy)
         for cmd in ([mingw_compiler(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror",
-                     f"-I{sources}", str(HOST_C), "-o", str(self.host_exe), "-static-libgcc"],
-                    ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{sources}",
-                     str(HOST_C), "-o", str(self.host), "-lm", "-ldl"]):
+                     headers, str(host_c), "-o", str(self.host_exe), "-static-libgcc"],
+                    ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", headers,
+                     str(host_c), "-o", str(self.host), "-lm", "-ldl"]):
             proc = subprocess.run(cmd, capture_output=True, text=True)
             assert proc.returncode == 0, proc.stderr
-        # a private prefix, no desktop, no Mono/Gecko installers: wineboot only
-        self.env = {**os.environ, "WINEPREFIX": str(root / "wineprefix"), "WINEDEBUG": "-all",
-                    "WINEDLLOVERRIDES": "mscoree,mshtml=", "DISPLAY": ""}
-        subprocess.run([WINE64, "wineboot", "--init"], env=self.env, capture_output=True,
-                       timeout=BOOT_TIMEOUT_S)
+        self.owns_prefix = env is None
+        if env is None:
+            # a private prefix, no desktop, no Mono/Gecko installers: wineboot only
+            env = {**os.environ, "WINEPREFIX": str(root / "wineprefix"), "WINEDEBUG": "-all",
+                   "WINEDLLOVERRIDES": "mscoree,mshtml=", "DISPLAY": ""}
+            subprocess.run([WINE64, "wineboot", "--init"], env=env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, timeout=BOOT_TIMEOUT_S)
+        self.env = env
 
     def run(self, windows: bool, values: dict, stop=STOP, output="heave"):
         """(return code, heave after every step, the host's RMS, log lines) of one run."""
@@ -103,24 +118,30 @@ class Win64:
                      str(int(value)) if name in types else repr(float(value))]
         tail = [self.guid, "", repr(stop), repr(DT), str(self.vr[output]), *args]
         resources = self.unzip / "resources"
-        if windows:  # fmuResourceLocation as a Windows host passes it: file:///Z:/...
-            tail[1] = "file:///" + windows_path(resources).replace("\\", "/")
+        if windows:
+            if self.fmi == 2:  # fmuResourceLocation as a Windows host passes it: file:///Z:/...
+                tail[1] = "file:///" + windows_path(resources).replace("\\", "/")
+            else:  # FMI 3.0 resourcePath: the local folder with a trailing separator
+                tail[1] = windows_path(resources) + "\\"
             cmd = [WINE64, str(self.host_exe), windows_path(self.dll), *tail]
         else:
-            tail[1] = resources.as_uri()
+            tail[1] = resources.as_uri() if self.fmi == 2 else f"{resources}/"
             cmd = [str(self.host), str(self.so), *tail]
-        proc = subprocess.run(cmd, env=self.env, capture_output=True, text=True,
-                              timeout=RUN_TIMEOUT_S)
-        lines = proc.stdout.splitlines()
+        # into a file, not a pipe: wine's services inherit the host's output and hold a pipe
+        # open until the wineserver's idle exit (3 s a run)
+        with tempfile.TemporaryFile("w+") as out:
+            proc = subprocess.run(cmd, env=self.env, stdout=out, stderr=subprocess.DEVNULL,
+                                  timeout=RUN_TIMEOUT_S)
+            out.seek(0)
+            lines = out.read().splitlines()
         y = np.array([float(s.split()[1]) for s in lines if s.startswith("y ")])
         rms = [float(s.split()[1]) for s in lines if s.startswith("rms ")]
         logs = [s for s in lines if s.startswith(("log ", "error "))]
         return proc.returncode, y, (rms[0] if rms else math.nan), logs
 
     def close(self):
-        server = shutil.which("wineserver") or "/usr/lib/wine/wineserver"
-        if os.access(server, os.X_OK):  # this prefix's server only
-            subprocess.run([server, "-k"], env=self.env, capture_output=True, timeout=60)
+        if self.owns_prefix and os.access(WINESERVER, os.X_OK):  # this prefix's server only
+            subprocess.run([WINESERVER, "-k"], env=self.env, capture_output=True, timeout=60)
 
 
 @pytest.fixture(scope="module")
@@ -130,19 +151,30 @@ def win64(tmp_path_factory):
     w.close()
 
 
+@pytest.fixture(scope="module")
+def win64_fmi3(tmp_path_factory, win64):
+    """The FMI 3.0 FMU, run in the FMI 2.0 fixture's wine prefix (one wineboot)."""
+    return Win64(tmp_path_factory.mktemp("win64_fmi3"), fmi=3, env=win64.env)
+
+
+def assert_imports_windows_system_dlls_only(dll):
+    """KERNEL32.dll and msvcrt.dll only (when mingw's objdump is there to list them)."""
+    objdump = shutil.which("x86_64-w64-mingw32-objdump")
+    if objdump is not None:
+        text = subprocess.run([objdump, "-p", str(dll)], capture_output=True,
+                              text=True).stdout
+        imports = {s.split(":", 1)[1].strip().lower() for s in text.splitlines()
+                   if "DLL Name:" in s}
+        assert imports == {"kernel32.dll", "msvcrt.dll"}
+
+
 def test_dll_is_pe32plus_exporting_the_fmi2_cosimulation_functions(win64):
     """x86-64 PE32+, exactly the FMI 2.0 common and co-simulation functions exported (the
     linux64 binary's set), and only Windows system DLLs imported."""
     machine, names = pe_exports(win64.dll)
     assert machine == MACHINE_AMD64
     assert names == set(FMI2_COMMON + FMI2_COSIMULATION)
-    objdump = shutil.which("x86_64-w64-mingw32-objdump")
-    if objdump is not None:
-        text = subprocess.run([objdump, "-p", str(win64.dll)], capture_output=True,
-                              text=True).stdout
-        imports = {s.split(":", 1)[1].strip().lower() for s in text.splitlines()
-                   if "DLL Name:" in s}
-        assert imports == {"kernel32.dll", "msvcrt.dll"}
+    assert_imports_windows_system_dlls_only(win64.dll)
 
 
 def test_pe_exports_refuses_what_is_not_pe32plus(win64):
@@ -190,4 +222,59 @@ def test_moordyn_is_refused_under_wine_with_its_reason(win64):
     assert "error fmi2ExitInitializationMode 3" in logs  # fmi2Error, not fatal
     assert any(s.startswith("log 3 ") and MOORDYN_REFUSED in s for s in logs), logs
     rc, y, _, logs = win64.run(False, {"z1_0": 1.0, "mooring_model": 2}, stop=1.0)
+    assert rc == 0 and len(y) == 100, logs
+
+
+def fmi3_functions() -> set[str]:
+    """Every function fmpy's fmi3Functions.h declares (FMI 3.0, section 2.3)."""
+    text = (fmi_headers_dir() / "fmi3Functions.h").read_text()
+    return set(re.findall(r"^FMI3_Export\s+fmi3\w+TYPE\s+(fmi3\w+)\s*;", text, re.M))
+
+
+def test_fmi3_dll_is_pe32plus_exporting_every_fmi3_function(win64_fmi3):
+    """binaries/x86_64-windows: x86-64 PE32+, exporting exactly the functions of
+    fmi3Functions.h, the set the x86_64-linux binary exports, and only Windows system DLLs
+    imported."""
+    declared = fmi3_functions()
+    assert len(declared) > 60 and "fmi3InstantiateCoSimulation" in declared  # header parsed
+    machine, names = pe_exports(win64_fmi3.dll)
+    assert machine == MACHINE_AMD64
+    assert names == declared
+    nm = shutil.which("nm")
+    if nm is not None:
+        text = subprocess.run([nm, "-D", "--defined-only", str(win64_fmi3.so)],
+                              capture_output=True, text=True).stdout
+        assert {s.split()[-1] for s in text.splitlines() if " T fmi3" in s} == declared
+    assert_imports_windows_system_dlls_only(win64_fmi3.dll)
+
+
+def test_fmi3_heave_decay_under_wine_equals_x86_64_linux_and_fmi2(win64_fmi3, win64):
+    """250 s heave decay from z1_0 = 1 m at 0.01 s: the FMI 3.0 DLL under wine is the
+    x86_64-linux binary's (same host), which is the FMI 2.0 linux64 binary's."""
+    y3, rms3 = assert_same_decay(win64_fmi3, {"z1_0": 1.0})
+    rc, y2, rms2, logs = win64.run(False, {"z1_0": 1.0})
+    assert rc == 0, logs
+    assert abs(rms3 / rms2 - 1.0) <= TOL
+    np.testing.assert_allclose(y3, y2, rtol=0, atol=TOL * np.abs(y2).max())
+
+
+def test_fmi3_catenary_cummins_drag_decay_under_wine_equals_x86_64_linux(win64_fmi3, win64):
+    """mooring_model = 3 (quasi-static catenary), Cummins radiation and Morison drag, FMI 3.0
+    Int32 and Boolean setters: under wine as on x86_64-linux, as in FMI 2.0."""
+    values = {"z1_0": 1.0, "mooring_model": 3, "radiation_model": 1, "viscous_drag": True}
+    y3, rms3 = assert_same_decay(win64_fmi3, values)
+    rc, y2, rms2, logs = win64.run(False, values)
+    assert rc == 0, logs
+    assert abs(rms3 / rms2 - 1.0) <= TOL
+    np.testing.assert_allclose(y3, y2, rtol=0, atol=TOL * np.abs(y2).max())
+
+
+def test_fmi3_moordyn_is_refused_under_wine_with_its_reason(win64_fmi3):
+    """mooring_model = 2 fails at fmi3ExitInitializationMode with fmi3Error and the reason,
+    under wine; the same call works on x86_64-linux."""
+    rc, y, _, logs = win64_fmi3.run(True, {"z1_0": 1.0, "mooring_model": 2}, stop=1.0)
+    assert rc == 1 and len(y) == 0
+    assert "error fmi3ExitInitializationMode 3" in logs  # fmi3Error, not fatal
+    assert any(s.startswith("log 3 ") and MOORDYN_REFUSED in s for s in logs), logs
+    rc, y, _, logs = win64_fmi3.run(False, {"z1_0": 1.0, "mooring_model": 2}, stop=1.0)
     assert rc == 0 and len(y) == 100, logs
