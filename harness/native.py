@@ -82,7 +82,7 @@ def c_files(fmi: int = 2) -> tuple[str, ...]:
 
 
 C_FILES = c_files(2)
-#: only the fmi2* functions are exported (the FMI headers mark them visible)
+#: only the FMI functions (fmi2* or fmi3*) are exported (the FMI headers mark them visible)
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
           "-Werror"]
 #: libraries; ``-ldl`` only where dlopen is not in libc (glibc < 2.34)

@@ -1,10 +1,11 @@
-"""Windows binaries of the native FMUs: ``binaries/win64/<ModelIdentifier>.dll``, cross-built
+"""Windows binaries of the native FMUs: ``binaries/win64/<ModelIdentifier>.dll`` (FMI 3.0:
+``binaries/x86_64-windows/``), cross-built
 from an FMU's own ``sources/`` with mingw-w64 (Debian: ``gcc-mingw-w64-x86-64``).
 
 The DLL is built like the linux64 binary (C99, -O2, every warning an error) with libgcc
 linked statically, so it imports Windows system DLLs only: ``KERNEL32.dll`` and
-``msvcrt.dll`` (checked with ``x86_64-w64-mingw32-objdump -p``). Only the fmi2* functions
-are exported (the FMI headers mark them ``__declspec(dllexport)``, and a DLL with such
+``msvcrt.dll`` (checked with ``x86_64-w64-mingw32-objdump -p``). Only the FMI functions
+(fmi2* or fmi3*) are exported (the FMI headers mark them ``__declspec(dllexport)``, and a DLL with such
 symbols exports nothing else). MoorDyn (``mooring_model = 2``) is not available in it
 (``moordyn_runtime.c``: no MoorDyn DLL exists for Windows); everything else is the linux64
 model, step for step (tests/test_win64.py runs both under the same C host, the DLL under
