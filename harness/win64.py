@@ -1,6 +1,6 @@
 """Windows binaries of the native FMUs: ``binaries/win64/<ModelIdentifier>.dll`` (FMI 3.0:
-``binaries/x86_64-windows/``), cross-built
-from an FMU's own ``sources/`` with mingw-w64 (Debian: ``gcc-mingw-w64-x86-64``).
+``binaries/x86_64-windows/``), cross-built from an FMU's own ``sources/`` with mingw-w64
+(Debian: ``gcc-mingw-w64-x86-64``).
 
 The DLL is built like the linux64 binary (C99, -O2, every warning an error) with libgcc
 linked statically, so it imports Windows system DLLs only: ``KERNEL32.dll`` and
