@@ -47,7 +47,8 @@ from pathlib import Path
 import pytest
 
 from test_fmu_fuzz import (CALL_HANG_S, CATEGORIES, ERROR, OK, SPECIAL, WARNING, Session,
-                           _step_size, _value)
+                           _step_size, _value, oc4_switches)
+from test_fmu_fuzz import _run_batches as _run_fmi2_batches
 
 SESSIONS = 1002  # spread over the three configurations
 WORKERS = 2
@@ -433,9 +434,7 @@ class Session3(Session):
         rng, b = self.rng, self.b
         chosen = {"Int32": [], "Boolean": []}
         mooring = 2 if rng.random() < 0.5 else 3
-        for name, value, p in (("radiation_model", 1, 0.5), ("mooring_model", mooring, 0.35),
-                               ("viscous_drag", 1, 0.5), ("ballast_compensation", 1, 0.4),
-                               ("nonlinear", 1, 0.2)):
+        for name, value, p in oc4_switches(mooring):
             var = b.vr.get(name)
             if var is not None and rng.random() < p:
                 chosen[var.type].append((var.valueReference, value))
@@ -579,38 +578,9 @@ def worker(first_seed: int, n: int, fmus: list[str]) -> dict:
 
 # ---------------------------------------------------------------------- test side
 def _run_batches(fmus, sessions, timeout=150):
-    """The sessions in WORKERS parallel subprocesses (test_fmu_fuzz._run_batches, for this
-    file's worker); the merged summary."""
-    per = -(-sessions // WORKERS)
-    procs = []
-    for w in range(WORKERS):
-        first, n = SEED + w * per, min(per, sessions - w * per)
-        procs.append((first, subprocess.Popen(
-            ["nice", sys.executable, __file__, str(first), str(n), *map(str, fmus)],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
-    total = {"sessions": 0, "calls": 0, "refusals": 0, "ok_steps": 0, "oc4": 0,
-             "problems": [], "slowest_s": 0.0}
-    for first, proc in procs:
-        try:
-            out, err = proc.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, err = proc.communicate()
-            started = [line for line in out.splitlines() if line.startswith("START")]
-            pytest.fail(f"worker from seed {first} hung in session "
-                        f"{started[-1] if started else '?'}")
-        lines = out.splitlines()
-        if proc.returncode != 0 or not lines or not lines[-1].startswith("{"):
-            started = [line for line in lines if line.startswith("START")]
-            pytest.fail(f"worker from seed {first} crashed (exit {proc.returncode}) in "
-                        f"{started[-1] if started else 'startup'}:\n{err[-3000:]}")
-        res = json.loads(lines[-1])
-        for key in ("sessions", "calls", "refusals", "ok_steps", "oc4"):
-            total[key] += res[key]
-        total["problems"] += res["problems"]
-        total["slowest_s"] = max(total["slowest_s"], res["slowest_s"])
-        assert "RuntimeWarning" not in err, err[-3000:]
-    return total
+    """The sessions in WORKERS parallel subprocesses of this file's worker (the runner of
+    test_fmu_fuzz); the merged summary."""
+    return _run_fmi2_batches(fmus, sessions, timeout=timeout, script=__file__, seed=SEED)
 
 
 @pytest.fixture(scope="module")

@@ -132,6 +132,12 @@ class Binding:
         self.status = fn("fmi2GetStatus", c_int, C, c_int, POINTER(c_int))
 
 
+def oc4_switches(mooring: int):
+    """(name, value, probability) of the oc4 model's switches a session turns on."""
+    return (("radiation_model", 1, 0.5), ("mooring_model", mooring, 0.35),
+            ("viscous_drag", 1, 0.5), ("ballast_compensation", 1, 0.4), ("nonlinear", 1, 0.2))
+
+
 def _value(rng, var, hostility):
     """A Real value for ``var``: plausible, or (with probability ``hostility``) anything from
     the table's edges to +-1.7e308, inf and NaN."""
@@ -382,9 +388,7 @@ class Session:
         rng, b = self.rng, self.b
         chosen = {"Integer": [], "Boolean": []}
         mooring = 2 if rng.random() < 0.5 else 3
-        for name, value, p in (("radiation_model", 1, 0.5), ("mooring_model", mooring, 0.35),
-                               ("viscous_drag", 1, 0.5), ("ballast_compensation", 1, 0.4),
-                               ("nonlinear", 1, 0.2)):
+        for name, value, p in oc4_switches(mooring):
             var = b.vr.get(name)
             if var is not None and rng.random() < p:
                 chosen[var.type].append((var.valueReference, value))
@@ -552,15 +556,17 @@ def worker(first_seed: int, n: int, fmus: list[str]) -> dict:
 
 
 # ---------------------------------------------------------------------- test side
-def _run_batches(fmus, sessions, env=None, timeout=150):
-    """Run the sessions in WORKERS parallel subprocesses; returns the merged summary."""
+def _run_batches(fmus, sessions, env=None, timeout=150, script=__file__, seed=SEED):
+    """Run the sessions in WORKERS parallel subprocesses of ``script``'s worker (this file's,
+    or another fuzz file's with the same command line and summary); returns the merged
+    summary (its counts summed, whatever counts the worker reports)."""
     per = -(-sessions // WORKERS)
     procs = []
     for w in range(WORKERS):
-        first = SEED + w * per
+        first = seed + w * per
         n = min(per, sessions - w * per)
         procs.append((first, subprocess.Popen(
-            ["nice", sys.executable, __file__, str(first), str(n), *map(str, fmus)],
+            ["nice", sys.executable, str(script), str(first), str(n), *map(str, fmus)],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)))
     total = {"sessions": 0, "calls": 0, "refusals": 0, "ok_steps": 0, "problems": [],
              "slowest_s": 0.0}
@@ -579,8 +585,9 @@ def _run_batches(fmus, sessions, env=None, timeout=150):
             pytest.fail(f"worker from seed {first} crashed (exit {proc.returncode}) in "
                         f"{started[-1] if started else 'startup'}:\n{err[-3000:]}")
         res = json.loads(lines[-1])
-        for key in ("sessions", "calls", "refusals", "ok_steps"):
-            total[key] += res[key]
+        for key, value in res.items():
+            if isinstance(value, int):
+                total[key] = total.get(key, 0) + value
         total["problems"] += res["problems"]
         total["slowest_s"] = max(total["slowest_s"], res["slowest_s"])
         assert "runtime error" not in err and "AddressSanitizer" not in err, err[-3000:]
