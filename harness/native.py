@@ -727,10 +727,11 @@ def _build_native_fmu(config: str, out_dir, hydro=None, fmi: int = 2) -> Path:
         return compile_and_pack(root, name, c_files(fmi), fmi, out_dir)
 
 
-def compile_and_pack(root: Path, name: str, files_: tuple, fmi: int, out_dir: Path) -> Path:
+def compile_and_pack(root: Path, name: str, files_: tuple, fmi: int, out_dir: Path,
+                     windows: bool = True) -> Path:
     """Compile ``root/sources`` (its C files among ``files_``) into ``root/binaries`` (gcc,
-    warnings as errors; and the Windows DLL when mingw-w64 is installed), then zip ``root``
-    into ``out_dir/<name>.fmu``."""
+    warnings as errors; and, with ``windows``, the Windows DLL when mingw-w64 is installed),
+    then zip ``root`` into ``out_dir/<name>.fmu``."""
     sources = root / "sources"
     cmd = ["gcc", *CFLAGS, f"-I{sources}",
            *[str(sources / f) for f in files_ if f.endswith(".c")], "-o",
@@ -738,7 +739,7 @@ def compile_and_pack(root: Path, name: str, files_: tuple, fmi: int, out_dir: Pa
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"gcc failed for {name}:\n{proc.stderr[-4000:]}")
-    if win64.mingw_compiler() is not None:
+    if windows and win64.mingw_compiler() is not None:
         win64.build_win64_binary(sources, name,
                                  root / "binaries" / WIN64_FOLDER[fmi] / f"{name}.dll")
     fmu = Path(out_dir) / f"{name}.fmu"

@@ -1,0 +1,1052 @@
+/*
+ * The Rotor5MW model of the native co-simulation FMU (floatdamp), behind the frame every
+ * floatdamp FMU shares (frame.c with its FMI layer; the contract is frame.h).
+ *
+ * The same model as the Python Rotor5MW FMU (floatdamp/aero/rotor.py, whose docstring states
+ * the physics and conventions once): the quasi-steady NREL 5 MW rotor from ROSCO's Cp/Ct/Cq
+ * surfaces (bilinear, clipped), the rigid drivetrain integrated by RK4 between controller
+ * samples, and ROSCO called through the Bladed-style DISCON interface as a sampled-data
+ * controller. Each step does the operations of RotorStepper in the same order, so the two
+ * FMUs give the same numbers.
+ *
+ * What Python computes once is data here, written into "rotor_model.h" by
+ * harness/native_rotor.py: the variable table, the turbine's constants, the performance
+ * tables, the DISCON.IN settings of the steady operating point, and the parts of the pitch-loop
+ * tuning (floatdamp.aero.tuning.tune_pitch_loop) that do not depend on the parameters: the
+ * schedule's pitch angles, the fitted plant pole a and gain b, and the floating feedback gain.
+ * From omega_pc and zeta_pc this file makes only Kp = (2 zeta omega + a) / b, Ki = omega^2 / b.
+ *
+ * ROSCO keeps its state in Fortran SAVE variables, so each instance dlopen-s a private copy
+ * of resources/rosco/libdiscon.so (copied to a temporary file, unlinked once mapped); its
+ * runtime libraries are loaded once per process, by path and globally, so the copy finds them
+ * by soname. ROSCO prints its banner and warnings to standard output: every call runs with
+ * file descriptor 1 sent to a private file, and the text is logged through the FMI logger.
+ * Linux only (dlopen, a Linux libdiscon.so): the Windows build of ROSCO is not available.
+ */
+#define _POSIX_C_SOURCE 200809L /* mkdtemp, dup, fileno, setenv, ftruncate */
+
+#include <dirent.h>
+#include <dlfcn.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "frame.h"
+#include "rotor_model.h"
+
+#ifndef M_PI /* not in strict C99's math.h */
+#define M_PI 3.14159265358979323846
+#endif
+
+#define OPERATING 0
+#define PARKED 1
+#define N_SWAP 2048 /* >= 1018: Ext_Interface = 1 reads platform records 1001-1018 */
+#define MSG_SIZE 1024
+#define PATH_LEN 4096
+
+typedef void DisconFunction(float *swap, int *fail, const char *infile, const char *outname,
+                            char *msg);
+
+/* One private instance of ROSCO's DISCON (DisconController in rotor.py). */
+typedef struct {
+    void *handle;
+    DisconFunction *discon;
+    float swap[N_SWAP];
+    int fail;
+    char msg[MSG_SIZE];
+    char dir[PATH_LEN]; /* the temporary folder of the inputs, "" once removed */
+    char infile[PATH_LEN];
+    char outname[PATH_LEN];
+    FILE *out;          /* ROSCO's standard output lands here */
+    long calls;
+    int finished;
+} Discon;
+
+typedef struct {
+    double val[N_VARS];
+    unsigned char refused[N_VARS]; /* 1: the last value set for this variable was refused */
+    int ready, state;
+    double omega, pitch, q_gen, azimuth, t0, dt, v_prev, acc;
+    long k;
+    Discon *ctl;
+} Rotor;
+
+/* out = a "/" b; -1 (out empty) if it does not fit in PATH_LEN */
+static int join(char *out, const char *a, const char *b)
+{
+    size_t na = strlen(a), nb = strlen(b);
+    out[0] = '\0';
+    if (na + nb + 2 > PATH_LEN) {
+        return -1;
+    }
+    memcpy(out, a, na);
+    out[na] = '/';
+    memcpy(out + na + 1, b, nb + 1);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ Python's arithmetic */
+static double py_mod(double a, double b) /* float % float, b > 0 */
+{
+    double m = fmod(a, b);
+    if (m != 0.0) {
+        if ((b < 0.0) != (m < 0.0)) {
+            m += b;
+        }
+    } else {
+        m = copysign(0.0, b);
+    }
+    return m;
+}
+
+/* PerformanceTables._locate: index and weight of x on the grid, clipped to its ends */
+static void locate(const double *grid, int n, double x, int *i, double *w)
+{
+    int lo = 0, hi = n;
+    if (x <= grid[0]) {
+        *i = 0;
+        *w = 0.0;
+        return;
+    }
+    if (x >= grid[n - 1]) {
+        *i = n - 2;
+        *w = 1.0;
+        return;
+    }
+    while (lo < hi) { /* bisect_right */
+        int mid = (lo + hi) / 2;
+        if (x < grid[mid]) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    *i = lo - 1 < n - 2 ? lo - 1 : n - 2; /* NaN lands past the end: keep the index valid */
+    *w = (x - grid[*i]) / (grid[*i + 1] - grid[*i]);
+}
+
+/* PerformanceTables.coefficients, component k (0 Cp, 1 Ct, 2 Cq) */
+static double coefficient(double tsr, double pitch, int k)
+{
+    int i, j;
+    double u, w;
+    locate(PERF_TSR, N_TSR, tsr, &i, &u);
+    locate(PERF_PITCH, N_PITCH, pitch, &j, &w);
+    return (1 - u) * ((1 - w) * PERF_TABLE[i][j][k] + w * PERF_TABLE[i][j + 1][k]) +
+           u * ((1 - w) * PERF_TABLE[i + 1][j][k] + w * PERF_TABLE[i + 1][j + 1][k]);
+}
+
+/* Rotor.torque: aerodynamic torque (N m) */
+static double torque(double omega, double pitch, double v)
+{
+    v = V_MIN > v ? V_MIN : v;
+    return 0.5 * RHO_AIR * ROTOR_AREA * ROTOR_RADIUS *
+           coefficient(omega * ROTOR_RADIUS / v, pitch, 2) * v * v;
+}
+
+/* np.interp(x, xp, fp) of one value (numpy's arr_interp) */
+static double interp(double x, const double *xp, const double *fp, int n)
+{
+    int j = 0;
+    if (x < xp[0]) {
+        return fp[0];
+    }
+    if (x > xp[n - 1]) {
+        return fp[n - 1];
+    }
+    while (j < n - 1 && xp[j + 1] <= x) {
+        j++;
+    }
+    if (j == n - 1 || xp[j] == x) {
+        return fp[j];
+    }
+    return (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) * (x - xp[j]) + fp[j];
+}
+
+/* rotor.operating_point: steady (omega rad/s, pitch rad, generator torque N m) at wind v */
+static void operating_point(double v, int peak_shaving, double *omega_out, double *pitch_out,
+                            double *q_out)
+{
+    const double n = GEARBOX_RATIO;
+    double beta_min = FINE_PITCH, om_min, om_rated, omega, q_gen, target, lo, hi;
+    int it;
+    v = V_MIN > v ? V_MIN : v;
+    if (peak_shaving) {
+        double ps = interp(v, PS_WIND, PS_PITCH, N_PS);
+        beta_min = ps > beta_min ? ps : beta_min;
+    }
+    om_min = GEN_SPEED_MIN / n;
+    om_rated = GEN_SPEED_RATED / n;
+    omega = TSR_OPT * v / ROTOR_RADIUS;
+    omega = om_min > omega ? om_min : omega;
+    omega = om_rated < omega ? om_rated : omega;
+    q_gen = torque(omega, beta_min, v) / n;
+    *omega_out = omega;
+    if (omega < om_rated || q_gen <= RATED_TORQUE) {
+        *pitch_out = beta_min;
+        *q_out = 0.0 > q_gen ? 0.0 : q_gen;
+        return;
+    }
+    target = RATED_TORQUE * n;
+    lo = beta_min;
+    hi = PERF_PITCH[N_PITCH - 1];
+    *q_out = RATED_TORQUE;
+    if (torque(omega, hi, v) > target) {
+        *pitch_out = hi;
+        return;
+    }
+    for (it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (torque(omega, mid, v) > target) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    *pitch_out = 0.5 * (lo + hi);
+}
+
+/* ------------------------------------------------------------------ DISCON.IN */
+/* The lines of a DISCON.IN and the entry each names (DisconFile in rotor.py). */
+typedef struct {
+    char **line;
+    int n;
+} DisconText;
+
+static void discon_free(DisconText *d)
+{
+    int i;
+    for (i = 0; i < d->n; i++) {
+        free(d->line[i]);
+    }
+    free(d->line);
+    d->line = NULL;
+    d->n = 0;
+}
+
+static int discon_read(DisconText *d, const char *path)
+{
+    FILE *fp = fopen(path, "rb");
+    char buf[4096];
+    int cap = 0;
+    d->line = NULL;
+    d->n = 0;
+    if (fp == NULL) {
+        return -1;
+    }
+    while (fgets(buf, sizeof buf, fp) != NULL) {
+        size_t len = strcspn(buf, "\r\n");
+        buf[len] = '\0';
+        if (d->n == cap) {
+            char **grown = (char **)realloc(d->line, sizeof(char *) * (size_t)(cap = 2 * cap + 64));
+            if (grown == NULL) {
+                fclose(fp);
+                discon_free(d);
+                return -1;
+            }
+            d->line = grown;
+        }
+        if ((d->line[d->n] = (char *)malloc(len + 1)) == NULL) {
+            fclose(fp);
+            discon_free(d);
+            return -1;
+        }
+        memcpy(d->line[d->n++], buf, len + 1);
+    }
+    fclose(fp);
+    return 0;
+}
+
+/* The line naming `name` (the first word after "!", the value before it not blank); the
+ * last one as DisconFile.index keeps it; -1 if none. */
+static int discon_index(const DisconText *d, const char *name)
+{
+    int i, found = -1;
+    size_t n = strlen(name);
+    for (i = 0; i < d->n; i++) {
+        const char *bang = strchr(d->line[i], '!'), *p = d->line[i], *w;
+        int value = 0;
+        if (bang == NULL) {
+            continue;
+        }
+        for (; p < bang; p++) {
+            value |= !(*p == ' ' || *p == '\t');
+        }
+        for (w = bang + 1; *w == ' ' || *w == '\t'; w++) {
+        }
+        if (value && strncmp(w, name, n) == 0 && (w[n] == '\0' || w[n] == ' ' || w[n] == '\t')) {
+            found = i;
+        }
+    }
+    return found;
+}
+
+/* DisconFile.set: `text` (already formatted) as the value field of `name` */
+static int discon_set(DisconText *d, const char *name, const char *text)
+{
+    int i = discon_index(d, name);
+    char *line;
+    size_t len;
+    if (i < 0) {
+        return -1;
+    }
+    len = strlen(text) + strlen(strchr(d->line[i], '!')) + 24;
+    if ((line = (char *)malloc(len)) == NULL) {
+        return -1;
+    }
+    /* ROSCO's parser needs a blank between the values and the "!" of a long array line */
+    snprintf(line, len, "%-19s !%s", text, strchr(d->line[i], '!') + 1);
+    free(d->line[i]);
+    d->line[i] = line;
+    return 0;
+}
+
+static int discon_set_numbers(DisconText *d, const char *name, const double *v, int n)
+{
+    char text[2048];
+    size_t used = 0;
+    int i;
+    text[0] = '\0';
+    for (i = 0; i < n && used < sizeof text - 32; i++) { /* Python's "  ".join(f"{v:.10g}") */
+        used += (size_t)snprintf(text + used, sizeof text - used, "%s%.10g", i ? "  " : "",
+                                 v[i]);
+    }
+    return discon_set(d, name, text);
+}
+
+static int discon_set_number(DisconText *d, const char *name, double v)
+{
+    return discon_set_numbers(d, name, &v, 1);
+}
+
+/* tuning.controller_discon of the parameters, plus the edits of DisconController (the
+ * performance file's path, no logging, no echo) */
+static int discon_edit(DisconText *d, const double *val, const char *perf_path)
+{
+    int rc = 0;
+    char quoted[PATH_LEN + 2];
+    if (val[VR_PITCH_LOOP_FREQUENCY] > 0.0) { /* PitchTuning.apply, Fl_* kept as in the file */
+        double kp[N_SCHEDULE], ki[N_SCHEDULE], zeros[N_SCHEDULE];
+        const double om = val[VR_PITCH_LOOP_FREQUENCY], zeta = val[VR_PITCH_LOOP_DAMPING];
+        int i;
+        for (i = 0; i < N_SCHEDULE; i++) {
+            kp[i] = (2 * zeta * om + TUNE_A[i]) / TUNE_B[i];
+            ki[i] = pow(om, 2.0) / TUNE_B[i];
+            zeros[i] = 0.0;
+        }
+        rc |= discon_set_number(d, "PC_GS_n", (double)N_SCHEDULE);
+        rc |= discon_set_numbers(d, "PC_GS_angles", TUNE_ANGLES, N_SCHEDULE);
+        rc |= discon_set_numbers(d, "PC_GS_KP", kp, N_SCHEDULE);
+        rc |= discon_set_numbers(d, "PC_GS_KI", ki, N_SCHEDULE);
+        rc |= discon_set_numbers(d, "PC_GS_KD", zeros, N_SCHEDULE);
+        rc |= discon_set_numbers(d, "PC_GS_TF", zeros, N_SCHEDULE);
+    }
+    rc |= discon_set_number(d, "PS_Mode", val[VR_PEAK_SHAVING] != 0.0 ? 1.0 : 0.0);
+    if (val[VR_FLOATING_FEEDBACK_GAIN] != 0.0) {
+        double corner[2];
+        corner[0] = val[VR_FLOATING_FILTER_FREQUENCY];
+        corner[1] = 1.0;
+        rc |= discon_set_number(d, "Fl_Mode", 1.0);
+        rc |= discon_set_number(d, "Fl_Kp", val[VR_FLOATING_FEEDBACK_GAIN]);
+        rc |= discon_set_numbers(d, "F_FlCornerFreq", corner, 2);
+    }
+    quoted[0] = '"';
+    memcpy(quoted + 1, perf_path, strlen(perf_path));
+    memcpy(quoted + 1 + strlen(perf_path), "\"", 2);
+    rc |= discon_set(d, "PerfFileName", quoted);
+    rc |= discon_set_number(d, "LoggingLevel", 0.0); /* no .RO.dbg / .dbg2 / .dbg3 files */
+    rc |= discon_set_number(d, "Echo", 0.0);         /* no .echo file */
+    return rc;
+}
+
+static int discon_write(const DisconText *d, const char *path)
+{
+    FILE *fp = fopen(path, "wb");
+    int i, ok;
+    if (fp == NULL) {
+        return -1;
+    }
+    for (i = 0; i < d->n; i++) {
+        fputs(d->line[i], fp);
+        fputc('\n', fp);
+    }
+    ok = ferror(fp) == 0;
+    return fclose(fp) == 0 && ok ? 0 : -1;
+}
+
+/* ------------------------------------------------------------------ ROSCO's library */
+static int copy_file(const char *from, const char *to)
+{
+    FILE *in = fopen(from, "rb"), *out;
+    char buf[65536];
+    size_t n;
+    int ok = 1;
+    if (in == NULL) {
+        return -1;
+    }
+    if ((out = fopen(to, "wb")) == NULL) {
+        fclose(in);
+        return -1;
+    }
+    while ((n = fread(buf, 1, sizeof buf, in)) > 0) {
+        ok &= fwrite(buf, 1, n, out) == n;
+    }
+    ok &= !ferror(in);
+    fclose(in);
+    return fclose(out) == 0 && ok ? 0 : -1;
+}
+
+/* The runtime libraries of resources/rosco/runtime (libgfortran, libquadmath, libmvec as the
+ * wheel ships them), loaded once per process and kept: by path and globally, in passes, since
+ * they depend on each other. 0, or -1 with why. */
+static int runtime_loaded = 0;
+
+static int load_runtime(const char *folder, char *why, size_t len)
+{
+    char paths[8][PATH_LEN];
+    int n = 0, pending, i;
+    DIR *dir;
+    struct dirent *e;
+    if (runtime_loaded) {
+        return 0;
+    }
+    if ((dir = opendir(folder)) == NULL) {
+        snprintf(why, len, "%s", "ROSCO's runtime folder (resources/rosco/runtime) cannot be "
+                 "read");
+        return -1;
+    }
+    while ((e = readdir(dir)) != NULL && n < 8) {
+        if (strstr(e->d_name, ".so") != NULL && join(paths[n], folder, e->d_name) == 0) {
+            n++;
+        }
+    }
+    closedir(dir);
+    /* read by libgfortran as it loads: write unit 6 at once, unbuffered, into the capture */
+    setenv("GFORTRAN_UNBUFFERED_PRECONNECTED", "y", 1);
+    pending = n;
+    while (pending > 0) {
+        int before = pending;
+        for (i = 0; i < n; i++) {
+            if (paths[i][0] != '\0' && dlopen(paths[i], RTLD_NOW | RTLD_GLOBAL) != NULL) {
+                paths[i][0] = '\0';
+                pending--;
+            }
+        }
+        if (pending == before) {
+            snprintf(why, len, "ROSCO's runtime libraries do not load: %s", dlerror());
+            return -1;
+        }
+    }
+    runtime_loaded = 1;
+    return 0;
+}
+
+static void remove_inputs(Discon *c)
+{
+    char path[PATH_LEN];
+    if (c->dir[0] == '\0') {
+        return;
+    }
+    if (join(path, c->dir, DISCON_NAME) == 0) {
+        remove(path);
+    }
+    if (join(path, c->dir, PERF_NAME) == 0) {
+        remove(path);
+    }
+    rmdir(c->dir);
+    c->dir[0] = '\0';
+}
+
+/* ROSCO's printed lines as messages (rosco.rosco_notices): a line saying "warning" or
+ * "error" is a warning, except the size notes of the arrays the file declares empty; the
+ * rest (its banner) one informational message. */
+static int is_empty_array_note(const char *line)
+{
+    static const char note[] = "Did not find correct size ";
+    const char *p = strstr(line, note);
+    int i;
+    if (p == NULL) {
+        return 0;
+    }
+    p += sizeof note - 1;
+    for (i = 0; i < N_EMPTY_ARRAYS; i++) {
+        size_t n = strlen(EMPTY_ARRAYS[i]);
+        if (strncmp(p, EMPTY_ARRAYS[i], n) == 0 && p[n] == ' ') {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static int says_warning(const char *line)
+{
+    char low[1024];
+    size_t i;
+    for (i = 0; line[i] != '\0' && i < sizeof low - 1; i++) {
+        low[i] = (char)(line[i] >= 'A' && line[i] <= 'Z' ? line[i] - 'A' + 'a' : line[i]);
+    }
+    low[i] = '\0';
+    return (strstr(low, "warning") != NULL || strstr(low, "error") != NULL) &&
+           !is_empty_array_note(line);
+}
+
+static void log_output(Frame *f, Discon *c)
+{
+    int fd = fileno(c->out);
+    struct stat st;
+    char *text, *line, *save = NULL, info[4096];
+    size_t used = 0;
+    if (fstat(fd, &st) != 0 || st.st_size == 0) {
+        return;
+    }
+    text = (char *)calloc((size_t)st.st_size + 1, 1);
+    if (text != NULL && lseek(fd, 0, SEEK_SET) == 0 &&
+        read(fd, text, (size_t)st.st_size) == (ssize_t)st.st_size) {
+        info[0] = '\0';
+        for (line = strtok_r(text, "\n", &save); line != NULL; line = strtok_r(NULL, "\n", &save)) {
+            char *end;
+            const char *p;
+            int content = 0;
+            while (*line == ' ' || *line == '\t' || *line == '\r') {
+                line++;
+            }
+            end = line + strlen(line);
+            while (end > line && (end[-1] == ' ' || end[-1] == '\t' || end[-1] == '\r')) {
+                *--end = '\0';
+            }
+            for (p = line; *p; p++) {
+                content |= !(*p == '-' || *p == '*' || *p == ' ');
+            }
+            if (!content) {
+                continue;
+            }
+            if (says_warning(line)) {
+                frame_log(f, fmi2Warning, "ROSCO: %s", line);
+            } else if (used < sizeof info - 2) {
+                used += (size_t)snprintf(info + used, sizeof info - used, "%s%s",
+                                         used ? "\n" : "", line);
+            }
+        }
+        if (used) {
+            frame_log(f, fmi2OK, "ROSCO: %s", info);
+        }
+    }
+    free(text);
+    lseek(fd, 0, SEEK_SET);
+    if (ftruncate(fd, 0) != 0) {
+        frame_log(f, fmi2Warning, "%s", "ROSCO's output capture could not be emptied");
+    }
+}
+
+/* One DISCON call with standard output captured. */
+static void quiet_call(Frame *f, Discon *c)
+{
+    int saved;
+    fflush(stdout);
+    saved = dup(1);
+    if (saved >= 0 && dup2(fileno(c->out), 1) >= 0) {
+        c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
+        fflush(stdout);
+        dup2(saved, 1);
+    } else { /* no capture possible: ROSCO writes where the host does */
+        c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
+    }
+    if (saved >= 0) {
+        close(saved);
+    }
+    log_output(f, c);
+}
+
+static void discon_close(Frame *f, Discon *c)
+{
+    if (c == NULL) {
+        return;
+    }
+    if (c->handle != NULL && c->calls && !c->finished) {
+        c->swap[0] = -1.0f; /* the last call */
+        c->fail = 0;
+        quiet_call(f, c);
+    }
+    c->finished = 1;
+    if (c->handle != NULL) {
+        dlclose(c->handle);
+    }
+    remove_inputs(c);
+    if (c->out != NULL) {
+        fclose(c->out);
+    }
+    free(c);
+}
+
+/* A private controller for the parameters in val; NULL with why. */
+static Discon *discon_open(const Frame *f, const double *val, char *why, size_t len)
+{
+    const char *tmp = getenv("TMPDIR");
+    char rosco[PATH_LEN], path[PATH_LEN], lib[PATH_LEN], name[64];
+    DisconText text;
+    Discon *c;
+    if (f->resource_dir == NULL) {
+        snprintf(why, len, "%s", "the FMU's resources folder is not known (fmuResourceLocation "
+                 "is not a local file: URI)");
+        return NULL;
+    }
+    if (join(rosco, f->resource_dir, ROSCO_FOLDER) != 0 || join(path, rosco, "runtime") != 0) {
+        snprintf(why, len, "%s", "the resources folder's path is too long");
+        return NULL;
+    }
+    if (load_runtime(path, why, len) != 0) {
+        return NULL;
+    }
+    if ((c = (Discon *)calloc(1, sizeof(Discon))) == NULL) {
+        snprintf(why, len, "%s", "out of memory");
+        return NULL;
+    }
+    if (join(c->dir, tmp != NULL && tmp[0] != '\0' ? tmp : "/tmp",
+             "floatdamp_rosco_XXXXXX") != 0 || mkdtemp(c->dir) == NULL ||
+        (c->out = tmpfile()) == NULL) {
+        c->dir[0] = '\0';
+        snprintf(why, len, "%s", "no temporary folder or file for ROSCO's inputs");
+        discon_close(NULL, c);
+        return NULL;
+    }
+    /* the private copy: ROSCO's SAVE variables are this instance's alone */
+    snprintf(name, sizeof name, "libdiscon_%lx.so", (unsigned long)(size_t)c);
+    if (join(lib, c->dir, name) != 0 || join(path, rosco, "libdiscon.so") != 0 ||
+        copy_file(path, lib) != 0) {
+        snprintf(why, len, "%s", "ROSCO's library (resources/rosco/libdiscon.so) cannot be "
+                 "copied to a temporary file");
+        discon_close(NULL, c);
+        return NULL;
+    }
+    c->handle = dlopen(lib, RTLD_NOW | RTLD_LOCAL);
+    remove(lib); /* the mapping stays; nothing is left on disk */
+    if (c->handle != NULL) {
+        void *symbol = dlsym(c->handle, "DISCON");
+        memcpy(&c->discon, &symbol, sizeof symbol); /* object to function pointer */
+    }
+    if (c->handle == NULL || c->discon == NULL) {
+        snprintf(why, len, "ROSCO's library does not load: %s", dlerror());
+        discon_close(NULL, c);
+        return NULL;
+    }
+    if (join(path, rosco, PERF_NAME) != 0 || join(lib, c->dir, PERF_NAME) != 0 ||
+        copy_file(path, lib) != 0) {
+        snprintf(why, len, "%s", "the performance file (resources/rosco/" PERF_NAME ") cannot "
+                 "be copied");
+        discon_close(NULL, c);
+        return NULL;
+    }
+    if (join(path, rosco, DISCON_NAME) != 0 || discon_read(&text, path) != 0) {
+        snprintf(why, len, "%s", "resources/rosco/" DISCON_NAME " cannot be read");
+        discon_close(NULL, c);
+        return NULL;
+    }
+    if (join(c->infile, c->dir, DISCON_NAME) != 0 || join(c->outname, c->dir, "rosco") != 0 ||
+        discon_edit(&text, val, lib) != 0 || discon_write(&text, c->infile) != 0) {
+        discon_free(&text);
+        snprintf(why, len, "%s", "the DISCON.IN for the parameters cannot be written");
+        discon_close(NULL, c);
+        return NULL;
+    }
+    discon_free(&text);
+    return c;
+}
+
+/* ------------------------------------------------------------------ the model */
+/* RotorStepper._control: one controller call at t0 + k dt; 0, or -1 with why */
+static int control(Frame *f, Rotor *r, int status, char *why, size_t len)
+{
+    Discon *c = r->ctl;
+    const double v_rel = r->val[VR_WIND_SPEED] - r->val[VR_HUB_VELOCITY];
+    const double n = GEARBOX_RATIO, p_mech = r->q_gen * n * r->omega;
+    float *s = c->swap;
+    double pitch, q_gen;
+    if (c->finished) {
+        snprintf(why, len, "%s", "the ROSCO instance was already finished");
+        return -1;
+    }
+    s[0] = (float)status;
+    s[1] = (float)(r->t0 + (double)r->k * r->dt);
+    s[2] = (float)r->dt;
+    s[3] = s[32] = s[33] = (float)r->pitch; /* records 4, 33, 34: blade pitch angles */
+    s[9] = 0.0f;                            /* record 10: pitch position actuator */
+    s[13] = (float)p_mech;                  /* record 14: shaft power */
+    s[14] = (float)(GENERATOR_EFFICIENCY * p_mech); /* record 15: electrical power */
+    s[19] = (float)(n * r->omega);          /* record 20: generator speed */
+    s[20] = (float)r->omega;                /* record 21: rotor speed */
+    s[22] = (float)r->q_gen;                /* record 23: generator torque */
+    s[23] = 0.0f;                           /* record 24: nacelle yaw error */
+    s[26] = (float)v_rel;                   /* record 27: hub wind speed */
+    s[27] = 0.0f;                           /* record 28: collective pitch control */
+    s[36] = 0.0f;                           /* record 37: nacelle heading */
+    s[48] = (float)MSG_SIZE;                /* record 49: message buffer size */
+    s[49] = (float)(strlen(c->infile) + 1); /* record 50 */
+    s[50] = (float)(strlen(c->outname) + 1); /* record 51 */
+    s[52] = (float)r->acc;                  /* record 53: tower-top fore-aft acceleration */
+    s[53] = 0.0f;                           /* record 54: side-side acceleration */
+    s[59] = (float)r->azimuth;              /* record 60 */
+    s[60] = 3.0f;                           /* record 61: number of blades */
+    s[82] = 0.0f;                           /* record 83: nacelle rotational acceleration */
+    c->fail = 0;
+    quiet_call(f, c);
+    c->calls++;
+    if (status == 0) {
+        remove_inputs(c); /* read; nothing else is written */
+    }
+    if (c->fail < 0) {
+        c->msg[MSG_SIZE - 1] = '\0';
+        snprintf(why, len, "ROSCO: %s", c->msg);
+        return -1;
+    }
+    pitch = (double)s[44];
+    q_gen = (double)s[46];
+    if (!(isfinite(pitch) && isfinite(q_gen))) {
+        snprintf(why, len, "ROSCO returned a non-finite command at t = %g s", f->time);
+        return -1;
+    }
+    r->pitch = pitch;
+    r->q_gen = q_gen;
+    r->k++;
+    return 0;
+}
+
+/* RotorStepper._integrate: RK4 of J dOmega/dt = Q(Omega) - N Q_gen with the inputs held */
+static void integrate(Rotor *r, double h, double v_rel)
+{
+    const double beta = r->pitch, load = GEARBOX_RATIO * r->q_gen, j = J_DRIVETRAIN;
+    const double om = r->omega;
+    double k1, k2, k3, k4;
+    k1 = (torque(om, beta, v_rel) - load) / j;
+    k2 = (torque(om + 0.5 * h * k1, beta, v_rel) - load) / j;
+    k3 = (torque(om + 0.5 * h * k2, beta, v_rel) - load) / j;
+    k4 = (torque(om + h * k3, beta, v_rel) - load) / j;
+    r->omega = om + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    r->azimuth = py_mod(r->azimuth + h * 0.5 * (om + r->omega), 2.0 * M_PI);
+}
+
+static void outputs(Rotor *r)
+{
+    double *val = r->val;
+    double thrust = 0.0, p_aero = 0.0; /* feathered: beyond the tables, loads not modelled */
+    if (r->state == OPERATING) {       /* Rotor.loads */
+        double v = val[VR_WIND_SPEED] - val[VR_HUB_VELOCITY], tsr, q;
+        v = V_MIN > v ? V_MIN : v;
+        tsr = r->omega * ROTOR_RADIUS / v;
+        q = 0.5 * RHO_AIR * ROTOR_AREA * v * v;
+        thrust = q * coefficient(tsr, r->pitch, 1);
+        p_aero = q * ROTOR_RADIUS * coefficient(tsr, r->pitch, 2) * r->omega;
+    }
+    val[VR_THRUST] = thrust;
+    val[VR_ROTOR_SPEED] = r->omega * RPM;
+    val[VR_BLADE_PITCH] = r->pitch * (180.0 / M_PI);
+    val[VR_GENERATOR_TORQUE] = r->q_gen;
+    val[VR_GENERATOR_POWER] = GENERATOR_EFFICIENCY * r->q_gen * GEARBOX_RATIO * r->omega;
+    val[VR_AERO_POWER] = p_aero;
+}
+
+/* ------------------------------------------------------------------ values */
+static const char *check_value(int vr, double v, char *buf, size_t len)
+{
+    if (VAR_TYPE[vr] == TYPE_INTEGER) {
+        if (!(v >= VAR_MIN[vr] && v <= VAR_MAX[vr]) || v != floor(v)) {
+            snprintf(buf, len, "%s = %.17g is not allowed: expected an integer in [%g, %g]",
+                     VAR_NAME[vr], v, VAR_MIN[vr], VAR_MAX[vr]);
+            return buf;
+        }
+        return NULL;
+    }
+    if (!isfinite(v) || v < VAR_MIN[vr] || v > VAR_MAX[vr]) {
+        snprintf(buf, len, "%s = %.17g is not allowed: expected [%g, %g] %s", VAR_NAME[vr], v,
+                 VAR_MIN[vr], VAR_MAX[vr], VAR_UNIT[vr]);
+        return buf;
+    }
+    return NULL;
+}
+
+static void set_defaults(Rotor *r)
+{
+    int i;
+    for (i = 0; i < N_VARS; i++) {
+        r->val[i] = VAR_START[i];
+        r->refused[i] = 0;
+    }
+}
+
+static int first_refused(const Rotor *r)
+{
+    int i;
+    for (i = 0; i < N_VARS; i++) {
+        if (r->refused[i]) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+static void close_controller(Frame *f, Rotor *r)
+{
+    r->ready = 0;
+    discon_close(f, r->ctl);
+    r->ctl = NULL;
+}
+
+/* ------------------------------------------------------------------ the model contract */
+const FrameModel FRAME_MODEL = {
+    MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-rotor", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
+    0, N_LOG_CATEGORIES, LOG_CATEGORIES};
+
+void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
+{
+    Rotor *r = (Rotor *)calloc(1, sizeof(Rotor));
+    (void)uri; (void)visible; (void)logging_on;
+    if (r == NULL) {
+        frame_fail(f, "%s", "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    set_defaults(r);
+    return r;
+}
+
+void model_free(Frame *f)
+{
+    Rotor *r = (Rotor *)f->model;
+    close_controller(f, r);
+    free(r);
+}
+
+fmi2Status model_begin_call(Frame *f, const char *function)
+{
+    (void)f; (void)function;
+    return fmi2OK;
+}
+
+fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
+                                  double start, fmi2Boolean stop_defined, double stop)
+{
+    (void)f; (void)tolerance_defined; (void)tolerance; (void)start; (void)stop_defined;
+    (void)stop;
+    return fmi2OK;
+}
+
+fmi2Status model_enter_initialization(Frame *f)
+{
+    (void)f;
+    return fmi2OK;
+}
+
+/* RotorStepper.initialize: ROSCO loaded, the rotor at its operating point, the first call */
+fmi2Status model_exit_initialization(Frame *f)
+{
+    Rotor *r = (Rotor *)f->model;
+    double *val = r->val, v_rel;
+    char why[1400];
+    int bad = first_refused(r);
+    if (bad >= 0) {
+        return frame_fail(f, "initialisation failed: %s holds a refused value: set a valid one",
+                          VAR_NAME[bad]);
+    }
+    close_controller(f, r);
+    r->state = (int)val[VR_ROTOR_STATE];
+    r->dt = val[VR_CONTROLLER_DT];
+    if (r->state == OPERATING && (r->ctl = discon_open(f, val, why, sizeof why)) == NULL) {
+        return frame_fail(f, "Rotor5MW could not load ROSCO: %s", why);
+    }
+    r->t0 = f->time;
+    v_rel = val[VR_WIND_SPEED] - val[VR_HUB_VELOCITY];
+    r->azimuth = 0.0;
+    r->k = 0;
+    r->v_prev = val[VR_HUB_VELOCITY];
+    r->acc = 0.0;
+    if (r->state != OPERATING) { /* feathered, no generator torque, ROSCO not called */
+        r->omega = r->state == PARKED ? 0.0 : val[VR_INITIAL_ROTOR_SPEED] / RPM;
+        r->pitch = FEATHERED;
+        r->q_gen = 0.0;
+    } else {
+        operating_point(v_rel, val[VR_PEAK_SHAVING] != 0.0, &r->omega, &r->pitch, &r->q_gen);
+        if (val[VR_INITIAL_ROTOR_SPEED] > 0.0) {
+            double q;
+            r->omega = val[VR_INITIAL_ROTOR_SPEED] / RPM;
+            q = torque(r->omega, r->pitch, v_rel) / GEARBOX_RATIO;
+            q = 0.0 > q ? 0.0 : q;
+            r->q_gen = RATED_TORQUE < q ? RATED_TORQUE : q;
+        }
+        if (control(f, r, 0, why, sizeof why) != 0) {
+            close_controller(f, r);
+            return frame_fail(f, "%s", why);
+        }
+    }
+    r->ready = 1;
+    outputs(r);
+    return fmi2OK;
+}
+
+fmi2Status model_terminate(Frame *f)
+{
+    close_controller(f, (Rotor *)f->model);
+    return fmi2OK;
+}
+
+fmi2Status model_reset(Frame *f)
+{
+    Rotor *r = (Rotor *)f->model;
+    close_controller(f, r);
+    memset(r, 0, sizeof *r);
+    set_defaults(r);
+    return fmi2OK;
+}
+
+fmi2Status model_get(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr, void *value)
+{
+    const Rotor *r = (const Rotor *)f->model;
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        if (type == TYPE_REAL) {
+            ((fmi2Real *)value)[i] = r->val[vr[i]];
+        } else {
+            ((fmi2Integer *)value)[i] = (fmi2Integer)r->val[vr[i]];
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status model_set(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr,
+                     const void *value)
+{
+    Rotor *r = (Rotor *)f->model;
+    fmi2Status status = fmi2OK;
+    char buf[320];
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        int v_r = (int)vr[i];
+        double v = type == TYPE_REAL ? ((const fmi2Real *)value)[i]
+                                     : (double)((const fmi2Integer *)value)[i];
+        const char *msg;
+        if (VAR_CAUSALITY[v_r] == CAUSALITY_FIXED && f->phase == PHASE_STEPPING) {
+            if (v != r->val[v_r]) {
+                status = frame_fail(f, "%s is a fixed parameter: set it before "
+                                    "fmi2ExitInitializationMode (the value %.17g is kept)",
+                                    VAR_NAME[v_r], r->val[v_r]);
+            }
+            continue;
+        }
+        msg = check_value(v_r, v, buf, sizeof buf);
+        if (msg != NULL) {
+            r->refused[v_r] = 1;
+            status = frame_fail(f, "%s", msg);
+            continue;
+        }
+        r->val[v_r] = v;
+        r->refused[v_r] = 0;
+    }
+    return status;
+}
+
+/* RotorStepper.step: advance by dt with the inputs held, ROSCO at its samples */
+fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_state)
+{
+    Rotor *r = (Rotor *)f->model;
+    const double *val = r->val;
+    double v_rel, t_end, eps, saved[4];
+    long saved_k;
+    char why[1400];
+    int bad = first_refused(r);
+    (void)no_prior_state;
+    if (!r->ready) {
+        return frame_fail(f, "%s", "doStep: Rotor5MW is not initialised (or failed to "
+                          "initialise)");
+    }
+    if (bad >= 0) {
+        return frame_fail(f, "doStep: %s holds a refused value: set a valid one",
+                          VAR_NAME[bad]);
+    }
+    if (dt > ROTOR_MAX_STEP) {
+        return frame_fail(f, "doStep: communication step size = %g s is not allowed: expected "
+                          "> 0 and at most %g s", dt, ROTOR_MAX_STEP);
+    }
+    v_rel = val[VR_WIND_SPEED] - val[VR_HUB_VELOCITY];
+    r->acc = (val[VR_HUB_VELOCITY] - r->v_prev) / dt;
+    r->v_prev = val[VR_HUB_VELOCITY];
+    if (r->state != OPERATING) { /* no load on the feathered rotor: constant speed */
+        r->azimuth = py_mod(r->azimuth + dt * r->omega, 2.0 * M_PI);
+        outputs(r);
+        return fmi2OK;
+    }
+    saved[0] = r->omega;
+    saved[1] = r->pitch;
+    saved[2] = r->q_gen;
+    saved[3] = r->azimuth;
+    saved_k = r->k;
+    t_end = t + dt;
+    eps = 1e-9 * (1.0 > fabs(t_end) ? 1.0 : fabs(t_end));
+    while (t < t_end - eps) {
+        double t_sample = r->t0 + (double)r->k * r->dt, t_next;
+        if (t >= t_sample - eps) {
+            if (control(f, r, 1, why, sizeof why) != 0) {
+                r->omega = saved[0];
+                r->pitch = saved[1];
+                r->q_gen = saved[2];
+                r->azimuth = saved[3];
+                r->k = saved_k;
+                return frame_fail(f, "doStep: %s (t = %g s); step rejected", why, t);
+            }
+            t_sample = r->t0 + (double)r->k * r->dt;
+        }
+        t_next = t_sample < t_end ? t_sample : t_end;
+        integrate(r, t_next - t, v_rel);
+        t = t_next;
+    }
+    if (!isfinite(r->omega)) {
+        r->omega = saved[0];
+        r->pitch = saved[1];
+        r->q_gen = saved[2];
+        r->azimuth = saved[3];
+        r->k = saved_k;
+        return frame_fail(f, "doStep: the rotor speed became non-finite at t = %g s; step "
+                          "rejected", t_end - dt);
+    }
+    outputs(r);
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------ FMU states */
+/* ROSCO's state is in its library's SAVE variables, out of reach: no FMU states (the frame
+ * refuses them, canGetAndSetFMUstate = false). */
+fmi2Status model_get_state(Frame *f, void **data)
+{
+    (void)data;
+    return frame_fail(f, "%s", "fmi2GetFMUstate: ROSCO's controller state cannot be saved");
+}
+
+fmi2Status model_set_state(Frame *f, void *data, int phase, double time)
+{
+    (void)data; (void)phase; (void)time;
+    return frame_fail(f, "%s", "fmi2SetFMUstate: ROSCO's controller state cannot be restored");
+}
+
+void model_free_state(Frame *f, void *data)
+{
+    (void)f;
+    free(data);
+}
+
+fmi2Status model_state_size(Frame *f, void *data, int phase, size_t *size)
+{
+    (void)data; (void)phase; (void)size;
+    return frame_fail(f, "%s", "fmi2SerializedFMUstateSize: no FMU states");
+}
+
+fmi2Status model_serialize(Frame *f, void *data, int phase, unsigned char *out, size_t size)
+{
+    (void)data; (void)phase; (void)out; (void)size;
+    return frame_fail(f, "%s", "fmi2SerializeFMUstate: no FMU states");
+}
+
+fmi2Status model_deserialize(Frame *f, const unsigned char *in, size_t size, int phase,
+                             double time, void **data)
+{
+    (void)in; (void)size; (void)phase; (void)time; (void)data;
+    return frame_fail(f, "%s", "fmi2DeSerializeFMUstate: no FMU states");
+}

@@ -1,0 +1,219 @@
+"""Build the native Rotor5MW FMU: ``fmu_src/native/rotor_model.c`` behind the shared frame,
+with ROSCO's compiled controller and its NREL 5 MW inputs in ``resources/rosco/`` (the layout
+of the Python Rotor5MW FMU, :func:`floatdamp.aero.rotor.bundled_rosco_files`).
+
+Everything the model needs that Python computes is written into the generated
+``rotor_model.h``: the variable table (:data:`floatdamp.aero.rotor.ROTOR_VARIABLES`, one
+table for both Rotor5MW FMUs), the turbine's constants, the Cp/Ct/Cq tables as
+:class:`~floatdamp.aero.rotor.PerformanceTables` reads them, the DISCON.IN settings of the
+operating point, and the parameter-free part of the pitch-loop tuning
+(:func:`floatdamp.aero.tuning.tune_pitch_loop`: angles, fitted a and b, Fl_Kp). So the C file
+ports no parser, linearisation or least-squares fit. Linux only: ROSCO's library is the
+wheel's Linux build (README, "Windows").
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import shutil
+import tempfile
+import uuid
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement, indent, tostring
+
+import floatdamp
+from floatdamp.aero import rotor, tuning
+from harness.build import fmi_headers_dir
+from harness.native import (AUTHOR, BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS,
+                            LICENSE, NATIVE_DIR, _LOG_CATEGORIES, _c_double, _c_list,
+                            _c_string, compile_and_pack, header_prologue)
+
+NAME = "Rotor5MW"
+#: the folder of ROSCO's files in ``resources/``
+ROSCO_FOLDER = "rosco"
+_TYPE = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER"}
+_CAUSALITY = {"parameter": "CAUSALITY_FIXED", "input": "CAUSALITY_INPUT",
+              "output": "CAUSALITY_OUTPUT"}
+
+
+def c_files(fmi: int = 2) -> tuple[str, ...]:
+    """The files of the native Rotor5MW FMU copied into ``sources/`` (C files compiled)."""
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "rotor_model.c")
+
+
+def model_header(guid: str, files: rotor.RoscoFiles) -> str:
+    """The generated ``rotor_model.h``: variables, constants, tables, tuning data."""
+    table = rotor.ROTOR_VARIABLES
+    shipped = rotor.DisconFile.read(files.discon)
+    settings = rotor.ControllerSettings.from_discon(shipped)
+    tables = rotor.PerformanceTables.read(files.performance)
+    turbine = rotor.Rotor(tables)
+    # the schedule's parts that do not depend on omega_pc, zeta_pc (any positive pair)
+    tuned = tuning.tune_pitch_loop(turbine, shipped, 1.0, 1.0)
+    empty = sorted(rotor.empty_arrays(shipped))
+    lines = [*header_prologue(NAME, guid, len(table), "harness/native_rotor.py"),
+             *[f"#define VR_{v.name.upper()} {i}" for i, v in enumerate(table)]]
+
+    def const(name, value):
+        lines.append(f"#define {name} {_c_double(value)}")
+
+    for name, value in (("RHO_AIR", turbine.rho), ("ROTOR_RADIUS", turbine.radius),
+                        ("ROTOR_AREA", turbine.area), ("GEARBOX_RATIO", rotor.GEARBOX_RATIO),
+                        ("J_DRIVETRAIN", rotor.J_DRIVETRAIN),
+                        ("GENERATOR_EFFICIENCY", rotor.GENERATOR_EFFICIENCY),
+                        ("V_MIN", rotor.V_MIN), ("RPM", rotor.RPM),
+                        ("ROTOR_MAX_STEP", rotor.MAX_STEP), ("FEATHERED", rotor.FEATHERED),
+                        ("TSR_OPT", settings.tsr_opt), ("GEN_SPEED_MIN", settings.gen_speed_min),
+                        ("GEN_SPEED_RATED", settings.gen_speed_rated),
+                        ("RATED_TORQUE", settings.rated_torque),
+                        ("FINE_PITCH", settings.fine_pitch), ("TUNE_FL_KP", tuned.fl_kp)):
+        const(name, float(value))
+    lines += [f"#define N_PS {len(settings.ps_wind)}",
+              f"#define N_TSR {tables.tsr.size}", f"#define N_PITCH {tables.pitch.size}",
+              f"#define N_SCHEDULE {len(tuned.angles)}",
+              f"#define N_EMPTY_ARRAYS {max(len(empty), 1)}",
+              f"#define ROSCO_FOLDER {_c_string(ROSCO_FOLDER)}",
+              f"#define DISCON_NAME {_c_string(rotor.DISCON_NAME)}",
+              f"#define PERF_NAME {_c_string(rotor.PERF_NAME)}",
+              "static const char *const EMPTY_ARRAYS[N_EMPTY_ARRAYS] = {"
+              + (", ".join(_c_string(a) for a in empty) or '"\\001"') + "};"]
+
+    def arr(ctype, name, values, size):
+        lines.append(f"static const {ctype} {name}[{size}] = {{{', '.join(values)}}};")
+
+    arr("double", "PS_WIND", [_c_double(x) for x in settings.ps_wind], "N_PS")
+    arr("double", "PS_PITCH", [_c_double(x) for x in settings.ps_pitch], "N_PS")
+    arr("double", "PERF_TSR", [_c_double(x) for x in tables.tsr], "N_TSR")
+    arr("double", "PERF_PITCH", [_c_double(x) for x in tables.pitch], "N_PITCH")
+    arr("double", "TUNE_ANGLES", [_c_double(x) for x in tuned.angles], "N_SCHEDULE")
+    arr("double", "TUNE_A", [_c_double(x) for x in tuned.a], "N_SCHEDULE")
+    arr("double", "TUNE_B", [_c_double(x) for x in tuned.b], "N_SCHEDULE")
+    rows = ["{" + ", ".join("{" + _c_list(cell) + "}" for cell in row) + "}"
+            for row in tables.table.tolist()]
+    lines.append("static const double PERF_TABLE[N_TSR][N_PITCH][3] = {\n    "
+                 + ",\n    ".join(rows) + "};")
+    arr("char *const", "VAR_NAME", [_c_string(v.name) for v in table], "N_VARS")
+    arr("char *const", "VAR_UNIT", [_c_string(v.unit) for v in table], "N_VARS")
+    arr("int", "VAR_TYPE", [_TYPE[v.type] for v in table], "N_VARS")
+    arr("int", "VAR_CAUSALITY", [_CAUSALITY[v.causality] for v in table], "N_VARS")
+    arr("double", "VAR_MIN", [_c_double(v.min) for v in table], "N_VARS")
+    arr("double", "VAR_MAX", [_c_double(v.max) for v in table], "N_VARS")
+    arr("double", "VAR_START", [_c_double(float(v.start)) for v in table], "N_VARS")
+    return "\n".join(lines) + "\n"
+
+
+def model_description(guid: str, fmi: int = 2) -> bytes:
+    """The native Rotor5MW FMU's ``modelDescription.xml`` (FMI 2.0 or 3.0)."""
+    table = rotor.ROTOR_VARIABLES
+    desc = ("NREL 5 MW quasi-steady rotor (ROSCO Cp/Ct/Cq), rigid drivetrain, ROSCO "
+            f"{rotor.ROSCO_VERSION} controller (native C); floatdamp {floatdamp.__version__}")
+    common = dict(modelName=NAME, description=desc, author=AUTHOR, license=LICENSE,
+                  version=floatdamp.__version__, variableNamingConvention="structured",
+                  generationTool=f"floatdamp {floatdamp.__version__} (harness.native_rotor, gcc)")
+    if fmi == 2:
+        root = Element("fmiModelDescription", fmiVersion="2.0", guid=guid,
+                       numberOfEventIndicators="0", **common)
+        cs = SubElement(root, "CoSimulation", modelIdentifier=NAME, needsExecutionTool="false",
+                        canHandleVariableCommunicationStepSize="true",
+                        canInterpolateInputs="false",
+                        canBeInstantiatedOnlyOncePerProcess="false",
+                        canNotUseMemoryManagementFunctions="true", canGetAndSetFMUstate="false",
+                        canSerializeFMUstate="false", providesDirectionalDerivative="false")
+        sources = SubElement(cs, "SourceFiles")
+        for f in c_files(fmi):
+            if f.endswith(".c"):
+                SubElement(sources, "File", name=f)
+    else:
+        root = Element("fmiModelDescription", fmiVersion="3.0", instantiationToken=guid,
+                       **common)
+        SubElement(root, "CoSimulation", modelIdentifier=NAME, needsExecutionTool="false",
+                   canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="false",
+                   canSerializeFMUState="false", canHandleVariableCommunicationStepSize="true",
+                   hasEventMode="false", providesIntermediateUpdate="false")
+    units = SubElement(root, "UnitDefinitions")
+    for u in sorted({v.unit for v in table if v.unit} | ({"s"} if fmi == 3 else set())):
+        SubElement(units, "Unit", name=u)
+    cats = SubElement(root, "LogCategories")
+    for cat, text in _LOG_CATEGORIES:
+        SubElement(cats, "Category", name=cat, description=text)
+    # one hour (a design load case) at ROSCO's sample time
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="3600.0", stepSize="0.0125")
+    mv = SubElement(root, "ModelVariables")
+    for vr, v in enumerate(table):
+        attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
+                     causality=v.causality, variability=v.variability)
+        bounds = {}
+        if v.causality == "output":
+            attrs["initial"] = "calculated"
+        else:
+            fmt = (lambda x: str(int(x))) if v.type == "Integer" else repr
+            bounds = {"start": fmt(float(v.start))}
+            bounds.update({k: fmt(float(x)) for k, x in (("min", v.min), ("max", v.max))
+                           if math.isfinite(x)})
+        if v.type == "Real" and v.unit:
+            bounds["unit"] = v.unit
+        if fmi == 2:
+            SubElement(SubElement(mv, "ScalarVariable", **attrs), v.type, **bounds)
+        else:
+            SubElement(mv, {"Real": "Float64", "Integer": "Int32"}[v.type], **attrs, **bounds)
+    if fmi == 3:
+        SubElement(mv, "Float64", name="time", valueReference=str(len(table)),
+                   causality="independent", variability="continuous", unit="s",
+                   description="simulation time")
+    ms = SubElement(root, "ModelStructure")
+    # the outputs follow the state (set in doStep), never the inputs directly: no algebraic
+    # loop through this FMU
+    outputs = [vr for vr, v in enumerate(table) if v.causality == "output"]
+    if fmi == 2:
+        outs, init = SubElement(ms, "Outputs"), SubElement(ms, "InitialUnknowns")
+        for vr in outputs:
+            SubElement(outs, "Unknown", index=str(vr + 1), dependencies="")
+            SubElement(init, "Unknown", index=str(vr + 1))
+    else:
+        for vr in outputs:
+            SubElement(ms, "Output", valueReference=str(vr), dependencies="")
+        for vr in outputs:
+            SubElement(ms, "InitialUnknown", valueReference=str(vr))
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def build_native_rotor_fmu(out_dir, fmi: int = 2) -> Path:
+    """``out_dir/Rotor5MW.fmu``, native, ROSCO bundled (a copy from :mod:`harness.fmu_cache`
+    when nothing it is built from changed)."""
+    from harness.fmu_cache import cached_build, compiler_key
+
+    files = rotor.installed_rosco_files()
+    text = "".join((NATIVE_DIR / f).read_text() for f in c_files(fmi))
+    h = hashlib.sha256((text + Path(__file__).read_text()).encode())
+    for p in (rotor.__file__, tuning.__file__, files.library, files.discon, files.performance,
+              *files.runtime):
+        h.update(Path(p).read_bytes())
+    key = ["native-rotor", str(fmi), h.hexdigest()[:16], *compiler_key(CFLAGS + LDLIBS)]
+    return cached_build(NAME, key, out_dir, lambda folder: _build(folder, fmi, text, files))
+
+
+def _build(out_dir, fmi: int, text: str, files: rotor.RoscoFiles) -> Path:
+    guid = "{" + str(uuid.UUID(hashlib.md5((model_header("", files) + text).encode())
+                               .hexdigest())) + "}"
+    out_dir = Path(out_dir).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="floatdamp_rotor_") as tmp:
+        root = Path(tmp)
+        sources, binaries = root / "sources", root / "binaries" / BINARY_FOLDER[fmi]
+        rosco = root / "resources" / ROSCO_FOLDER
+        sources.mkdir()
+        binaries.mkdir(parents=True)
+        (rosco / "runtime").mkdir(parents=True)
+        for f in c_files(fmi):
+            shutil.copy(NATIVE_DIR / f, sources / f)
+        (sources / "rotor_model.h").write_text(model_header(guid, files))
+        for h in FMI_HEADERS[fmi]:
+            shutil.copy(fmi_headers_dir() / h, sources / h)
+        shutil.copyfile(files.library, rosco / "libdiscon.so")
+        for lib in files.runtime:
+            shutil.copyfile(lib, rosco / "runtime" / Path(lib).name)
+        shutil.copyfile(files.discon, rosco / rotor.DISCON_NAME)
+        shutil.copyfile(files.performance, rosco / rotor.PERF_NAME)
+        (root / "modelDescription.xml").write_bytes(model_description(guid, fmi))
+        return compile_and_pack(root, NAME, c_files(fmi), fmi, out_dir, windows=False)
