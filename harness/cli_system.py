@@ -51,9 +51,9 @@ def cmd_system(args) -> int:
     try:
         if args.fmi == 3:  # measured: libcosimpy 0.0.6 segfaults adding an FMI 3.0 FMU
             raise FloatdampInputError(
-                "--fmi", 3, "2: the system's engines cannot run FMI 3.0 here (libcosim 0.0.6 "
-                "crashes loading an FMI 3.0 FMU, and Rotor5MW is pythonfmu's FMI 2.0 FMU); "
-                "the platform alone: floatdamp build --native --fmi 3")
+                "--fmi", 3, "2: the system's engine cannot run FMI 3.0 here (libcosim 0.0.6 "
+                "crashes loading an FMI 3.0 FMU); the FMUs alone: floatdamp build --native "
+                "--fmi 3")
         spec = spec_from_args(args)
         out = Path(args.ssp_out) if args.ssp_out else Path("build") / f"{spec.name}.ssp"
         if out.suffix != ".ssp" or out.is_dir():

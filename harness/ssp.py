@@ -572,17 +572,17 @@ def fmu_model_name(path) -> str:
 
 def build_fmus(spec: SystemSpec, out_dir) -> dict[str, Path]:
     """Build the three FMUs of ``spec`` into ``out_dir``; component name -> FMU path. With
-    ``native`` the platform and the wind are the native FMUs (the wind's series equals the
-    Python FMU's: harness.native_wind); Rotor5MW is the Python FMU either way."""
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
-
+    ``native`` all three are the native FMUs, no Python in the host (their numbers equal the
+    Python FMUs': harness.native_wind, harness.native_rotor)."""
     if spec.native:
         from harness.native import build_native_fmu as build_platform
+        from harness.native_rotor import build_native_rotor_fmu as build_rotor
         from harness.native_wind import build_native_wind_fmu as build_wind
     else:
         from harness.build import build_fmu as build_platform
-        build_wind = build_wind_fmu
-    return {WIND: build_wind(out_dir), ROTOR: build_rotor_fmu(out_dir),
+        from harness.turbine_build import build_rotor_fmu as build_rotor
+        from harness.turbine_build import build_wind_fmu as build_wind
+    return {WIND: build_wind(out_dir), ROTOR: build_rotor(out_dir),
             PLATFORM: build_platform(spec.config, out_dir)}
 
 
