@@ -192,6 +192,38 @@ def test_native_platform_system_equals_the_python_one(tmp_path, turbine_fmus, fm
                 (name, key)
 
 
+def test_the_all_native_system_needs_no_python_and_equals_the_python_turbine(tmp_path,
+                                                                            turbine_fmus):
+    """`system --native`: Wind, Rotor5MW and the platform all native C (no pythonfmu
+    resources, no Python file in any FMU); libcosim and the fmpy loop agree to 1e-9; in the
+    steady rated case (11.4 m/s) every statistic equals that of the same system with the
+    Python Wind and Rotor5MW to 1e-6 (the rotors give the same numbers: test_native_rotor)."""
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc not available")
+    spec = ssp.SystemSpec("tmd", native=True, wind=11.4)
+    files = ssp.write_system(spec, tmp_path / "native" / "FT.ssp")
+    assert ssp.check_ssp(files.ssp) == []
+    fmus = sorted(files.fmu_dir.glob("*.fmu"))
+    assert [f.name for f in fmus] == ["Rotor5MW.fmu", "SemisubTMD.fmu", "Wind.fmu"]
+    for fmu in fmus:
+        with zipfile.ZipFile(fmu) as z:
+            names = z.namelist()
+        assert not any("pythonfmu" in n.lower() or n.endswith(".py") for n in names), fmu
+        assert any(n.startswith("sources/") and n.endswith("_model.c") for n in names), fmu
+    runs = {engine: _cosim(files.ssp, 60, 20, engine)["statistics"]
+            for engine in ("libcosim", "fmpy")}
+    python = ssp.write_system(spec, tmp_path / "python" / "FT.ssp",
+                              fmus={**turbine_fmus, ssp.PLATFORM: fmus[1]})
+    runs["python"] = _cosim(python.ssp, 60, 20)["statistics"]
+    assert abs(runs["python"]["rotor_speed"]["mean"] - 12.1) < 0.3  # rated, really coupled
+    assert runs["python"]["thrust"]["mean"] > 5e5
+    for other, tol in (("fmpy", 1e-9), ("python", 1e-6)):
+        for name, stats in runs["libcosim"].items():
+            scale = abs(stats["max"]) + abs(stats["min"]) or 1.0
+            for key, value in stats.items():
+                assert abs(runs[other][name][key] - value) <= tol * scale, (other, name, key)
+
+
 # ------------------------------------------------------------------ physics
 def _steady_rotor_speed(wind):
     from floatdamp.aero import rotor as aero
