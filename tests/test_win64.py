@@ -69,23 +69,29 @@ def windows_path(path: Path) -> str:
 
 
 class Win64:
-    """One native SemisubTMD FMU of FMI ``fmi`` unzipped with its cross-built DLL, and the
-    host of that version built both ways; run() drives either binary. ``env``: the wine
-    environment of another instance (its prefix, booted once), else a new prefix."""
+    """One native FMU of FMI ``fmi`` (``fmu``; default a SemisubTMD built here) unzipped with
+    its cross-built DLL, and the host of that version built both ways; run() drives either
+    binary. ``env``: the wine environment of another instance (its prefix, booted once), else
+    a new prefix."""
 
-    def __init__(self, root: Path, fmi: int = 2, env: dict | None = None):
+    def __init__(self, root: Path, fmi: int = 2, env: dict | None = None, fmu=None):
         from harness.native import build_native_fmu
 
-        fmu = build_native_fmu("tmd", root / "fmu", fmi=fmi)
+        if fmu is None:
+            fmu = build_native_fmu("tmd", root / "fmu", fmi=fmi)
         self.fmi = fmi
-        self.unzip = root / "SemisubTMD"
+        self.unzip = root / Path(fmu).stem
         with zipfile.ZipFile(fmu) as z:
             z.extractall(self.unzip)
         md = ElementTree.parse(self.unzip / "modelDescription.xml").getroot()
         self.guid = md.get("guid" if fmi == 2 else "instantiationToken")
         self.name = md.find("CoSimulation").get("modelIdentifier")
-        variables = md.iter("ScalarVariable") if fmi == 2 else md.find("ModelVariables")
+        variables = list(md.iter("ScalarVariable") if fmi == 2 else md.find("ModelVariables"))
         self.vr = {v.get("name"): int(v.get("valueReference")) for v in variables}
+        # the host's type letter of each variable (FMI 2.0: the type element's tag)
+        kind = {"Integer": "i", "Int32": "i", "Boolean": "b"}
+        self.types = {v.get("name"): kind.get(v[0].tag if fmi == 2 else v.tag, "r")
+                      for v in variables}
         sources = self.unzip / "sources"
         self.dll = self.unzip / "binaries" / WIN64_FOLDER[fmi] / f"{self.name}.dll"
         self.so = self.unzip / "binaries" / BINARY_FOLDER[fmi] / f"{self.name}.so"
@@ -110,12 +116,12 @@ class Win64:
         self.env = env
 
     def run(self, windows: bool, values: dict, stop=STOP, output="heave"):
-        """(return code, heave after every step, the host's RMS, log lines) of one run."""
-        types = {"mooring_model": "i", "radiation_model": "i", "viscous_drag": "b"}
+        """(return code, ``output`` after every step, the host's RMS, log lines) of one run."""
         args = []
         for name, value in values.items():
-            args += [types.get(name, "r"), str(self.vr[name]),
-                     str(int(value)) if name in types else repr(float(value))]
+            kind = self.types[name]
+            args += [kind, str(self.vr[name]), repr(float(value)) if kind == "r"
+                     else str(int(value))]
         tail = [self.guid, "", repr(stop), repr(DT), str(self.vr[output]), *args]
         resources = self.unzip / "resources"
         if windows:
@@ -206,6 +212,23 @@ def test_heave_decay_under_wine_equals_linux64(win64):
     with FMURunner(fmu, "win64_reference") as r:
         y_f = r.run({"z1_0": 1.0}, len(y_l), DT)[:, 0]
     np.testing.assert_allclose(y_l, y_f, rtol=0, atol=TOL * np.abs(y_f).max())
+
+
+def test_native_wind_under_wine_equals_linux64(win64, tmp_path):
+    """The native Wind FMU's DLL (built from its sources/) under wine and its linux64
+    binary, same host and calls: ten minutes of Kaimal turbulence (U 11 m/s, TI 0.1, seed
+    7) at 0.01 s, equal to 1e-12 of the speed, and turbulent indeed (std within 15 % of
+    TI U)."""
+    from harness.native_wind import build_native_wind_fmu
+
+    wind = Win64(tmp_path, env=win64.env, fmu=build_native_wind_fmu(tmp_path / "fmu"))
+    values = {"mean_wind_speed": 11.0, "turbulence_intensity": 0.1, "wind_seed": 7}
+    rc_w, y_w, _, logs_w = wind.run(True, values, stop=600.0, output="wind_speed")
+    rc_l, y_l, _, logs_l = wind.run(False, values, stop=600.0, output="wind_speed")
+    assert rc_w == 0 and rc_l == 0, (logs_w, logs_l)
+    assert len(y_w) == len(y_l) == 60000
+    np.testing.assert_allclose(y_w, y_l, rtol=0, atol=TOL * np.abs(y_l).max())
+    assert abs(y_l.std() / 1.1 - 1.0) < 0.15 and abs(y_l.mean() / 11.0 - 1.0) < 0.02
 
 
 def test_catenary_cummins_drag_decay_under_wine_equals_linux64(win64):
