@@ -8,8 +8,9 @@ table for both Rotor5MW FMUs), the turbine's constants, the Cp/Ct/Cq tables as
 :class:`~floatdamp.aero.rotor.PerformanceTables` reads them, the DISCON.IN settings of the
 operating point, and the parameter-free part of the pitch-loop tuning
 (:func:`floatdamp.aero.tuning.tune_pitch_loop`: angles, fitted a and b, Fl_Kp). So the C file
-ports no parser, linearisation or least-squares fit. Linux only: ROSCO's library is the
-wheel's Linux build (README, "Windows").
+ports no parser, linearisation or least-squares fit. The FMU carries ``binaries/win64`` (and
+ROSCO's ``DISCON.dll`` in ``resources/rosco``) when ``floatdamp install-rosco`` has built
+ROSCO for Windows and mingw-w64 is installed (:mod:`harness.rosco_setup`).
 """
 from __future__ import annotations
 
@@ -23,14 +24,16 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import floatdamp
 from floatdamp.aero import rotor, tuning
+from harness import win64
 from harness.build import fmi_headers_dir
 from harness.native import (AUTHOR, BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS,
                             LICENSE, NATIVE_DIR, _LOG_CATEGORIES, _c_double, _c_list,
                             _c_string, compile_and_pack, header_prologue)
 
 NAME = "Rotor5MW"
-#: the folder of ROSCO's files in ``resources/``
+#: the folder of ROSCO's files in ``resources/``, and its Windows library's name there
 ROSCO_FOLDER = "rosco"
+WINDOWS_LIBRARY = "DISCON.dll"
 _TYPE = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER"}
 _CAUSALITY = {"parameter": "CAUSALITY_FIXED", "input": "CAUSALITY_INPUT",
               "output": "CAUSALITY_OUTPUT"}
@@ -187,9 +190,10 @@ def build_native_rotor_fmu(out_dir, fmi: int = 2) -> Path:
     text = "".join((NATIVE_DIR / f).read_text() for f in c_files(fmi))
     h = hashlib.sha256((text + Path(__file__).read_text()).encode())
     for p in (rotor.__file__, tuning.__file__, files.library, files.discon, files.performance,
-              *files.runtime):
+              *files.runtime, *([files.windows_library] if files.windows_library else [])):
         h.update(Path(p).read_bytes())
-    key = ["native-rotor", str(fmi), h.hexdigest()[:16], *compiler_key(CFLAGS + LDLIBS)]
+    key = ["native-rotor", str(fmi), h.hexdigest()[:16], *compiler_key(CFLAGS + LDLIBS),
+           *win64.compiler_key()]
     return cached_build(NAME, key, out_dir, lambda folder: _build(folder, fmi, text, files))
 
 
@@ -215,5 +219,8 @@ def _build(out_dir, fmi: int, text: str, files: rotor.RoscoFiles) -> Path:
             shutil.copyfile(lib, rosco / "runtime" / Path(lib).name)
         shutil.copyfile(files.discon, rosco / rotor.DISCON_NAME)
         shutil.copyfile(files.performance, rosco / rotor.PERF_NAME)
+        windows = files.windows_library is not None
+        if windows:  # ROSCO for Windows, its Fortran runtime inside (rotor_model.c loads it)
+            shutil.copyfile(files.windows_library, rosco / WINDOWS_LIBRARY)
         (root / "modelDescription.xml").write_bytes(model_description(guid, fmi))
-        return compile_and_pack(root, NAME, c_files(fmi), fmi, out_dir, windows=False)
+        return compile_and_pack(root, NAME, c_files(fmi), fmi, out_dir, windows=windows)

@@ -7,6 +7,13 @@ toolchain (WISDEM, OpenMDAO, JupyterLab, ... about 110 packages), and ``--no-dep
 installed distribution with missing requirements that every later ``pip install`` reports as an
 error. So the wheel is downloaded by pip (hash-checked, from the configured index) and only those
 files are unpacked into :func:`floatdamp.aero.rotor.rosco_home`, atomically.
+
+The wheel holds ROSCO for Linux only. Where mingw-w64's Fortran cross compiler is installed
+(Debian: ``gfortran-mingw-w64-x86-64``), ``install-rosco`` also builds ROSCO's Windows DLL from
+the same release's source distribution (downloaded from the package index, hash-checked): the
+controller's Fortran sources compiled with the flags of ROSCO's own CMakeLists for GNU on
+Windows (Fortran runtime linked statically), into ``rosco_home()/win64/DISCON.dll``, which the
+native Rotor5MW FMU carries for its ``binaries/win64`` build.
 """
 from __future__ import annotations
 
@@ -17,12 +24,14 @@ import os
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
+import urllib.request
 import zipfile
 from pathlib import Path
 
 from floatdamp.aero.rotor import (DISCON_NAME, PERF_NAME, ROSCO_CASE, ROSCO_VERSION,
-                                  installed_rosco_files, rosco_home)
+                                  WINDOWS_LIBRARY, installed_rosco_files, rosco_home)
 
 _CASE = "/".join(ROSCO_CASE)
 
@@ -95,15 +104,97 @@ def download_wheel(folder: Path, version: str = ROSCO_VERSION) -> Path:
     return wheels[0]
 
 
-def install(wheel: Path | None = None, quiet: bool = False) -> Path:
+# --------------------------------------------------------------------------- Windows DLL
+MINGW_GFORTRAN = "x86_64-w64-mingw32-gfortran"
+#: ROSCO's controller sources (its CMakeLists' list with the GNU Windows system file), in the
+#: order gfortran needs: each module before the files that use it
+WINDOWS_SOURCES = ("Constants.f90", "ROSCO_Types.f90", "SysFiles/SysGnuWin.f90",
+                   "ROSCO_Helpers.f90", "Functions.f90", "Filters.f90", "ExtControl.f90",
+                   "ZeroMQInterface.f90", "ReadSetParameters.f90", "ROSCO_IO.f90",
+                   "ControllerBlocks.f90", "Controllers.f90", "DISCON.F90")
+#: ROSCO's CMakeLists flags for GNU on WIN32 (static runtime), at CMake's -O2
+WINDOWS_FFLAGS = ("-O2", "-ffree-line-length-0", "-fdefault-real-8", "-fdefault-double-8",
+                  "-cpp", "-shared", "-static-libgcc", "-static-libgfortran", "-static")
+_SIMPLE_JSON = "application/vnd.pypi.simple.v1+json"  # PEP 691
+
+
+def sdist_link(version: str = ROSCO_VERSION) -> tuple[str, str]:
+    """(url, sha256) of the ``rosco`` source distribution on the package index
+    ($PIP_INDEX_URL, else PyPI), from the index's JSON page (PEP 691)."""
+    index = os.environ.get("PIP_INDEX_URL", "https://pypi.org/simple").rstrip("/")
+    request = urllib.request.Request(f"{index}/rosco/", headers={"Accept": _SIMPLE_JSON})
+    with urllib.request.urlopen(request, timeout=120) as page:
+        files = json.load(page).get("files", [])
+    name = f"rosco-{version}.tar.gz"
+    for f in files:
+        if f.get("filename") == name and f.get("hashes", {}).get("sha256"):
+            return f["url"], f["hashes"]["sha256"]
+    raise RuntimeError(f"the package index {index} has no {name} with a sha256")
+
+
+def download_sdist(folder: Path, version: str = ROSCO_VERSION) -> Path:
+    """The ``rosco`` source distribution, downloaded and checked against the index's hash."""
+    url, sha256 = sdist_link(version)
+    out = Path(folder) / f"rosco-{version}.tar.gz"
+    with urllib.request.urlopen(url, timeout=600) as src:
+        data = src.read()
+    if hashlib.sha256(data).hexdigest() != sha256:
+        raise RuntimeError(f"{out.name} does not match the index's sha256")
+    out.write_bytes(data)
+    return out
+
+
+def build_windows_library(sdist: Path, home: Path) -> Path:
+    """Cross-build ROSCO's ``DISCON.dll`` from ``sdist`` into ``home`` (WINDOWS_LIBRARY)."""
+    from harness.win64 import MACHINE_AMD64, pe_exports
+
+    compiler = shutil.which(MINGW_GFORTRAN)
+    if compiler is None:
+        raise RuntimeError(f"{MINGW_GFORTRAN} not found (Debian: apt-get install "
+                           "gfortran-mingw-w64-x86-64)")
+    prefix = f"rosco-{ROSCO_VERSION}/rosco/controller/src/"
+    with tempfile.TemporaryDirectory() as tmp, tarfile.open(sdist) as tar:
+        tmp = Path(tmp)
+        for name in WINDOWS_SOURCES:
+            member = tar.extractfile(prefix + name)
+            if member is None:
+                raise RuntimeError(f"{Path(sdist).name} has no {prefix + name}")
+            target = tmp / "src" / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(member.read())
+        dll = tmp / "DISCON.dll"
+        cmd = [compiler, *WINDOWS_FFLAGS, "-o", str(dll),
+               *[str(tmp / "src" / n) for n in WINDOWS_SOURCES]]
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"{MINGW_GFORTRAN} failed for ROSCO:\n{proc.stderr[-3000:]}")
+        machine, exports = pe_exports(dll)
+        if machine != MACHINE_AMD64 or "DISCON" not in exports:
+            raise RuntimeError("the Windows build of ROSCO exports no DISCON")
+        target = home / WINDOWS_LIBRARY
+        target.parent.mkdir(parents=True, exist_ok=True)
+        part = target.with_name(target.name + f".{os.getpid()}.part")
+        shutil.copyfile(dll, part)
+        os.replace(part, target)
+    return target
+
+
+def install(wheel: Path | None = None, quiet: bool = False, sdist: Path | None = None) -> Path:
     home = rosco_home()
+    say = (lambda m: None) if quiet else (lambda m: print(m, file=sys.stderr))
     with tempfile.TemporaryDirectory() as tmp:
         if wheel is None:
-            if not quiet:
-                print(f"downloading the rosco {ROSCO_VERSION} wheel (no dependencies) ...",
-                      file=sys.stderr)
+            say(f"downloading the rosco {ROSCO_VERSION} wheel (no dependencies) ...")
             wheel = download_wheel(Path(tmp))
         unpack_wheel(Path(wheel), home)
+        if shutil.which(MINGW_GFORTRAN) is None:
+            say(f"no {MINGW_GFORTRAN}: ROSCO is not built for Windows (the native Rotor5MW "
+                "FMU then carries no binaries/win64)")
+        else:
+            if sdist is None:
+                say(f"downloading the rosco {ROSCO_VERSION} sources for the Windows build ...")
+                sdist = download_sdist(Path(tmp))
+            say(f"built {build_windows_library(Path(sdist), home)}")
     installed_rosco_files()  # every file present, or FileNotFoundError naming it
     return home
 
@@ -114,6 +205,10 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("install-rosco", help=help_, description=help_)
     p.add_argument("--wheel", type=Path, default=None,
                    help="a rosco wheel already downloaded (default: pip downloads it)")
+    p.add_argument("--sdist", type=Path, default=None,
+                   help="the rosco source distribution (.tar.gz) already downloaded, for the "
+                        "Windows build (default: downloaded from the index when "
+                        f"{MINGW_GFORTRAN} is installed)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_install_rosco)
 
@@ -123,9 +218,13 @@ def cmd_install_rosco(args) -> int:
         print(f"floatdamp: error: --wheel = '{args.wheel}' is not allowed: expected a rosco "
               "wheel (.whl)", file=sys.stderr)
         return 2
+    if args.sdist is not None and not tarfile.is_tarfile(args.sdist):
+        print(f"floatdamp: error: --sdist = '{args.sdist}' is not allowed: expected the rosco "
+              "source distribution (.tar.gz)", file=sys.stderr)
+        return 2
     try:
-        home = install(args.wheel, quiet=args.quiet)
-    except (RuntimeError, OSError, zipfile.BadZipFile) as exc:
+        home = install(args.wheel, quiet=args.quiet, sdist=args.sdist)
+    except (RuntimeError, OSError, zipfile.BadZipFile, tarfile.TarError) as exc:
         print(f"floatdamp: error: {exc}", file=sys.stderr)
         return 1
     print(f"ROSCO {ROSCO_VERSION} controller in {home}")

@@ -140,6 +140,7 @@ class Win64:
                                   timeout=RUN_TIMEOUT_S)
             out.seek(0)
             lines = out.read().splitlines()
+        self.last_output = lines
         y = np.array([float(s.split()[1]) for s in lines if s.startswith("y ")])
         rms = [float(s.split()[1]) for s in lines if s.startswith("rms ")]
         logs = [s for s in lines if s.startswith(("log ", "error "))]
@@ -229,6 +230,40 @@ def test_native_wind_under_wine_equals_linux64(win64, tmp_path):
     assert len(y_w) == len(y_l) == 60000
     np.testing.assert_allclose(y_w, y_l, rtol=0, atol=TOL * np.abs(y_l).max())
     assert abs(y_l.std() / 1.1 - 1.0) < 0.15 and abs(y_l.mean() / 11.0 - 1.0) < 0.02
+
+
+def test_native_rotor_under_wine_equals_linux64(win64, tmp_path):
+    """The native Rotor5MW's DLL with ROSCO cross-built from its sources (install-rosco):
+    PE32+ DLLs importing only Windows system DLLs; under wine, two minutes at 16 m/s with
+    the floating tuning and at 7 m/s equal the linux64 binary (its own ROSCO, the wheel's) to
+    1e-12 in blade pitch, rotor speed and thrust; ROSCO's text stays off the host's output,
+    and its temporary files are gone."""
+    from floatdamp.aero.rotor import installed_rosco_files
+    from harness.native_rotor import build_native_rotor_fmu
+
+    if installed_rosco_files().windows_library is None:
+        pytest.skip("ROSCO is not built for Windows: apt-get install gfortran-mingw-w64-x86-64, "
+                    "then floatdamp install-rosco")
+    rotor = Win64(tmp_path, env=win64.env, fmu=build_native_rotor_fmu(tmp_path / "fmu"))
+    for dll in (rotor.dll, rotor.unzip / "resources" / "rosco" / "DISCON.dll"):
+        assert pe_exports(dll)[0] == MACHINE_AMD64
+        assert_imports_windows_system_dlls_only(dll)
+    assert set(pe_exports(rotor.dll)[1]) == set(FMI2_COMMON + FMI2_COSIMULATION)
+    floating = {"pitch_loop_frequency": 0.232, "floating_feedback_gain": -0.07}
+    for values in ({"wind_speed": 16.0, **floating}, {"wind_speed": 7.0}):
+        for output in ("blade_pitch", "rotor_speed", "thrust"):
+            rc_w, y_w, _, logs_w = rotor.run(True, values, stop=120.0, output=output)
+            printed = [s for s in rotor.last_output if not s.startswith(("y ", "rms ", "log "))]
+            rc_l, y_l, _, logs_l = rotor.run(False, values, stop=120.0, output=output)
+            assert rc_w == 0 and rc_l == 0, (logs_w, logs_l)
+            assert printed == [] and len(y_w) == len(y_l) == 12000
+            np.testing.assert_allclose(y_w, y_l, rtol=0, atol=TOL * np.abs(y_l).max())
+    # the rotor ran its controller: rated speed at 16 m/s, region 2 at 7 m/s
+    rc, speed, _, _ = rotor.run(True, {"wind_speed": 16.0, **floating}, stop=120.0,
+                                output="rotor_speed")
+    assert abs(speed[-1] - 12.1) < 0.2
+    temp = Path(rotor.env["WINEPREFIX"]) / "drive_c"
+    assert not list(temp.rglob("floatdamp_rosco_*"))
 
 
 def test_catenary_cummins_drag_decay_under_wine_equals_linux64(win64):

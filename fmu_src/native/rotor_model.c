@@ -16,23 +16,31 @@
  * schedule's pitch angles, the fitted plant pole a and gain b, and the floating feedback gain.
  * From omega_pc and zeta_pc this file makes only Kp = (2 zeta omega + a) / b, Ki = omega^2 / b.
  *
- * ROSCO keeps its state in Fortran SAVE variables, so each instance dlopen-s a private copy
- * of resources/rosco/libdiscon.so (copied to a temporary file, unlinked once mapped); its
- * runtime libraries are loaded once per process, by path and globally, so the copy finds them
- * by soname. ROSCO prints its banner and warnings to standard output: every call runs with
- * file descriptor 1 sent to a private file, and the text is logged through the FMI logger.
- * Linux only (dlopen, a Linux libdiscon.so): the Windows build of ROSCO is not available.
+ * ROSCO keeps its state in Fortran SAVE variables, so each instance loads a private copy of
+ * ROSCO's library (resources/rosco/libdiscon.so, or DISCON.dll on Windows, copied to a
+ * temporary file). On Linux the copy is unlinked once mapped and the runtime libraries the
+ * wheel's build links against are loaded once per process, by path and globally, so the copy
+ * finds them by soname; the Windows DLL links its Fortran runtime statically, and its copy is
+ * deleted when it is unloaded. ROSCO prints its banner and warnings to standard output: every
+ * call runs with file descriptor 1 sent to a private file, and the text is logged through the
+ * FMI logger.
  */
 #define _POSIX_C_SOURCE 200809L /* mkdtemp, dup, fileno, setenv, ftruncate */
 
-#include <dirent.h>
-#include <dlfcn.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
+
+#ifdef _WIN32
+#include <direct.h>
+#include <io.h>
+#include <windows.h>
+#else
+#include <dirent.h>
+#include <dlfcn.h>
 #include <unistd.h>
+#endif
 
 #include "frame.h"
 #include "rotor_model.h"
@@ -50,9 +58,98 @@
 typedef void DisconFunction(float *swap, int *fail, const char *infile, const char *outname,
                             char *msg);
 
+/* ------------------------------------------------------------------ the operating system */
+#ifdef _WIN32
+typedef HMODULE Library;
+#define ROSCO_LIBRARY "DISCON.dll"
+#define fd_dup _dup
+#define fd_dup2 _dup2
+#define fd_close _close
+#define fd_seek _lseek
+#define fd_read _read
+#define fd_fileno _fileno
+#define fd_truncate(fd) _chsize(fd, 0)
+static Library library_open(const char *path)
+{
+    char native[4096];
+    size_t i;
+    for (i = 0; path[i] != '\0' && i < sizeof native - 1; i++) { /* LoadLibrary wants '\\' */
+        native[i] = path[i] == '/' ? '\\' : path[i];
+    }
+    native[i] = '\0';
+    _putenv("GFORTRAN_UNBUFFERED_PRECONNECTED=y"); /* read by each copy's own runtime */
+    return LoadLibraryA(native);
+}
+static void *library_symbol(Library lib, const char *name)
+{
+    FARPROC f = GetProcAddress(lib, name);
+    void *p;
+    memcpy(&p, &f, sizeof p); /* function to object pointer */
+    return p;
+}
+static void library_close(Library lib)
+{
+    FreeLibrary(lib);
+}
+static const char *library_error(void)
+{
+    static char text[64];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+/* A new folder in the user's temporary folder; 0, or -1. */
+static int make_temp_folder(char *dir, size_t size)
+{
+    static unsigned counter = 0;
+    char base[MAX_PATH + 1];
+    DWORD n = GetTempPathA(sizeof base, base);
+    int i;
+    if (n == 0 || n > sizeof base) {
+        return -1;
+    }
+    for (i = 0; i < 100; i++) {
+        snprintf(dir, size, "%sfloatdamp_rosco_%lu_%lu_%u", base,
+                 (unsigned long)GetCurrentProcessId(), (unsigned long)GetTickCount(), counter++);
+        if (_mkdir(dir) == 0) {
+            return 0;
+        }
+    }
+    return -1;
+}
+#define remove_folder _rmdir
+#else
+typedef void *Library;
+#define ROSCO_LIBRARY "libdiscon.so"
+#define fd_dup dup
+#define fd_dup2 dup2
+#define fd_close close
+#define fd_seek lseek
+#define fd_read read
+#define fd_fileno fileno
+#define fd_truncate(fd) ftruncate(fd, 0)
+static Library library_open(const char *path)
+{
+    return dlopen(path, RTLD_NOW | RTLD_LOCAL);
+}
+static void *library_symbol(Library lib, const char *name)
+{
+    return dlsym(lib, name);
+}
+static void library_close(Library lib)
+{
+    dlclose(lib);
+}
+static const char *library_error(void)
+{
+    const char *e = dlerror();
+    return e != NULL ? e : "unknown error";
+}
+#define remove_folder rmdir
+#endif
+
 /* One private instance of ROSCO's DISCON (DisconController in rotor.py). */
 typedef struct {
-    void *handle;
+    Library handle;
     DisconFunction *discon;
     float swap[N_SWAP];
     int fail;
@@ -60,6 +157,8 @@ typedef struct {
     char dir[PATH_LEN]; /* the temporary folder of the inputs, "" once removed */
     char infile[PATH_LEN];
     char outname[PATH_LEN];
+    char copy[PATH_LEN]; /* the library's private copy while it must stay on disk, or "" */
+    char capture[PATH_LEN]; /* the file of `out` (Windows), or "" */
     FILE *out;          /* ROSCO's standard output lands here */
     long calls;
     int finished;
@@ -402,6 +501,7 @@ static int copy_file(const char *from, const char *to)
 /* The runtime libraries of resources/rosco/runtime (libgfortran, libquadmath, libmvec as the
  * wheel ships them), loaded once per process and kept: by path and globally, in passes, since
  * they depend on each other. 0, or -1 with why. */
+#ifndef _WIN32
 static int runtime_loaded = 0;
 
 static int load_runtime(const char *folder, char *why, size_t len)
@@ -443,8 +543,11 @@ static int load_runtime(const char *folder, char *why, size_t len)
     runtime_loaded = 1;
     return 0;
 }
+#endif
 
-static void remove_inputs(Discon *c)
+/* Remove ROSCO's inputs once read and, at the end (`last`), the folder with what must stay
+ * on disk while the library is loaded (Windows: the library's copy and the capture file). */
+static void remove_inputs(Discon *c, int last)
 {
     char path[PATH_LEN];
     if (c->dir[0] == '\0') {
@@ -456,8 +559,15 @@ static void remove_inputs(Discon *c)
     if (join(path, c->dir, PERF_NAME) == 0) {
         remove(path);
     }
-    rmdir(c->dir);
-    c->dir[0] = '\0';
+    if (last && c->copy[0] != '\0') {
+        remove(c->copy);
+    }
+    if (last && c->capture[0] != '\0') {
+        remove(c->capture);
+    }
+    if (remove_folder(c->dir) == 0 || last) {
+        c->dir[0] = '\0';
+    }
 }
 
 /* ROSCO's printed lines as messages (rosco.rosco_notices): a line saying "warning" or
@@ -493,50 +603,60 @@ static int says_warning(const char *line)
            !is_empty_array_note(line);
 }
 
-static void log_output(Frame *f, Discon *c)
+static void log_line(Frame *f, char *line, char *info, size_t size, size_t *used)
 {
-    int fd = fileno(c->out);
-    struct stat st;
-    char *text, *line, *save = NULL, info[4096];
-    size_t used = 0;
-    if (fstat(fd, &st) != 0 || st.st_size == 0) {
+    char *end;
+    const char *p;
+    int content = 0;
+    while (*line == ' ' || *line == '\t' || *line == '\r') {
+        line++;
+    }
+    end = line + strlen(line);
+    while (end > line && (end[-1] == ' ' || end[-1] == '\t' || end[-1] == '\r')) {
+        *--end = '\0';
+    }
+    for (p = line; *p; p++) {
+        content |= !(*p == '-' || *p == '*' || *p == ' ');
+    }
+    if (!content) {
         return;
     }
-    text = (char *)calloc((size_t)st.st_size + 1, 1);
-    if (text != NULL && lseek(fd, 0, SEEK_SET) == 0 &&
-        read(fd, text, (size_t)st.st_size) == (ssize_t)st.st_size) {
+    if (says_warning(line)) {
+        frame_log(f, fmi2Warning, "ROSCO: %s", line);
+    } else if (*used < size - 2) {
+        *used += (size_t)snprintf(info + *used, size - *used, "%s%s", *used ? "\n" : "", line);
+    }
+}
+
+/* What ROSCO wrote into the capture since the last call, logged; the capture emptied. */
+static void log_output(Frame *f, Discon *c)
+{
+    int fd = fd_fileno(c->out);
+    long size = (long)fd_seek(fd, 0, SEEK_END);
+    char *text, *line, info[4096];
+    size_t used = 0;
+    if (size <= 0) {
+        return;
+    }
+    text = (char *)calloc((size_t)size + 1, 1);
+    if (text != NULL && fd_seek(fd, 0, SEEK_SET) == 0 &&
+        (long)fd_read(fd, text, (unsigned)size) == size) {
         info[0] = '\0';
-        for (line = strtok_r(text, "\n", &save); line != NULL; line = strtok_r(NULL, "\n", &save)) {
-            char *end;
-            const char *p;
-            int content = 0;
-            while (*line == ' ' || *line == '\t' || *line == '\r') {
-                line++;
+        for (line = text; line != NULL && *line != '\0';) {
+            char *next = strchr(line, '\n');
+            if (next != NULL) {
+                *next++ = '\0';
             }
-            end = line + strlen(line);
-            while (end > line && (end[-1] == ' ' || end[-1] == '\t' || end[-1] == '\r')) {
-                *--end = '\0';
-            }
-            for (p = line; *p; p++) {
-                content |= !(*p == '-' || *p == '*' || *p == ' ');
-            }
-            if (!content) {
-                continue;
-            }
-            if (says_warning(line)) {
-                frame_log(f, fmi2Warning, "ROSCO: %s", line);
-            } else if (used < sizeof info - 2) {
-                used += (size_t)snprintf(info + used, sizeof info - used, "%s%s",
-                                         used ? "\n" : "", line);
-            }
+            log_line(f, line, info, sizeof info, &used);
+            line = next;
         }
         if (used) {
             frame_log(f, fmi2OK, "ROSCO: %s", info);
         }
     }
     free(text);
-    lseek(fd, 0, SEEK_SET);
-    if (ftruncate(fd, 0) != 0) {
+    fd_seek(fd, 0, SEEK_SET);
+    if (fd_truncate(fd) != 0) {
         frame_log(f, fmi2Warning, "%s", "ROSCO's output capture could not be emptied");
     }
 }
@@ -546,16 +666,16 @@ static void quiet_call(Frame *f, Discon *c)
 {
     int saved;
     fflush(stdout);
-    saved = dup(1);
-    if (saved >= 0 && dup2(fileno(c->out), 1) >= 0) {
+    saved = fd_dup(1);
+    if (saved >= 0 && fd_dup2(fd_fileno(c->out), 1) >= 0) {
         c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
         fflush(stdout);
-        dup2(saved, 1);
+        fd_dup2(saved, 1);
     } else { /* no capture possible: ROSCO writes where the host does */
         c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
     }
     if (saved >= 0) {
-        close(saved);
+        fd_close(saved);
     }
     log_output(f, c);
 }
@@ -572,12 +692,12 @@ static void discon_close(Frame *f, Discon *c)
     }
     c->finished = 1;
     if (c->handle != NULL) {
-        dlclose(c->handle);
+        library_close(c->handle);
     }
-    remove_inputs(c);
     if (c->out != NULL) {
         fclose(c->out);
     }
+    remove_inputs(c, 1);
     free(c);
 }
 
@@ -597,38 +717,53 @@ static Discon *discon_open(const Frame *f, const double *val, char *why, size_t 
         snprintf(why, len, "%s", "the resources folder's path is too long");
         return NULL;
     }
+#ifndef _WIN32
     if (load_runtime(path, why, len) != 0) {
         return NULL;
     }
+#endif
     if ((c = (Discon *)calloc(1, sizeof(Discon))) == NULL) {
         snprintf(why, len, "%s", "out of memory");
         return NULL;
     }
+#ifdef _WIN32
+    (void)tmp;
+    if (make_temp_folder(c->dir, sizeof c->dir) != 0 ||
+        join(c->capture, c->dir, "rosco_output.txt") != 0 ||
+        (c->out = fopen(c->capture, "w+b")) == NULL) {
+#else
     if (join(c->dir, tmp != NULL && tmp[0] != '\0' ? tmp : "/tmp",
              "floatdamp_rosco_XXXXXX") != 0 || mkdtemp(c->dir) == NULL ||
         (c->out = tmpfile()) == NULL) {
-        c->dir[0] = '\0';
+#endif
+        if (c->out == NULL) {
+            c->capture[0] = '\0';
+        }
         snprintf(why, len, "%s", "no temporary folder or file for ROSCO's inputs");
         discon_close(NULL, c);
         return NULL;
     }
     /* the private copy: ROSCO's SAVE variables are this instance's alone */
-    snprintf(name, sizeof name, "libdiscon_%lx.so", (unsigned long)(size_t)c);
-    if (join(lib, c->dir, name) != 0 || join(path, rosco, "libdiscon.so") != 0 ||
+    snprintf(name, sizeof name, "discon_%lx_%s", (unsigned long)(size_t)c, ROSCO_LIBRARY);
+    if (join(lib, c->dir, name) != 0 || join(path, rosco, ROSCO_LIBRARY) != 0 ||
         copy_file(path, lib) != 0) {
-        snprintf(why, len, "%s", "ROSCO's library (resources/rosco/libdiscon.so) cannot be "
+        snprintf(why, len, "%s", "ROSCO's library (resources/rosco/" ROSCO_LIBRARY ") cannot be "
                  "copied to a temporary file");
         discon_close(NULL, c);
         return NULL;
     }
-    c->handle = dlopen(lib, RTLD_NOW | RTLD_LOCAL);
+    c->handle = library_open(lib);
+#ifdef _WIN32
+    memcpy(c->copy, lib, sizeof lib); /* in use while loaded: removed at the end */
+#else
     remove(lib); /* the mapping stays; nothing is left on disk */
+#endif
     if (c->handle != NULL) {
-        void *symbol = dlsym(c->handle, "DISCON");
+        void *symbol = library_symbol(c->handle, "DISCON");
         memcpy(&c->discon, &symbol, sizeof symbol); /* object to function pointer */
     }
     if (c->handle == NULL || c->discon == NULL) {
-        snprintf(why, len, "ROSCO's library does not load: %s", dlerror());
+        snprintf(why, len, "ROSCO's library does not load: %s", library_error());
         discon_close(NULL, c);
         return NULL;
     }
@@ -694,7 +829,7 @@ static int control(Frame *f, Rotor *r, int status, char *why, size_t len)
     quiet_call(f, c);
     c->calls++;
     if (status == 0) {
-        remove_inputs(c); /* read; nothing else is written */
+        remove_inputs(c, 0); /* read; nothing else is written */
     }
     if (c->fail < 0) {
         c->msg[MSG_SIZE - 1] = '\0';

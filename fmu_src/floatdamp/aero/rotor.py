@@ -76,7 +76,7 @@ be captured the same way.
 from __future__ import annotations
 
 from bisect import bisect_right
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import ctypes
 import math
 import os
@@ -121,6 +121,7 @@ class RoscoFiles:
     runtime: tuple         # libgfortran, libquadmath, ... it links against (auditwheel copies)
     discon: Path           # DISCON.IN (NREL 5 MW)
     performance: Path      # Cp_Ct_Cq.NREL5MW.txt
+    windows_library: Path | None = None  # DISCON.dll cross-built by install-rosco, if any
 
     def check(self) -> None:
         for p in (self.library, self.discon, self.performance, *self.runtime):
@@ -129,6 +130,8 @@ class RoscoFiles:
 
 
 ROSCO_VERSION = "2.10.6"    # the DISCON interface and the NREL 5 MW inputs this model is tested with
+#: where ``floatdamp install-rosco`` puts ROSCO's Windows DLL (built from the sdist), in rosco_home()
+WINDOWS_LIBRARY = "win64/DISCON.dll"
 ROSCO_INSTALL_COMMAND = "floatdamp install-rosco"
 
 
@@ -159,7 +162,8 @@ def installed_rosco_files() -> RoscoFiles:
     if (home / "rosco" / "lib" / "libdiscon.so").is_file():
         files = _rosco_files_under(home)
         files.check()
-        return files
+        dll = home / WINDOWS_LIBRARY
+        return replace(files, windows_library=dll) if dll.is_file() else files
     spec = importlib.util.find_spec("rosco")
     if spec is None or spec.origin is None:
         raise FileNotFoundError(
