@@ -156,7 +156,10 @@ def build_windows_library(sdist: Path, home: Path) -> Path:
     with tempfile.TemporaryDirectory() as tmp, tarfile.open(sdist) as tar:
         tmp = Path(tmp)
         for name in WINDOWS_SOURCES:
-            member = tar.extractfile(prefix + name)
+            try:
+                member = tar.extractfile(prefix + name)
+            except KeyError:
+                member = None
             if member is None:
                 raise RuntimeError(f"{Path(sdist).name} has no {prefix + name}")
             target = tmp / "src" / name

@@ -5,6 +5,7 @@ distribution with missing requirements."""
 import ctypes
 import json
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -78,6 +79,32 @@ def test_cli_refuses_a_file_that_is_not_a_wheel(tmp_path):
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [
         f"floatdamp: error: --wheel = '{__file__}' is not allowed: expected a rosco wheel (.whl)"]
+    assert not (tmp_path / "home").exists()
+
+
+def test_cli_refuses_a_file_that_is_not_an_sdist(tmp_path):
+    env = dict(os.environ, FLOATDAMP_ROSCO_HOME=str(tmp_path / "home"))
+    run = subprocess.run([sys.executable, "-m", "harness.cli", "install-rosco", "--sdist",
+                          __file__], capture_output=True, text=True, env=env)
+    assert run.returncode == 2
+    assert run.stderr.strip().splitlines() == [
+        f"floatdamp: error: --sdist = '{__file__}' is not allowed: expected the rosco source "
+        "distribution (.tar.gz)"]
+    assert not (tmp_path / "home").exists()
+
+
+def test_a_sources_archive_without_rosco_is_refused(tmp_path):
+    """build_windows_library names the missing controller source and leaves no DLL."""
+    import tarfile
+
+    if shutil.which(rosco_setup.MINGW_GFORTRAN) is None:
+        pytest.skip(f"{rosco_setup.MINGW_GFORTRAN} not installed")
+    (tmp_path / "x.txt").write_text("not ROSCO")
+    bad = tmp_path / "rosco-2.10.6.tar.gz"
+    with tarfile.open(bad, "w:gz") as tar:
+        tar.add(tmp_path / "x.txt", arcname="rosco-2.10.6/x.txt")
+    with pytest.raises(RuntimeError, match="has no rosco-2.10.6/rosco/controller/src/Constants"):
+        rosco_setup.build_windows_library(bad, tmp_path / "home")
     assert not (tmp_path / "home").exists()
 
 
