@@ -7,8 +7,10 @@ with the oc4 model's MoorDyn lines and with its quasi-static catenary lines
     python benchmarks/bench_system.py [--stop-time 3600] [--python] [--mooring moordyn catenary]
                                       [--all-cores]
 
-Target (issue 9): <= 60 s for the native system on one core. Printed: wall times, real-time
-factors and their ratios, all measured in this run.
+Targets: <= 60 s for the native system on one core (issue 9); all native (Wind, Rotor5MW,
+platform), the system within 1.3x of the platform alone, at most 15 s with the catenary lines
+and 40 s with MoorDyn (issue 17). Printed: wall times, real-time factors and their ratios, all
+measured in this run.
 """
 from __future__ import annotations
 
@@ -108,7 +110,13 @@ def main(argv=None) -> int:
                       f"   target <= 60 s per hour: {'met' if wall * 3600 / args.stop_time <= 60 else 'missed'}"
                       f" ({cores})")
                 print(f"  platform alone      {alone:8.2f} s  ({args.stop_time / alone:6.1f} x real time)"
-                      f"   system / platform = {wall / alone:.2f}")
+                      f"   system / platform = {wall / alone:.2f} (target 1.3: "
+                      f"{'met' if wall <= 1.3 * alone else 'missed'})")
+                if native:
+                    limit = {"catenary": 15.0, "moordyn": 40.0}[mooring]
+                    hour = wall * 3600 / args.stop_time
+                    print(f"  system per hour     {hour:8.2f} s  (target {limit:g} s with "
+                          f"{mooring} lines: {'met' if hour <= limit else 'missed'})")
                 st = res["statistics"]
                 print(f"  pitch std {st['pitch']['std']:.3f} deg, heave std {st['heave']['std']:.3f} m, "
                       f"wave elevation std {st['wave_elevation']['std']:.3f} m (Hs/4 = {SEA['hs'] / 4:.3f})")
