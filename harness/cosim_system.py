@@ -335,7 +335,10 @@ def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
     _sweep_stale()
     with tempfile.TemporaryDirectory(prefix=_tmp_prefix()) as tmp:
         out = Path(tmp) / "result.npz"
-        kw = child_kwargs(dict(os.environ, TMPDIR=tmp))
+        env = dict(os.environ, TMPDIR=tmp)
+        if engine == "libcosim":
+            env = _pinned_pool_env(env, Path(tmp))
+        kw = child_kwargs(env)
         with open(Path(tmp) / "stderr.txt", "w+") as err:
             proc = subprocess.Popen(
                 [sys.executable, "-m", "harness.cosim_system", str(path), repr(stop_time),
@@ -362,6 +365,28 @@ def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
             names = [str(x) for x in z["names"]]
             return Result(z["time"], {nm: z["data"][:, j] for j, nm in enumerate(names)},
                           engine, float(z["wall"]))
+
+
+_AFFINITY_SHIM = Path(__file__).resolve().parent / "data" / "affinity_nprocs.c"
+
+
+def _pinned_pool_env(env: dict, folder: Path) -> dict:
+    """``env`` for the libcosim child: when this process may run on fewer CPUs than are
+    online (pinned, e.g. ``taskset -c 0``), with ``get_nprocs()`` made to count the allowed
+    ones (``data/affinity_nprocs.c``, compiled into ``folder`` and preloaded), so that libcosim
+    sizes its thread pool to the CPUs it has. Unchanged otherwise, or without gcc."""
+    import shutil
+
+    allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    if allowed is None or allowed >= (os.cpu_count() or 1) or shutil.which("gcc") is None:
+        return env
+    lib = folder / "affinity_nprocs.so"
+    proc = subprocess.run(["gcc", "-O2", "-shared", "-fPIC", str(_AFFINITY_SHIM), "-o",
+                           str(lib)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        return env
+    preload = " ".join(x for x in (str(lib), env.get("LD_PRELOAD", "")) if x)
+    return dict(env, LD_PRELOAD=preload)
 
 
 _TMP_PREFIX = "floatdamp_cosim_"

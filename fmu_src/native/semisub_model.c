@@ -642,6 +642,18 @@ static long wave_substeps(const Sea *sea, double dt)
 
 /* Water velocity (u, w) in m/s of row r of the kinematics at the phases (pc, ps) = (cos,
  * sin) of omega t + phase: WaveKinematics.velocity. */
+#if defined(__GNUC__)
+/* two doubles in one SSE2 register (GCC and Clang vector extension) */
+typedef double Pair __attribute__((vector_size(16)));
+
+static Pair pair_at(const double *p)
+{
+    Pair v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+#endif
+
 static void water_velocity(const Sea *sea, int r, const double *pc, const double *ps,
                            double *uw)
 {
@@ -649,10 +661,30 @@ static void water_velocity(const Sea *sea, int r, const double *pc, const double
     const double *Ur = sea->kin + (size_t)r * 4 * (size_t)n, *Ui = Ur + n, *Wr = Ur + 2 * n;
     const double *Wi = Ur + 3 * n;
     double u0 = 0.0, u1 = 0.0, u2 = 0.0, u3 = 0.0, w0 = 0.0, w1 = 0.0, w2 = 0.0, w3 = 0.0;
-    int j;
-    /* four partial sums in registers (a summation order like a BLAS product's): the hot
-     * loop of a drag step in waves */
-    for (j = 0; j + 4 <= n; j += 4) {
+    int j = 0;
+    /* four partial sums (a summation order like a BLAS product's): the hot loop of a drag
+     * step in waves. With GCC or Clang two of them share a vector register, lane by lane the
+     * same operations: the same numbers in half the time. */
+#if defined(__GNUC__)
+    Pair ua = {0.0, 0.0}, ub = {0.0, 0.0}, wa = {0.0, 0.0}, wb = {0.0, 0.0};
+    for (; j + 4 <= n; j += 4) {
+        const Pair c0 = pair_at(pc + j), c1 = pair_at(pc + j + 2);
+        const Pair s0 = pair_at(ps + j), s1 = pair_at(ps + j + 2);
+        ua += pair_at(Ur + j) * c0 - pair_at(Ui + j) * s0;
+        ub += pair_at(Ur + j + 2) * c1 - pair_at(Ui + j + 2) * s1;
+        wa += pair_at(Wr + j) * c0 - pair_at(Wi + j) * s0;
+        wb += pair_at(Wr + j + 2) * c1 - pair_at(Wi + j + 2) * s1;
+    }
+    u0 = ua[0];
+    u1 = ua[1];
+    u2 = ub[0];
+    u3 = ub[1];
+    w0 = wa[0];
+    w1 = wa[1];
+    w2 = wb[0];
+    w3 = wb[1];
+#else
+    for (; j + 4 <= n; j += 4) {
         u0 += Ur[j] * pc[j] - Ui[j] * ps[j];
         u1 += Ur[j + 1] * pc[j + 1] - Ui[j + 1] * ps[j + 1];
         u2 += Ur[j + 2] * pc[j + 2] - Ui[j + 2] * ps[j + 2];
@@ -662,6 +694,7 @@ static void water_velocity(const Sea *sea, int r, const double *pc, const double
         w2 += Wr[j + 2] * pc[j + 2] - Wi[j + 2] * ps[j + 2];
         w3 += Wr[j + 3] * pc[j + 3] - Wi[j + 3] * ps[j + 3];
     }
+#endif
     for (; j < n; j++) {
         u0 += Ur[j] * pc[j] - Ui[j] * ps[j];
         w0 += Wr[j] * pc[j] - Wi[j] * ps[j];
