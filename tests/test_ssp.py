@@ -9,6 +9,7 @@ FMUs share the host's interpreter, and a crash in one run must not take the test
 import json
 import shutil
 import math
+import os
 import subprocess
 import sys
 import zipfile
@@ -222,6 +223,45 @@ def test_the_all_native_system_needs_no_python_and_equals_the_python_turbine(tmp
             scale = abs(stats["max"]) + abs(stats["min"]) or 1.0
             for key, value in stats.items():
                 assert abs(runs[other][name][key] - value) <= tol * scale, (other, name, key)
+
+
+_PINNED_COUNT = """
+import ctypes, os, subprocess, sys, tempfile
+from pathlib import Path
+os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+from harness.cosim_system import _pinned_pool_env
+with tempfile.TemporaryDirectory() as tmp:
+    env = _pinned_pool_env(dict(os.environ), Path(tmp))
+    out = subprocess.run([sys.executable, "-c",
+                          "import ctypes; print(ctypes.CDLL(None).get_nprocs())"],
+                         env=env, capture_output=True, text=True).stdout
+print(out.strip(), "LD_PRELOAD" in env)
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or (os.cpu_count() or 1) < 2
+                    or shutil.which("gcc") is None, reason="needs 2 CPUs, Linux and gcc")
+def test_a_pinned_run_gives_libcosim_the_cpus_it_has_and_the_same_numbers(tmp_path):
+    """Pinned to one core, the libcosim child sees get_nprocs() = 1 (so libcosim keeps no
+    worker thread that only shares the core); unpinned, its environment is unchanged; and a
+    pinned run's statistics equal an unpinned run's exactly."""
+    from harness.cosim_system import _pinned_pool_env
+
+    proc = subprocess.run([sys.executable, "-c", _PINNED_COUNT], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.stdout.split() == ["1", "True"], proc.stderr[-2000:]
+    if len(os.sched_getaffinity(0)) == os.cpu_count():
+        assert _pinned_pool_env({"A": "1"}, tmp_path) == {"A": "1"}
+    files = ssp.write_system(ssp.SystemSpec("tmd", native=True, wind=13.0, ti=0.1),
+                             tmp_path / "FT.ssp")
+    args = [sys.executable, "-m", "harness.cli_system", "cosim", "--system", str(files.ssp),
+            "--stop-time", "30", "--step", str(STEP), "--transient", "5", "--json"]
+    one = min(os.sched_getaffinity(0))
+    runs = [subprocess.run(args, capture_output=True, text=True, timeout=600, preexec_fn=pin)
+            for pin in (None, lambda: os.sched_setaffinity(0, {one}))]
+    assert all(r.returncode == 0 for r in runs), [r.stderr[-1000:] for r in runs]
+    free, pinned = (json.loads(r.stdout)["statistics"] for r in runs)
+    assert pinned == free and free["rotor_speed"]["std"] > 0
 
 
 # ------------------------------------------------------------------ physics
