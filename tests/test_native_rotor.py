@@ -286,5 +286,27 @@ def test_refusals(rotors):
                    for o in out)
 
 
+def test_fmpy_rebuilds_it_from_its_sources(rotors, tmp_path):
+    """fmpy's source-FMU builder (CMake) compiles the binary from the FMU's sources/ (its
+    SourceFiles) and the rebuilt rotor steps two minutes of turbulence bit for bit as built."""
+    from fmpy.build import build_platform_binary
+
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake not available (pip install cmake)")
+    unzipped = tmp_path / "u"
+    with zipfile.ZipFile(rotors["native"]) as z:
+        z.extractall(unzipped)
+    (unzipped / "binaries" / "linux64" / "Rotor5MW.so").unlink()
+    build_platform_binary(str(unzipped))
+    rebuilt = tmp_path / "Rotor5MW.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for f in sorted(unzipped.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(unzipped).as_posix())
+    t, wind, hub = _inputs(120.0)
+    assert np.array_equal(_run_native(rebuilt, FLOATING, t, wind, hub),
+                          _run_native(rotors["native"], FLOATING, t, wind, hub))
+
+
 def test_native_rotor_survives_random_sessions(rotors):
     _assert_clean(_run_batches([rotors["native"]], 1000, timeout=400), 1000)
