@@ -31,7 +31,7 @@ FMU_SRC = CORE_DIR.parent
 DEFAULT_OUT = Path("build")
 #: The part of the core the Rotor5MW and Wind FMUs carry: the rotor reads the turbine's
 #: numbers from the platform file.
-_CORE_FILES = ("__init__.py", "errors.py", "platform.py",
+_CORE_FILES = ("__init__.py", "console.py", "errors.py", "platform.py",
                "data/platforms/oc4_nrel5mw.toml")
 
 

@@ -227,6 +227,41 @@ print("JSON" + __import__("json").dumps(msgs))
 """
 
 
+_THREADS_SCRIPT = """
+import sys, threading
+sys.path.insert(0, {tests!r})
+import numpy as np
+from test_native_rotor import Native
+def run(wind, out):
+    r = Native({fmu!r}, "w%g" % wind)
+    r.set("wind_speed", wind)
+    r.start()
+    out[wind] = np.array([r.step(i * 0.025, 0.025, wind, 0.0) for i in range(800)])
+    r.close()
+alone, together = {{}}, {{}}
+for w in (7.0, 16.0):
+    run(w, alone)
+threads = [threading.Thread(target=run, args=(w, together)) for w in (7.0, 16.0)]
+for t in threads:
+    t.start()
+for t in threads:
+    t.join()
+print("equal", all(np.array_equal(alone[w], together[w]) for w in alone))
+"""
+
+
+def test_instances_stepping_in_parallel_threads_keep_the_hosts_stdout(rotors):
+    """Two instances stepped at once in two threads (as libcosim steps its FMUs): each
+    ROSCO call's redirection of standard output is one at a time in the process, so the
+    host's standard output survives (a lost race would leave it in a capture file) and each
+    instance equals itself run alone."""
+    script = _THREADS_SCRIPT.format(tests=os.path.dirname(__file__), fmu=str(rotors["native"]))
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.splitlines() == ["equal True"], proc.stdout[-2000:]
+
+
 def test_rosco_output_goes_to_the_logger_not_stdout(rotors, tmp_path):
     """ROSCO's banner reaches the FMI logger as information, and the host's standard output
     holds only what the host printed; no file is left in the temporary folder."""

@@ -27,6 +27,7 @@
  */
 #define _POSIX_C_SOURCE 200809L /* mkdtemp, dup, fileno, setenv, ftruncate */
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,6 +40,9 @@
 #else
 #include <dirent.h>
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <sys/file.h>
 #include <unistd.h>
 #endif
 
@@ -117,6 +121,24 @@ static int make_temp_folder(char *dir, size_t size)
     return -1;
 }
 #define remove_folder _rmdir
+/* The section with standard output redirected, one at a time in this binary's instances. */
+static volatile LONG output_section = 0;
+static int output_lock_open(void)
+{
+    return -1;
+}
+static void output_lock(int lock_fd)
+{
+    (void)lock_fd;
+    while (InterlockedExchange(&output_section, 1) != 0) {
+        Sleep(0);
+    }
+}
+static void output_unlock(int lock_fd)
+{
+    (void)lock_fd;
+    InterlockedExchange(&output_section, 0);
+}
 #else
 typedef void *Library;
 #define ROSCO_LIBRARY "libdiscon.so"
@@ -145,6 +167,30 @@ static const char *library_error(void)
     return e != NULL ? e : "unknown error";
 }
 #define remove_folder rmdir
+/* The section with standard output redirected, one at a time in the whole process: a mutex
+ * of this binary, and the flock on the process's own executable that the MoorDyn runtime and
+ * the Python core take around theirs (moordyn_runtime.c says why), on a descriptor each
+ * instance keeps open. */
+static pthread_mutex_t output_mutex = PTHREAD_MUTEX_INITIALIZER;
+static int output_lock_open(void)
+{
+    return open("/proc/self/exe", O_RDONLY | O_CLOEXEC);
+}
+static void output_lock(int lock_fd)
+{
+    pthread_mutex_lock(&output_mutex);
+    if (lock_fd >= 0) {
+        while (flock(lock_fd, LOCK_EX) != 0 && errno == EINTR) {
+        }
+    }
+}
+static void output_unlock(int lock_fd)
+{
+    if (lock_fd >= 0) {
+        flock(lock_fd, LOCK_UN);
+    }
+    pthread_mutex_unlock(&output_mutex);
+}
 #endif
 
 /* One private instance of ROSCO's DISCON (DisconController in rotor.py). */
@@ -160,6 +206,7 @@ typedef struct {
     char copy[PATH_LEN]; /* the library's private copy while it must stay on disk, or "" */
     char capture[PATH_LEN]; /* the file of `out` (Windows), or "" */
     FILE *out;          /* ROSCO's standard output lands here */
+    int lock_fd;        /* the process-wide lock of the redirection (Linux), or -1 */
     long calls;
     int finished;
 } Discon;
@@ -665,6 +712,7 @@ static void log_output(Frame *f, Discon *c)
 static void quiet_call(Frame *f, Discon *c)
 {
     int saved;
+    output_lock(c->lock_fd);
     fflush(stdout);
     saved = fd_dup(1);
     if (saved >= 0 && fd_dup2(fd_fileno(c->out), 1) >= 0) {
@@ -677,6 +725,7 @@ static void quiet_call(Frame *f, Discon *c)
     if (saved >= 0) {
         fd_close(saved);
     }
+    output_unlock(c->lock_fd);
     log_output(f, c);
 }
 
@@ -696,6 +745,9 @@ static void discon_close(Frame *f, Discon *c)
     }
     if (c->out != NULL) {
         fclose(c->out);
+    }
+    if (c->lock_fd >= 0) {
+        fd_close(c->lock_fd);
     }
     remove_inputs(c, 1);
     free(c);
@@ -726,6 +778,7 @@ static Discon *discon_open(const Frame *f, const double *val, char *why, size_t 
         snprintf(why, len, "%s", "out of memory");
         return NULL;
     }
+    c->lock_fd = output_lock_open();
 #ifdef _WIN32
     (void)tmp;
     if (make_temp_folder(c->dir, sizeof c->dir) != 0 ||

@@ -4,7 +4,8 @@
 ``rotor``: quasi-steady NREL 5 MW rotor (ROSCO's Cp/Ct/Cq surfaces), rigid drivetrain, and the
 ROSCO controller called through the Bladed-style DISCON interface.
 
-Both are independent of the platform model: they share only :mod:`floatdamp.errors` and the
+Both are independent of the platform model: they share only :mod:`floatdamp.errors`,
+:mod:`floatdamp.console` (the lock of ROSCO's output redirection) and the
 small variable-table type below, so their FMUs bundle just this subpackage. Imports numpy at
 module load only (PyConTurb, pandas lazily; ROSCO's library through ctypes at instantiation).
 

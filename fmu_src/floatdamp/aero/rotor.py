@@ -88,6 +88,7 @@ import uuid
 
 import numpy as np
 
+from ..console import console_lock
 from ..errors import FloatdampInputError
 from ..platform import OC4, platform_data
 from . import Variable, VariableStore
@@ -492,14 +493,15 @@ class DisconController:
         """Call DISCON with file descriptor 1 sent to a private file, so that ROSCO's banner
         and warnings (Fortran ``print``/``write(*,*)``) do not mix with the host's standard
         output (e.g. a JSON report); they are kept in ``messages`` instead."""
-        saved = os.dup(1)
-        try:
-            os.dup2(self._stdout.fileno(), 1)
-            self._discon(self.swap, ctypes.byref(self.fail), self.infile, self.outname,
-                         self.msg)
-        finally:
-            os.dup2(saved, 1)
-            os.close(saved)
+        with console_lock():  # one redirection at a time in the process
+            saved = os.dup(1)
+            try:
+                os.dup2(self._stdout.fileno(), 1)
+                self._discon(self.swap, ctypes.byref(self.fail), self.infile, self.outname,
+                             self.msg)
+            finally:
+                os.dup2(saved, 1)
+                os.close(saved)
         fd = self._stdout.fileno()
         if os.fstat(fd).st_size:
             self._stdout.seek(0)

@@ -73,13 +73,13 @@ import os
 import shutil
 import sys
 import tempfile
-import threading
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..console import console_lock
 from ..errors import FloatdampInputError, check_positive, check_range
 from ..platform import OC4, Platform, platform_data
 
@@ -819,37 +819,13 @@ def moordyn_grid_step(dt: float, dtm: float) -> float:
     return _grid_multiple(int(k), float(dtm))
 
 
-_CONSOLE_MUTEX = threading.Lock()
-
-
-@contextlib.contextmanager
-def _console_lock():
-    """The lock of every section that redirects the process's stdout/stderr: this core's
-    threads (a mutex), and every other core copy and native FMU in the process (an flock on
-    the process's own executable, which moordyn_runtime.c takes too; a section saving the
-    descriptors another one has redirected lost the host's console for good)."""
-    with _CONSOLE_MUTEX:
-        try:
-            fd = os.open("/proc/self/exe", os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
-        except OSError:  # no /proc (not Linux): this core's threads only
-            yield
-            return
-        try:
-            import fcntl
-
-            fcntl.flock(fd, fcntl.LOCK_EX)
-            yield
-        finally:
-            os.close(fd)  # releases the flock
-
-
 @contextlib.contextmanager
 def _quiet_stdio():
     """Send the process' stdout/stderr (file descriptors 1 and 2) to a temporary file.
 
     For ``MoorDyn_Create`` only: MoorDyn prints its banner to C++ ``cout`` before its
     verbosity can be set (afterwards its console output is off). Reading the input takes
-    milliseconds; the section is serialised by :func:`_console_lock`. The C stdio buffers
+    milliseconds; the section is serialised by :func:`floatdamp.console.console_lock`. The C stdio buffers
     are flushed before the descriptors are restored, so nothing leaks later. Yields a
     callable returning the captured text once the block has ended."""
     try:
@@ -858,7 +834,7 @@ def _quiet_stdio():
     except (OSError, AttributeError):  # pragma: no cover - non-POSIX
         flush = lambda: None  # noqa: E731
     captured = []
-    with _console_lock():
+    with console_lock():
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
                 stream.flush()
