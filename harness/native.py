@@ -37,13 +37,14 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import math
 import shutil
 import subprocess
 import tempfile
 import uuid
 import zipfile
 from pathlib import Path
-from xml.etree.ElementTree import Element, SubElement, tostring
+from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
@@ -364,6 +365,106 @@ def header_prologue(name: str, guid: str, n_vars: int, generator: str) -> list[s
             f"#define N_LOG_CATEGORIES {len(_LOG_CATEGORIES)}",
             "static const char *const LOG_CATEGORIES[N_LOG_CATEGORIES] = {"
             + ", ".join(_c_string(cat) for cat, _ in _LOG_CATEGORIES) + "};"]
+
+
+#: the frame's codes (frame.h) of the types and causalities of a floatdamp.aero table
+_AERO_TYPE = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER"}
+_AERO_CAUSALITY = {"parameter": "CAUSALITY_FIXED", "input": "CAUSALITY_INPUT",
+                   "output": "CAUSALITY_OUTPUT"}
+
+
+def table_header(table) -> list[str]:
+    """The ``VR_*`` defines, ``VAR_*`` arrays and ``VALUE_TABLE`` (``values.h``) of a turbine
+    model's header (Wind, Rotor5MW) from its :class:`floatdamp.aero.Variable` table."""
+    def arr(ctype, name, values):
+        return f"static const {ctype} {name}[N_VARS] = {{{', '.join(values)}}};"
+
+    return [*[f"#define VR_{v.name.upper()} {i}" for i, v in enumerate(table)],
+            arr("char *const", "VAR_NAME", [_c_string(v.name) for v in table]),
+            arr("char *const", "VAR_UNIT", [_c_string(v.unit) for v in table]),
+            arr("int", "VAR_TYPE", [_AERO_TYPE[v.type] for v in table]),
+            arr("int", "VAR_CAUSALITY", [_AERO_CAUSALITY[v.causality] for v in table]),
+            arr("double", "VAR_MIN", [_c_double(v.min) for v in table]),
+            arr("double", "VAR_MAX", [_c_double(v.max) for v in table]),
+            arr("double", "VAR_START", [_c_double(float(v.start)) for v in table]),
+            "static const ValueTable VALUE_TABLE = {N_VARS, VAR_NAME, VAR_UNIT, VAR_TYPE, "
+            "VAR_CAUSALITY, VAR_MIN, VAR_MAX, VAR_START}; /* values.h */"]
+
+
+def table_model_description(name: str, table, guid: str, fmi: int, *, description: str,
+                            tool: str, sources, can_state: bool, step_size: str) -> bytes:
+    """``modelDescription.xml`` (FMI 2.0 or 3.0) of a turbine FMU (Wind, Rotor5MW) from its
+    :class:`floatdamp.aero.Variable` table: units, log categories, a one-hour
+    DefaultExperiment at ``step_size``, the C ``sources`` (FMI 2.0 SourceFiles), and outputs
+    that depend on no input (they follow the state set in doStep: no algebraic loop)."""
+    state = "true" if can_state else "false"
+    common = dict(modelName=name, description=description, author=AUTHOR, license=LICENSE,
+                  version=floatdamp.__version__, variableNamingConvention="structured",
+                  generationTool=f"floatdamp {floatdamp.__version__} ({tool}, gcc)")
+    if fmi == 2:
+        root = Element("fmiModelDescription", fmiVersion="2.0", guid=guid,
+                       numberOfEventIndicators="0", **common)
+        cs = SubElement(root, "CoSimulation", modelIdentifier=name, needsExecutionTool="false",
+                        canHandleVariableCommunicationStepSize="true",
+                        canInterpolateInputs="false",
+                        canBeInstantiatedOnlyOncePerProcess="false",
+                        canNotUseMemoryManagementFunctions="true", canGetAndSetFMUstate=state,
+                        canSerializeFMUstate=state, providesDirectionalDerivative="false")
+        files_ = SubElement(cs, "SourceFiles")
+        for f in sources:
+            if f.endswith(".c"):
+                SubElement(files_, "File", name=f)
+    else:
+        root = Element("fmiModelDescription", fmiVersion="3.0", instantiationToken=guid,
+                       **common)
+        SubElement(root, "CoSimulation", modelIdentifier=name, needsExecutionTool="false",
+                   canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState=state,
+                   canSerializeFMUState=state, canHandleVariableCommunicationStepSize="true",
+                   hasEventMode="false", providesIntermediateUpdate="false")
+    units = SubElement(root, "UnitDefinitions")
+    for u in sorted({v.unit for v in table if v.unit} | ({"s"} if fmi == 3 else set())):
+        SubElement(units, "Unit", name=u)
+    cats = SubElement(root, "LogCategories")
+    for cat, text in _LOG_CATEGORIES:
+        SubElement(cats, "Category", name=cat, description=text)
+    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="3600.0",
+               stepSize=step_size)
+    mv = SubElement(root, "ModelVariables")
+    for vr, v in enumerate(table):
+        attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
+                     causality=v.causality, variability=v.variability)
+        bounds = {}
+        if v.causality == "output":
+            attrs["initial"] = "calculated"
+        else:
+            fmt = (lambda x: str(int(x))) if v.type == "Integer" else repr
+            bounds = {k: fmt(float(x)) for k, x in (("min", v.min), ("max", v.max))
+                      if math.isfinite(x)}
+            bounds["start"] = fmt(float(v.start))
+        if v.type == "Real" and v.unit:
+            bounds["unit"] = v.unit
+        if fmi == 2:
+            SubElement(SubElement(mv, "ScalarVariable", **attrs), v.type, **bounds)
+        else:
+            SubElement(mv, {"Real": "Float64", "Integer": "Int32"}[v.type], **attrs, **bounds)
+    if fmi == 3:
+        SubElement(mv, "Float64", name="time", valueReference=str(len(table)),
+                   causality="independent", variability="continuous", unit="s",
+                   description="simulation time")
+    ms = SubElement(root, "ModelStructure")
+    outputs = [vr for vr, v in enumerate(table) if v.causality == "output"]
+    if fmi == 2:
+        outs, init = SubElement(ms, "Outputs"), SubElement(ms, "InitialUnknowns")
+        for vr in outputs:
+            SubElement(outs, "Unknown", index=str(vr + 1), dependencies="")
+            SubElement(init, "Unknown", index=str(vr + 1))
+    else:
+        for vr in outputs:
+            SubElement(ms, "Output", valueReference=str(vr), dependencies="")
+        for vr in outputs:
+            SubElement(ms, "InitialUnknown", valueReference=str(vr))
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
 def model_header(config: str, guid: str, hydro=None) -> str:

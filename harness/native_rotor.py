@@ -15,33 +15,28 @@ ROSCO for Windows and mingw-w64 is installed (:mod:`harness.rosco_setup`).
 from __future__ import annotations
 
 import hashlib
-import math
 import shutil
 import tempfile
 import uuid
 from pathlib import Path
-from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import floatdamp
 from floatdamp.aero import rotor, tuning
 from harness import win64
 from harness.build import fmi_headers_dir
-from harness.native import (AUTHOR, BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS,
-                            LICENSE, NATIVE_DIR, _LOG_CATEGORIES, _c_double, _c_list,
-                            _c_string, compile_and_pack, header_prologue)
+from harness.native import (BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS, NATIVE_DIR,
+                            _c_double, _c_list, _c_string, compile_and_pack, header_prologue,
+                            table_header, table_model_description)
 
 NAME = "Rotor5MW"
 #: the folder of ROSCO's files in ``resources/``, and its Windows library's name there
 ROSCO_FOLDER = "rosco"
 WINDOWS_LIBRARY = "DISCON.dll"
-_TYPE = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER"}
-_CAUSALITY = {"parameter": "CAUSALITY_FIXED", "input": "CAUSALITY_INPUT",
-              "output": "CAUSALITY_OUTPUT"}
 
 
 def c_files(fmi: int = 2) -> tuple[str, ...]:
     """The files of the native Rotor5MW FMU copied into ``sources/`` (C files compiled)."""
-    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "rotor_model.c")
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "values.c", "values.h", "rotor_model.c")
 
 
 def model_header(guid: str, files: rotor.RoscoFiles) -> str:
@@ -54,8 +49,7 @@ def model_header(guid: str, files: rotor.RoscoFiles) -> str:
     # the schedule's parts that do not depend on omega_pc, zeta_pc (any positive pair)
     tuned = tuning.tune_pitch_loop(turbine, shipped, 1.0, 1.0)
     empty = sorted(rotor.empty_arrays(shipped))
-    lines = [*header_prologue(NAME, guid, len(table), "harness/native_rotor.py"),
-             *[f"#define VR_{v.name.upper()} {i}" for i, v in enumerate(table)]]
+    lines = header_prologue(NAME, guid, len(table), "harness/native_rotor.py")
 
     def const(name, value):
         lines.append(f"#define {name} {_c_double(value)}")
@@ -95,90 +89,18 @@ def model_header(guid: str, files: rotor.RoscoFiles) -> str:
             for row in tables.table.tolist()]
     lines.append("static const double PERF_TABLE[N_TSR][N_PITCH][3] = {\n    "
                  + ",\n    ".join(rows) + "};")
-    arr("char *const", "VAR_NAME", [_c_string(v.name) for v in table], "N_VARS")
-    arr("char *const", "VAR_UNIT", [_c_string(v.unit) for v in table], "N_VARS")
-    arr("int", "VAR_TYPE", [_TYPE[v.type] for v in table], "N_VARS")
-    arr("int", "VAR_CAUSALITY", [_CAUSALITY[v.causality] for v in table], "N_VARS")
-    arr("double", "VAR_MIN", [_c_double(v.min) for v in table], "N_VARS")
-    arr("double", "VAR_MAX", [_c_double(v.max) for v in table], "N_VARS")
-    arr("double", "VAR_START", [_c_double(float(v.start)) for v in table], "N_VARS")
+    lines += table_header(table)
     return "\n".join(lines) + "\n"
 
 
 def model_description(guid: str, fmi: int = 2) -> bytes:
-    """The native Rotor5MW FMU's ``modelDescription.xml`` (FMI 2.0 or 3.0)."""
-    table = rotor.ROTOR_VARIABLES
+    """The native Rotor5MW FMU's ``modelDescription.xml`` (FMI 2.0 or 3.0): no FMU states
+    (ROSCO's are out of reach), one hour at ROSCO's sample time."""
     desc = ("NREL 5 MW quasi-steady rotor (ROSCO Cp/Ct/Cq), rigid drivetrain, ROSCO "
             f"{rotor.ROSCO_VERSION} controller (native C); floatdamp {floatdamp.__version__}")
-    common = dict(modelName=NAME, description=desc, author=AUTHOR, license=LICENSE,
-                  version=floatdamp.__version__, variableNamingConvention="structured",
-                  generationTool=f"floatdamp {floatdamp.__version__} (harness.native_rotor, gcc)")
-    if fmi == 2:
-        root = Element("fmiModelDescription", fmiVersion="2.0", guid=guid,
-                       numberOfEventIndicators="0", **common)
-        cs = SubElement(root, "CoSimulation", modelIdentifier=NAME, needsExecutionTool="false",
-                        canHandleVariableCommunicationStepSize="true",
-                        canInterpolateInputs="false",
-                        canBeInstantiatedOnlyOncePerProcess="false",
-                        canNotUseMemoryManagementFunctions="true", canGetAndSetFMUstate="false",
-                        canSerializeFMUstate="false", providesDirectionalDerivative="false")
-        sources = SubElement(cs, "SourceFiles")
-        for f in c_files(fmi):
-            if f.endswith(".c"):
-                SubElement(sources, "File", name=f)
-    else:
-        root = Element("fmiModelDescription", fmiVersion="3.0", instantiationToken=guid,
-                       **common)
-        SubElement(root, "CoSimulation", modelIdentifier=NAME, needsExecutionTool="false",
-                   canBeInstantiatedOnlyOncePerProcess="false", canGetAndSetFMUState="false",
-                   canSerializeFMUState="false", canHandleVariableCommunicationStepSize="true",
-                   hasEventMode="false", providesIntermediateUpdate="false")
-    units = SubElement(root, "UnitDefinitions")
-    for u in sorted({v.unit for v in table if v.unit} | ({"s"} if fmi == 3 else set())):
-        SubElement(units, "Unit", name=u)
-    cats = SubElement(root, "LogCategories")
-    for cat, text in _LOG_CATEGORIES:
-        SubElement(cats, "Category", name=cat, description=text)
-    # one hour (a design load case) at ROSCO's sample time
-    SubElement(root, "DefaultExperiment", startTime="0.0", stopTime="3600.0", stepSize="0.0125")
-    mv = SubElement(root, "ModelVariables")
-    for vr, v in enumerate(table):
-        attrs = dict(name=v.name, valueReference=str(vr), description=v.description,
-                     causality=v.causality, variability=v.variability)
-        bounds = {}
-        if v.causality == "output":
-            attrs["initial"] = "calculated"
-        else:
-            fmt = (lambda x: str(int(x))) if v.type == "Integer" else repr
-            bounds = {"start": fmt(float(v.start))}
-            bounds.update({k: fmt(float(x)) for k, x in (("min", v.min), ("max", v.max))
-                           if math.isfinite(x)})
-        if v.type == "Real" and v.unit:
-            bounds["unit"] = v.unit
-        if fmi == 2:
-            SubElement(SubElement(mv, "ScalarVariable", **attrs), v.type, **bounds)
-        else:
-            SubElement(mv, {"Real": "Float64", "Integer": "Int32"}[v.type], **attrs, **bounds)
-    if fmi == 3:
-        SubElement(mv, "Float64", name="time", valueReference=str(len(table)),
-                   causality="independent", variability="continuous", unit="s",
-                   description="simulation time")
-    ms = SubElement(root, "ModelStructure")
-    # the outputs follow the state (set in doStep), never the inputs directly: no algebraic
-    # loop through this FMU
-    outputs = [vr for vr, v in enumerate(table) if v.causality == "output"]
-    if fmi == 2:
-        outs, init = SubElement(ms, "Outputs"), SubElement(ms, "InitialUnknowns")
-        for vr in outputs:
-            SubElement(outs, "Unknown", index=str(vr + 1), dependencies="")
-            SubElement(init, "Unknown", index=str(vr + 1))
-    else:
-        for vr in outputs:
-            SubElement(ms, "Output", valueReference=str(vr), dependencies="")
-        for vr in outputs:
-            SubElement(ms, "InitialUnknown", valueReference=str(vr))
-    indent(root)
-    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+    return table_model_description(NAME, rotor.ROTOR_VARIABLES, guid, fmi, description=desc,
+                                   tool="harness.native_rotor", sources=c_files(fmi),
+                                   can_state=False, step_size="0.0125")
 
 
 def build_native_rotor_fmu(out_dir, fmi: int = 2) -> Path:

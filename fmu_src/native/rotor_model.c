@@ -47,6 +47,7 @@
 #endif
 
 #include "frame.h"
+#include "values.h"
 #include "rotor_model.h"
 
 #ifndef M_PI /* not in strict C99's math.h */
@@ -935,45 +936,6 @@ static void outputs(Rotor *r)
     val[VR_AERO_POWER] = p_aero;
 }
 
-/* ------------------------------------------------------------------ values */
-static const char *check_value(int vr, double v, char *buf, size_t len)
-{
-    if (VAR_TYPE[vr] == TYPE_INTEGER) {
-        if (!(v >= VAR_MIN[vr] && v <= VAR_MAX[vr]) || v != floor(v)) {
-            snprintf(buf, len, "%s = %.17g is not allowed: expected an integer in [%g, %g]",
-                     VAR_NAME[vr], v, VAR_MIN[vr], VAR_MAX[vr]);
-            return buf;
-        }
-        return NULL;
-    }
-    if (!isfinite(v) || v < VAR_MIN[vr] || v > VAR_MAX[vr]) {
-        snprintf(buf, len, "%s = %.17g is not allowed: expected [%g, %g] %s", VAR_NAME[vr], v,
-                 VAR_MIN[vr], VAR_MAX[vr], VAR_UNIT[vr]);
-        return buf;
-    }
-    return NULL;
-}
-
-static void set_defaults(Rotor *r)
-{
-    int i;
-    for (i = 0; i < N_VARS; i++) {
-        r->val[i] = VAR_START[i];
-        r->refused[i] = 0;
-    }
-}
-
-static int first_refused(const Rotor *r)
-{
-    int i;
-    for (i = 0; i < N_VARS; i++) {
-        if (r->refused[i]) {
-            return i;
-        }
-    }
-    return -1;
-}
-
 static void close_controller(Frame *f, Rotor *r)
 {
     r->ready = 0;
@@ -994,7 +956,7 @@ void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Bool
         frame_fail(f, "%s", "fmi2Instantiate: out of memory");
         return NULL;
     }
-    set_defaults(r);
+    values_reset(&VALUE_TABLE, r->val, r->refused);
     return r;
 }
 
@@ -1031,7 +993,7 @@ fmi2Status model_exit_initialization(Frame *f)
     Rotor *r = (Rotor *)f->model;
     double *val = r->val, v_rel;
     char why[1400];
-    int bad = first_refused(r);
+    int bad = values_first_refused(&VALUE_TABLE, r->refused);
     if (bad >= 0) {
         return frame_fail(f, "initialisation failed: %s holds a refused value: set a valid one",
                           VAR_NAME[bad]);
@@ -1082,21 +1044,13 @@ fmi2Status model_reset(Frame *f)
     Rotor *r = (Rotor *)f->model;
     close_controller(f, r);
     memset(r, 0, sizeof *r);
-    set_defaults(r);
+    values_reset(&VALUE_TABLE, r->val, r->refused);
     return fmi2OK;
 }
 
 fmi2Status model_get(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr, void *value)
 {
-    const Rotor *r = (const Rotor *)f->model;
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        if (type == TYPE_REAL) {
-            ((fmi2Real *)value)[i] = r->val[vr[i]];
-        } else {
-            ((fmi2Integer *)value)[i] = (fmi2Integer)r->val[vr[i]];
-        }
-    }
+    values_get(((const Rotor *)f->model)->val, type, vr, nvr, value);
     return fmi2OK;
 }
 
@@ -1104,32 +1058,7 @@ fmi2Status model_set(Frame *f, int type, const fmi2ValueReference vr[], size_t n
                      const void *value)
 {
     Rotor *r = (Rotor *)f->model;
-    fmi2Status status = fmi2OK;
-    char buf[320];
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        int v_r = (int)vr[i];
-        double v = type == TYPE_REAL ? ((const fmi2Real *)value)[i]
-                                     : (double)((const fmi2Integer *)value)[i];
-        const char *msg;
-        if (VAR_CAUSALITY[v_r] == CAUSALITY_FIXED && f->phase == PHASE_STEPPING) {
-            if (v != r->val[v_r]) {
-                status = frame_fail(f, "%s is a fixed parameter: set it before "
-                                    "fmi2ExitInitializationMode (the value %.17g is kept)",
-                                    VAR_NAME[v_r], r->val[v_r]);
-            }
-            continue;
-        }
-        msg = check_value(v_r, v, buf, sizeof buf);
-        if (msg != NULL) {
-            r->refused[v_r] = 1;
-            status = frame_fail(f, "%s", msg);
-            continue;
-        }
-        r->val[v_r] = v;
-        r->refused[v_r] = 0;
-    }
-    return status;
+    return values_set(f, &VALUE_TABLE, r->val, r->refused, type, vr, nvr, value);
 }
 
 /* RotorStepper.step: advance by dt with the inputs held, ROSCO at its samples */
@@ -1140,7 +1069,7 @@ fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_sta
     double v_rel, t_end, eps, saved[4];
     long saved_k;
     char why[1400];
-    int bad = first_refused(r);
+    int bad = values_first_refused(&VALUE_TABLE, r->refused);
     (void)no_prior_state;
     if (!r->ready) {
         return frame_fail(f, "%s", "doStep: Rotor5MW is not initialised (or failed to "

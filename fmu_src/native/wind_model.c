@@ -21,6 +21,7 @@
 
 #include "frame.h"
 #include "kernels.h"
+#include "values.h"
 #include "wind_model.h"
 
 #ifndef M_PI /* not in strict C99's math.h */
@@ -156,45 +157,6 @@ static double speed(const Wind *w, double t)
     return (1.0 - frac) * a + frac * b;
 }
 
-/* ------------------------------------------------------------------ values */
-static const char *check_value(int vr, double v, char *buf, size_t len)
-{
-    if (VAR_TYPE[vr] == TYPE_INTEGER) {
-        if (!(v >= VAR_MIN[vr] && v <= VAR_MAX[vr]) || v != floor(v)) {
-            snprintf(buf, len, "%s = %.17g is not allowed: expected an integer in [%g, %g]",
-                     VAR_NAME[vr], v, VAR_MIN[vr], VAR_MAX[vr]);
-            return buf;
-        }
-        return NULL;
-    }
-    if (!isfinite(v) || v < VAR_MIN[vr] || v > VAR_MAX[vr]) {
-        snprintf(buf, len, "%s = %.17g is not allowed: expected [%g, %g] %s", VAR_NAME[vr], v,
-                 VAR_MIN[vr], VAR_MAX[vr], VAR_UNIT[vr]);
-        return buf;
-    }
-    return NULL;
-}
-
-static void set_defaults(WindValues *v)
-{
-    int i;
-    memset(v, 0, sizeof *v);
-    for (i = 0; i < N_VARS; i++) {
-        v->val[i] = VAR_START[i];
-    }
-}
-
-static int first_refused(const WindValues *v)
-{
-    int i;
-    for (i = 0; i < N_VARS; i++) {
-        if (v->refused[i]) {
-            return i;
-        }
-    }
-    return -1;
-}
-
 /* ------------------------------------------------------------------ the model contract */
 const FrameModel FRAME_MODEL = {
     MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-wind1", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
@@ -208,7 +170,7 @@ void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Bool
         frame_fail(f, "%s", "fmi2Instantiate: out of memory");
         return NULL;
     }
-    set_defaults(&w->v);
+    values_reset(&VALUE_TABLE, w->v.val, w->v.refused);
     return w;
 }
 
@@ -243,7 +205,7 @@ fmi2Status model_exit_initialization(Frame *f)
 {
     Wind *w = (Wind *)f->model;
     char why[400];
-    int bad = first_refused(&w->v);
+    int bad = values_first_refused(&VALUE_TABLE, w->v.refused);
     if (bad >= 0) {
         return frame_fail(f, "initialisation failed: %s holds a refused value: set a valid one",
                           VAR_NAME[bad]);
@@ -268,21 +230,13 @@ fmi2Status model_reset(Frame *f)
     free(w->samples);
     w->samples = NULL;
     w->n = 0;
-    set_defaults(&w->v);
+    values_reset(&VALUE_TABLE, w->v.val, w->v.refused);
     return fmi2OK;
 }
 
 fmi2Status model_get(Frame *f, int type, const fmi2ValueReference vr[], size_t nvr, void *value)
 {
-    const Wind *w = (const Wind *)f->model;
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        if (type == TYPE_REAL) {
-            ((fmi2Real *)value)[i] = w->v.val[vr[i]];
-        } else {
-            ((fmi2Integer *)value)[i] = (fmi2Integer)w->v.val[vr[i]];
-        }
-    }
+    values_get(((const Wind *)f->model)->v.val, type, vr, nvr, value);
     return fmi2OK;
 }
 
@@ -290,33 +244,10 @@ fmi2Status model_set(Frame *f, int type, const fmi2ValueReference vr[], size_t n
                      const void *value)
 {
     Wind *w = (Wind *)f->model;
-    fmi2Status status = fmi2OK;
-    char buf[320];
-    size_t i;
-    for (i = 0; i < nvr; i++) {
-        int r = (int)vr[i];
-        double v = type == TYPE_REAL ? ((const fmi2Real *)value)[i]
-                                     : (double)((const fmi2Integer *)value)[i];
-        const char *msg;
-        if (f->phase == PHASE_STEPPING) { /* every parameter is fixed */
-            if (v != w->v.val[r]) {
-                status = frame_fail(f, "%s is a fixed parameter: set it before "
-                                    "fmi2ExitInitializationMode (the value %.17g is kept)",
-                                    VAR_NAME[r], w->v.val[r]);
-            }
-            continue;
-        }
-        msg = check_value(r, v, buf, sizeof buf);
-        if (msg != NULL) {
-            w->v.refused[r] = 1;
-            status = frame_fail(f, "%s", msg);
-            continue;
-        }
-        w->v.val[r] = v;
-        w->v.refused[r] = 0;
-        if (r == VR_MEAN_WIND_SPEED) { /* before initialisation the output is the mean */
-            w->v.val[VR_WIND_SPEED] = v;
-        }
+    fmi2Status status = values_set(f, &VALUE_TABLE, w->v.val, w->v.refused, type, vr, nvr,
+                                   value); /* every variable but the output is fixed */
+    if (f->phase != PHASE_STEPPING) { /* before initialisation the output is the mean */
+        w->v.val[VR_WIND_SPEED] = w->v.val[VR_MEAN_WIND_SPEED];
     }
     return status;
 }
@@ -359,7 +290,7 @@ static int valid_values(const WindValues *v, char *why, size_t len)
             return -1;
         }
         if (VAR_CAUSALITY[i] == CAUSALITY_OUTPUT ? !isfinite(v->val[i])
-                                                 : check_value(i, v->val[i], buf, sizeof buf)
+                                                 : values_check(&VALUE_TABLE, i, v->val[i], buf, sizeof buf)
                                                        != NULL) {
             snprintf(why, len, "%s = %.17g is not valid", VAR_NAME[i], v->val[i]);
             return -1;
