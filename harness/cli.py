@@ -920,6 +920,25 @@ def cmd_study(args) -> int:
 
 
 # ---------------------------------------------------------------- build
+def _build_native_turbine(folder: Path, fmi: int, say) -> list[Path]:
+    """The native Wind and Rotor5MW FMUs in ``folder`` (Rotor5MW only with ROSCO installed:
+    said, not refused, as the platform FMUs need no ROSCO)."""
+    from floatdamp.aero.rotor import installed_rosco_files
+    from harness.native_rotor import build_native_rotor_fmu
+    from harness.native_wind import build_native_wind_fmu
+
+    paths = [build_native_wind_fmu(folder, fmi)]
+    say(f"built {paths[-1]}")
+    try:
+        installed_rosco_files()
+    except FileNotFoundError as exc:
+        say(f"Rotor5MW not built: {exc}")
+        return paths
+    paths.append(build_native_rotor_fmu(folder, fmi))
+    say(f"built {paths[-1]}")
+    return paths
+
+
 def cmd_build(args) -> int:
     from floatdamp.engine.variables import MODEL_NAMES
     from floatdamp.errors import FloatdampInputError
@@ -949,6 +968,8 @@ def cmd_build(args) -> int:
 
             paths = build_native_all(folder, configs=configs, hydro=args.hydro, progress=say,
                                      fmi=args.fmi)
+            if args.config is None and not own:  # the whole turbine: Wind and Rotor5MW too
+                paths += _build_native_turbine(folder, args.fmi, say)
         else:
             from harness.build import build_all, build_force_source
 

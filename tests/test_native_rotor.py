@@ -343,5 +343,19 @@ def test_fmpy_rebuilds_it_from_its_sources(rotors, tmp_path):
                           _run_native(rotors["native"], FLOATING, t, wind, hub))
 
 
+def test_build_native_writes_the_whole_turbine(tmp_path):
+    """`floatdamp build --native` (no --config): beside the platform FMUs, the native Wind and
+    Rotor5MW, FMI 2.0 or 3.0 as asked."""
+    from harness.cli import _build_native_turbine
+
+    said = []
+    for fmi in (2, 3):
+        paths = _build_native_turbine(tmp_path / str(fmi), fmi, said.append)
+        assert [p.name for p in paths] == ["Wind.fmu", "Rotor5MW.fmu"]
+        for p in paths:
+            assert read_model_description(str(p)).fmiVersion == f"{fmi}.0"
+    assert len(said) == 4 and all(m.startswith("built ") for m in said)
+
+
 def test_native_rotor_survives_random_sessions(rotors):
     _assert_clean(_run_batches([rotors["native"]], 1000, timeout=400), 1000)
