@@ -48,7 +48,8 @@ def system_run(spec, folder: Path, stop: float, one_core: bool) -> dict:
 
 
 def platform_alone(fmu: Path, stop: float, mooring_model: int) -> float:
-    """Wall time (s) of the platform FMU alone in the same sea (oc4 options), fmpy loop."""
+    """Wall time (s) of the platform FMU alone in the same sea (oc4 options), fmpy loop (on
+    the system's one core unless --all-cores)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -100,7 +101,13 @@ def main(argv=None) -> int:
                 folder = tmp / f"{label}-{mooring}"
                 res = system_run(spec, folder, args.stop_time, not args.all_cores)
                 fmu = next((folder / spec.name).glob("Semisub*.fmu"))
-                alone = platform_alone(fmu, args.stop_time, MOORINGS.index(mooring))
+                allowed = os.sched_getaffinity(0)
+                if not args.all_cores:  # on the system's core: the same machine for both
+                    _one_core()
+                try:
+                    alone = platform_alone(fmu, args.stop_time, MOORINGS.index(mooring))
+                finally:
+                    os.sched_setaffinity(0, allowed)
                 wall = res["wall_time_s"]
                 print(f"{label:6s} platform, {mooring} lines: {args.stop_time:g} s of wind + JONSWAP "
                       f"(Hs {SEA['hs']} m, Tp {SEA['tp']} s, U {SEA['wind']} m/s, TI {SEA['ti']}), "
