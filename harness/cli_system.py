@@ -331,8 +331,8 @@ def add_parsers(subparsers) -> None:
     s.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="a damper value by name (SI), repeatable: --network FILE's parameters "
                         "(or k, c, b, kd)")
-    s.add_argument("--native", action="store_true", help="native C platform FMU (default: "
-                   "Python)")
+    s.add_argument("--native", action="store_true", help="native C FMUs: Wind, Rotor5MW and "
+                   "the platform, no Python in the host (default: Python FMUs)")
     s.add_argument("--fmi", type=int, choices=(2, 3), default=2,
                    help="FMI version of the system's FMUs: 2 (3 is refused, with the reason: "
                         "its engines cannot run FMI 3.0 here)")
@@ -417,7 +417,8 @@ def add_parsers(subparsers) -> None:
     lc.add_argument("--out", required=True, metavar="DIR", help="output folder (rerun to resume)")
     lc.add_argument("--model", choices=tuple(MODELS), default="paper",
                     help="platform model, as for system (default: paper)")
-    lc.add_argument("--native", action="store_true", help="native C platform FMUs")
+    lc.add_argument("--native", action="store_true",
+                    help="native C FMUs (Wind, Rotor5MW, platform)")
     lc.add_argument("--study", metavar="STUDY_CSV",
                     help="damper values from a floatdamp study result (with --mass-ratio)")
     lc.add_argument("--study-test", choices=("heave", "pitch"), default="pitch",
@@ -502,7 +503,8 @@ def add_dlc_parser(subparsers) -> None:
                    metavar="U", help="Weibull mean wind speed (m/s; default: 10)")
     p.add_argument("--model", choices=tuple(MODELS), default="paper",
                    help="platform model (default: paper)")
-    p.add_argument("--native", action="store_true", help="native C platform FMUs")
+    p.add_argument("--native", action="store_true",
+                   help="native C FMUs (Wind, Rotor5MW, platform)")
     p.add_argument("--mass-ratio", type=float, dest="mass_ratio", metavar="MU",
                    help="damper mass ratio")
     add_damper_flags(p, "the sea optimum of each wind speed's sea state")
