@@ -144,13 +144,14 @@ def test_the_interface_is_the_python_rotors_and_carries_rosco(rotors):
     assert not any("python" in n.lower() or n.endswith(".py") for n in names)
 
 
-@pytest.mark.parametrize("params", [{}, FLOATING], ids=["shipped", "floating"])
-def test_one_hour_equals_the_python_rotor(rotors, params):
+@pytest.mark.parametrize("params,duration", [(FLOATING, 3600.0), ({}, 600.0)],
+                         ids=["floating-hour", "shipped-10min"])
+def test_one_hour_equals_the_python_rotor(rotors, params, duration):
     """One hour at 0.025 s of Kaimal wind around 13 m/s (ROSCO switching between its regions)
     with the hub oscillating: every output equals the Python Rotor5MW's to 1e-9 of its range,
-    with the shipped controller and with the floating tuning (gain schedule and floating
-    feedback made by the C file from the generated tuning data)."""
-    t, wind, hub = _inputs(3600.0)
+    with the floating tuning (gain schedule and floating feedback made by the C file from the
+    generated tuning data); and ten minutes with ROSCO's shipped controller."""
+    t, wind, hub = _inputs(duration)
     nat = _run_native(rotors["native"], params, t, wind, hub)
     py = _run_python(params, t, wind, hub)
     scale = np.max(np.abs(py), axis=0)

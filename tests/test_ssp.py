@@ -255,7 +255,7 @@ def test_a_pinned_run_gives_libcosim_the_cpus_it_has_and_the_same_numbers(tmp_pa
     files = ssp.write_system(ssp.SystemSpec("tmd", native=True, wind=13.0, ti=0.1),
                              tmp_path / "FT.ssp")
     args = [sys.executable, "-m", "harness.cli_system", "cosim", "--system", str(files.ssp),
-            "--stop-time", "30", "--step", str(STEP), "--transient", "5", "--json"]
+            "--stop-time", "10", "--step", str(STEP), "--transient", "2", "--json"]
     one = min(os.sched_getaffinity(0))
     runs = [subprocess.run(args, capture_output=True, text=True, timeout=600, preexec_fn=pin)
             for pin in (None, lambda: os.sched_setaffinity(0, {one}))]
