@@ -207,6 +207,8 @@ typedef struct {
     char copy[PATH_LEN]; /* the library's private copy while it must stay on disk, or "" */
     char capture[PATH_LEN]; /* the file of `out` (Windows), or "" */
     FILE *out;          /* ROSCO's standard output lands here */
+    int captured;       /* 1 while standard output goes to `out` */
+    int saved_stdout;   /* the host's standard output meanwhile, or -1 */
     int lock_fd;        /* the process-wide lock of the redirection (Linux), or -1 */
     long calls;
     int finished;
@@ -709,25 +711,45 @@ static void log_output(Frame *f, Discon *c)
     }
 }
 
-/* One DISCON call with standard output captured. */
-static void quiet_call(Frame *f, Discon *c)
+/* Standard output sent to the capture, for the DISCON calls of one FMI call (a doStep makes
+ * one per controller sample): nothing may be logged before capture_end, which puts the
+ * host's output back and logs what ROSCO wrote. Without a capture (no descriptor left),
+ * ROSCO writes where the host does. */
+static void capture_begin(Discon *c)
 {
-    int saved;
+    if (c->captured) {
+        return;
+    }
     output_lock(c->lock_fd);
     fflush(stdout);
-    saved = fd_dup(1);
-    if (saved >= 0 && fd_dup2(fd_fileno(c->out), 1) >= 0) {
-        c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
+    c->saved_stdout = fd_dup(1);
+    if (c->saved_stdout >= 0 && fd_dup2(fd_fileno(c->out), 1) < 0) {
+        fd_close(c->saved_stdout);
+        c->saved_stdout = -1;
+    }
+    c->captured = 1;
+}
+
+static void capture_end(Frame *f, Discon *c)
+{
+    if (c == NULL || !c->captured) {
+        return;
+    }
+    if (c->saved_stdout >= 0) {
         fflush(stdout);
-        fd_dup2(saved, 1);
-    } else { /* no capture possible: ROSCO writes where the host does */
-        c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
+        fd_dup2(c->saved_stdout, 1);
+        fd_close(c->saved_stdout);
     }
-    if (saved >= 0) {
-        fd_close(saved);
-    }
+    c->captured = 0;
     output_unlock(c->lock_fd);
     log_output(f, c);
+}
+
+/* One DISCON call, inside a capture. */
+static void discon_call(Discon *c)
+{
+    capture_begin(c);
+    c->discon(c->swap, &c->fail, c->infile, c->outname, c->msg);
 }
 
 static void discon_close(Frame *f, Discon *c)
@@ -738,8 +760,9 @@ static void discon_close(Frame *f, Discon *c)
     if (c->handle != NULL && c->calls && !c->finished) {
         c->swap[0] = -1.0f; /* the last call */
         c->fail = 0;
-        quiet_call(f, c);
+        discon_call(c);
     }
+    capture_end(f, c);
     c->finished = 1;
     if (c->handle != NULL) {
         library_close(c->handle);
@@ -880,7 +903,7 @@ static int control(Frame *f, Rotor *r, int status, char *why, size_t len)
     s[60] = 3.0f;                           /* record 61: number of blades */
     s[82] = 0.0f;                           /* record 83: nacelle rotational acceleration */
     c->fail = 0;
-    quiet_call(f, c);
+    discon_call(c);
     c->calls++;
     if (status == 0) {
         remove_inputs(c, 0); /* read; nothing else is written */
@@ -1023,7 +1046,9 @@ fmi2Status model_exit_initialization(Frame *f)
             q = 0.0 > q ? 0.0 : q;
             r->q_gen = RATED_TORQUE < q ? RATED_TORQUE : q;
         }
-        if (control(f, r, 0, why, sizeof why) != 0) {
+        bad = control(f, r, 0, why, sizeof why);
+        capture_end(f, r->ctl);
+        if (bad != 0) {
             close_controller(f, r);
             return frame_fail(f, "%s", why);
         }
@@ -1102,6 +1127,7 @@ fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_sta
         double t_sample = r->t0 + (double)r->k * r->dt, t_next;
         if (t >= t_sample - eps) {
             if (control(f, r, 1, why, sizeof why) != 0) {
+                capture_end(f, r->ctl);
                 r->omega = saved[0];
                 r->pitch = saved[1];
                 r->q_gen = saved[2];
@@ -1115,6 +1141,7 @@ fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_sta
         integrate(r, t_next - t, v_rel);
         t = t_next;
     }
+    capture_end(f, r->ctl); /* the host's output back, ROSCO's text logged */
     if (!isfinite(r->omega)) {
         r->omega = saved[0];
         r->pitch = saved[1];
