@@ -121,14 +121,24 @@ _SIMPLE_JSON = "application/vnd.pypi.simple.v1+json"  # PEP 691
 def sdist_link(version: str = ROSCO_VERSION) -> tuple[str, str]:
     """(url, sha256) of the ``rosco`` source distribution on the package index
     ($PIP_INDEX_URL, else PyPI), from the index's JSON page (PEP 691)."""
+    import re
+    from urllib.parse import urljoin
+
     index = os.environ.get("PIP_INDEX_URL", "https://pypi.org/simple").rstrip("/")
-    request = urllib.request.Request(f"{index}/rosco/", headers={"Accept": _SIMPLE_JSON})
+    page_url = f"{index}/rosco/"
+    request = urllib.request.Request(page_url, headers={"Accept": f"{_SIMPLE_JSON}, text/html"})
     with urllib.request.urlopen(request, timeout=120) as page:
-        files = json.load(page).get("files", [])
+        kind, body = page.headers.get("Content-Type", ""), page.read()
     name = f"rosco-{version}.tar.gz"
-    for f in files:
-        if f.get("filename") == name and f.get("hashes", {}).get("sha256"):
-            return f["url"], f["hashes"]["sha256"]
+    if "json" in kind:
+        for f in json.loads(body).get("files", []):
+            if f.get("filename") == name and f.get("hashes", {}).get("sha256"):
+                return urljoin(page_url, f["url"]), f["hashes"]["sha256"]
+    else:  # the HTML page (PEP 503): the link's #sha256= fragment
+        for href in re.findall(r'href="([^"]+)"', body.decode(errors="replace")):
+            url, _, fragment = href.partition("#")
+            if url.split("/")[-1] == name and fragment.startswith("sha256="):
+                return urljoin(page_url, url), fragment[len("sha256="):]
     raise RuntimeError(f"the package index {index} has no {name} with a sha256")
 
 
@@ -193,11 +203,15 @@ def install(wheel: Path | None = None, quiet: bool = False, sdist: Path | None =
         if shutil.which(MINGW_GFORTRAN) is None:
             say(f"no {MINGW_GFORTRAN}: ROSCO is not built for Windows (the native Rotor5MW "
                 "FMU then carries no binaries/win64)")
-        else:
-            if sdist is None:
-                say(f"downloading the rosco {ROSCO_VERSION} sources for the Windows build ...")
-                sdist = download_sdist(Path(tmp))
+        elif sdist is not None:  # asked for: its failure is the command's
             say(f"built {build_windows_library(Path(sdist), home)}")
+        else:
+            try:  # optional: Linux needs none of it
+                say(f"downloading the rosco {ROSCO_VERSION} sources for the Windows build ...")
+                say(f"built {build_windows_library(download_sdist(Path(tmp)), home)}")
+            except (RuntimeError, OSError, ValueError, tarfile.TarError) as exc:
+                print(f"floatdamp: warning: ROSCO is not built for Windows ({exc}); the native "
+                      "Rotor5MW FMU carries no binaries/win64", file=sys.stderr)
     installed_rosco_files()  # every file present, or FileNotFoundError naming it
     return home
 
