@@ -108,6 +108,22 @@ def test_a_sources_archive_without_rosco_is_refused(tmp_path):
     assert not (tmp_path / "home").exists()
 
 
+def test_an_index_without_the_sources_leaves_a_working_linux_install(tmp_path):
+    """The Windows build is optional: with mingw's gfortran installed but the sources not
+    downloadable, install-rosco warns, exits 0 and the Linux controller is in place."""
+    if shutil.which(rosco_setup.MINGW_GFORTRAN) is None:
+        pytest.skip(f"{rosco_setup.MINGW_GFORTRAN} not installed")
+    wheel = _wheel(tmp_path / "dl")
+    env = dict(os.environ, FLOATDAMP_ROSCO_HOME=str(tmp_path / "home"),
+               PIP_INDEX_URL="http://127.0.0.1:9/simple")  # nothing listens on port 9
+    run = subprocess.run([sys.executable, "-m", "harness.cli", "install-rosco", "--wheel",
+                          str(wheel)], capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "warning: ROSCO is not built for Windows" in run.stderr
+    assert (tmp_path / "home" / "rosco" / "lib" / "libdiscon.so").is_file()
+    assert not (tmp_path / "home" / "win64").exists()
+
+
 def test_pip_reports_no_broken_requirement_of_rosco():
     run = subprocess.run([sys.executable, "-m", "pip", "check"], capture_output=True, text=True)
     assert "rosco" not in (run.stdout + run.stderr).lower()
