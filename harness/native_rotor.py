@@ -31,6 +31,7 @@ from harness.native import (BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLI
 NAME = "Rotor5MW"
 #: the folder of ROSCO's files in ``resources/``, and its Windows library's name there
 ROSCO_FOLDER = "rosco"
+LINUX_LIBRARY = "libdiscon.so"
 WINDOWS_LIBRARY = "DISCON.dll"
 
 
@@ -70,6 +71,8 @@ def model_header(guid: str, files: rotor.RoscoFiles) -> str:
               f"#define N_SCHEDULE {len(tuned.angles)}",
               f"#define N_EMPTY_ARRAYS {max(len(empty), 1)}",
               f"#define ROSCO_FOLDER {_c_string(ROSCO_FOLDER)}",
+              f"#define ROSCO_LINUX_LIBRARY {_c_string(LINUX_LIBRARY)}",
+              f"#define ROSCO_WINDOWS_LIBRARY {_c_string(WINDOWS_LIBRARY)}",
               f"#define DISCON_NAME {_c_string(rotor.DISCON_NAME)}",
               f"#define PERF_NAME {_c_string(rotor.PERF_NAME)}",
               "static const char *const EMPTY_ARRAYS[N_EMPTY_ARRAYS] = {"
@@ -136,7 +139,7 @@ def _build(out_dir, fmi: int, text: str, files: rotor.RoscoFiles) -> Path:
         (sources / "rotor_model.h").write_text(model_header(guid, files))
         for h in FMI_HEADERS[fmi]:
             shutil.copy(fmi_headers_dir() / h, sources / h)
-        shutil.copyfile(files.library, rosco / "libdiscon.so")
+        shutil.copyfile(files.library, rosco / LINUX_LIBRARY)
         for lib in files.runtime:
             shutil.copyfile(lib, rosco / "runtime" / Path(lib).name)
         shutil.copyfile(files.discon, rosco / rotor.DISCON_NAME)

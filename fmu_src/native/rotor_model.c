@@ -66,7 +66,7 @@ typedef void DisconFunction(float *swap, int *fail, const char *infile, const ch
 /* ------------------------------------------------------------------ the operating system */
 #ifdef _WIN32
 typedef HMODULE Library;
-#define ROSCO_LIBRARY "DISCON.dll"
+#define ROSCO_LIBRARY ROSCO_WINDOWS_LIBRARY
 #define fd_dup _dup
 #define fd_dup2 _dup2
 #define fd_close _close
@@ -142,7 +142,7 @@ static void output_unlock(int lock_fd)
 }
 #else
 typedef void *Library;
-#define ROSCO_LIBRARY "libdiscon.so"
+#define ROSCO_LIBRARY ROSCO_LINUX_LIBRARY
 #define fd_dup dup
 #define fd_dup2 dup2
 #define fd_close close
