@@ -1,7 +1,7 @@
 """The design load set's time: ``floatdamp dlc --wind-speeds 4:24:2 --seeds 1 --duration 3600
 --native --mooring catenary`` (11 wind speeds x baseline/TMD/TID, sea-optimum dampers per
 wind speed) against the issue's target of 30 min on 2 cores, extrapolated from a reduced set
-run here through the same code (:func:`harness.dlc.run`, 2 local workers).
+run here through the same code (:func:`floatdamp.harness.system.dlc.run`, 2 local workers).
 
     python benchmarks/bench_dlc.py [--wind-speeds 8,16] [--duration 600] [--model paper]
 
@@ -44,9 +44,9 @@ def main(argv=None) -> int:
                     help="local worker processes of the set (default 2)")
     args = ap.parse_args(argv)
 
-    from harness import dlc
-    from harness import loadcase as lcmod
-    from harness.ssp import write_system
+    from floatdamp.harness.system import dlc
+    from floatdamp.harness.system import loadcase as lcmod
+    from floatdamp.harness.system.ssp import write_system
 
     speeds = dlc.parse_speeds(args.wind_speeds)
     dls = dlc.DesignLoadSet(wind_speeds=speeds, seeds=1, duration=args.duration,
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
         used = lcmod.replace(lc, tmd=first["tmd"], tid=first["tid"],
                              transient=first["transient_s"]).checked()
         fmus = tmp / "set" / "fmus"
-        from harness.ssp import PLATFORM, ROTOR, WIND
+        from floatdamp.harness.system.ssp import PLATFORM, ROTOR, WIND
 
         def mark(name):
             return fmus / (fmus / name).read_text()

@@ -17,7 +17,7 @@ from pathlib import Path
 from floatdamp.dynamics.model import SemisubModel
 from floatdamp.dynamics.simulate import free_decay
 from floatdamp.engine.variables import MODEL_NAMES
-from harness.fmu_runner import FMURunner
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
 N, DT = 25000, 0.01
 
@@ -36,13 +36,13 @@ def main(argv=None):
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--native", action="store_true", help="also time the native C FMUs")
     args = p.parse_args(argv)
-    from harness.build import build_all
+    from floatdamp.harness.fmus.build import build_all
 
     with tempfile.TemporaryDirectory() as tmp:
         build_all(Path(tmp), progress=None)
         kinds = {"python": Path(tmp)}
         if args.native:
-            from harness.native import build_native_all
+            from floatdamp.harness.fmus.native import build_native_all
 
             build_native_all(Path(tmp) / "native", progress=None)
             kinds["native"] = Path(tmp) / "native"

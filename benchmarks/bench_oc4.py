@@ -17,7 +17,7 @@ from pathlib import Path
 from floatdamp.dynamics.model import SemisubModel, model_options
 from floatdamp.dynamics.simulate import free_decay
 from floatdamp.engine.variables import MODEL_NAMES
-from harness.fmu_runner import FMURunner
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
 from bench_fmu import best  # same folder: run as python benchmarks/bench_oc4.py
 
@@ -40,13 +40,13 @@ def main(argv=None):
     p.add_argument("--native", action="store_true", help="also time the native C FMU")
     p.add_argument("--config", default="baseline", choices=tuple(MODEL_NAMES))
     args = p.parse_args(argv)
-    from harness.build import build_fmu
+    from floatdamp.harness.fmus.build import build_fmu
 
     name = MODEL_NAMES[args.config]
     with tempfile.TemporaryDirectory() as tmp:
         kinds = {"python": build_fmu(args.config, Path(tmp))}
         if args.native:
-            from harness.native import build_native_fmu
+            from floatdamp.harness.fmus.native import build_native_fmu
 
             kinds["native"] = build_native_fmu(args.config, Path(tmp) / "native")
         print(f"{name}, 250 s heave decay, dt = {DT} s ({N} steps); seconds per decay")

@@ -27,7 +27,7 @@ CELL_TARGETS = {("paper", "tmd"): 10.0, ("paper", "tid"): 20.0, ("oc4", "tmd"): 
 def main(argv=None) -> int:
     from floatdamp.dynamics.model import SemisubModel, model_options
     from floatdamp.dynamics.spectral import sea_response
-    from harness.sea_design import SeaObjective, SeaState, optimize_sea
+    from floatdamp.harness.design.sea_design import SeaObjective, SeaState, optimize_sea
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=200)

@@ -15,8 +15,8 @@ from pathlib import Path
 
 from floatdamp.dynamics.model import SemisubModel
 from floatdamp.dynamics.simulate import free_decay
-from harness.build import build_all
-from harness.study import run_study
+from floatdamp.harness.fmus.build import build_all
+from floatdamp.harness.study.run import run_study
 
 
 def main(argv=None):

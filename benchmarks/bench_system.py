@@ -34,10 +34,10 @@ def _one_core():
 
 
 def system_run(spec, folder: Path, stop: float, one_core: bool) -> dict:
-    from harness.ssp import write_system
+    from floatdamp.harness.system.ssp import write_system
 
     files = write_system(spec, folder / f"{spec.name}.ssp")
-    cmd = [sys.executable, "-m", "harness.cli_system", "cosim", "--system", str(files.ssp),
+    cmd = [sys.executable, "-m", "floatdamp.harness.cli", "cosim", "--system", str(files.ssp),
            "--stop-time", repr(stop), "--step", repr(STEP), "--transient", repr(stop / 2),
            "--json"]
     proc = subprocess.run(cmd, capture_output=True, text=True,
@@ -77,7 +77,7 @@ def platform_alone(fmu: Path, stop: float, mooring_model: int) -> float:
 
 
 def main(argv=None) -> int:
-    from harness.ssp import SystemSpec
+    from floatdamp.harness.system.ssp import SystemSpec
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--stop-time", type=float, default=3600.0)
@@ -88,7 +88,7 @@ def main(argv=None) -> int:
                    help="let libcosim's threads use every core (default: the system on one "
                         "core, as the target is set)")
     args = p.parse_args(argv)
-    from harness.ssp import MOORINGS
+    from floatdamp.harness.system.ssp import MOORINGS
 
     kinds = [True] + ([False] if args.python else [])
     with tempfile.TemporaryDirectory(prefix="floatdamp_bench_") as tmp:

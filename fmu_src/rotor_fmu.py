@@ -1,6 +1,6 @@
 """pythonfmu source of the Rotor5MW FMU (FMI 2.0 co-simulation): NREL 5 MW rotor + ROSCO.
 
-``harness.turbine_build.build_rotor_fmu`` writes the script from this file with a unique module
+``floatdamp.harness.fmus.turbine_build.build_rotor_fmu`` writes the script from this file with a unique module
 name and a private, uniquely named copy of the aero core (``CORE_PACKAGE`` line replaced), and
 bundles ROSCO's ``libdiscon.so`` (with the runtime libraries it links against), ``DISCON.IN``
 and ``Cp_Ct_Cq.NREL5MW.txt`` under ``resources/rosco/``. Physics: ``floatdamp.aero.rotor``.

@@ -1,6 +1,6 @@
 """pythonfmu source of the Wind FMU (FMI 2.0 co-simulation): hub-height free-stream wind.
 
-``harness.turbine_build.build_wind_fmu`` writes the script from this file with a unique module
+``floatdamp.harness.fmus.turbine_build.build_wind_fmu`` writes the script from this file with a unique module
 name and a private, uniquely named copy of the aero core (``CORE_PACKAGE`` line replaced).
 Physics: ``floatdamp.aero.wind`` (turbulence by PyConTurb, which must be installed in the
 Python that runs the FMU when ``turbulence_intensity`` > 0).

@@ -50,6 +50,45 @@ def write_text(target, text: str) -> Path:
     return write_bytes(target, text.encode("utf-8"))
 
 
+def write_csv_columns(field: str, target, columns: dict) -> Path:
+    """Columns of equal length (``{header: values}``) as CSV (``%.10g``), atomically; a path
+    that cannot be written is refused as ``field`` (FloatdampInputError)."""
+    import numpy as np
+
+    from floatdamp.errors import FloatdampInputError
+
+    target = Path(target)
+    data = np.column_stack(list(columns.values()))
+    try:
+        with atomic_path(target) as tmp:
+            np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="",
+                       fmt="%.10g")
+    except OSError as exc:
+        raise FloatdampInputError(field, str(target), "a writable file path "
+                                  f"({exc.strerror or exc})") from None
+    return target
+
+
+def write_text_in(field: str, folder, target, text: str) -> Path:
+    """``text`` and a newline into ``target`` atomically, ``folder`` created first if missing
+    (and removed again if the write fails); a folder that cannot be written is refused as
+    ``field`` (FloatdampInputError)."""
+    import shutil
+
+    from floatdamp.errors import FloatdampInputError
+
+    folder = Path(folder)
+    created = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        return write_text(target, text + "\n")
+    except OSError as exc:
+        if created:
+            shutil.rmtree(folder, ignore_errors=True)
+        raise FloatdampInputError(field, str(folder), "a writable folder "
+                                  f"({exc.strerror or exc})") from None
+
+
 def copy_file(source, target) -> Path:
     """Copy the file ``source`` to ``target`` atomically (contents only, like
     :func:`shutil.copyfile`)."""

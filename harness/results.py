@@ -1,5 +1,6 @@
-"""The study's result format, shared by the study (:mod:`harness.study`) and its report
-(:mod:`harness.report`): tests, user-facing RMS units, parameter keys, model labels."""
+"""The result format every user-facing output shares (the study and its report, the CLI's
+JSON, the sea design, the load cases): tests, user-facing RMS units, parameter keys with
+their units, model labels."""
 from __future__ import annotations
 
 import math

@@ -14,7 +14,7 @@ OC4_VOLUME = 13917.0
 
 
 def pytest_configure(config):
-    """One FMU cache per test session (harness.fmu_cache), not the user's: the session
+    """One FMU cache per test session (floatdamp.harness.fmus.fmu_cache), not the user's: the session
     builds each FMU once, whatever the user's cache holds; CLI subprocesses inherit it."""
     import tempfile
 
@@ -98,7 +98,7 @@ def any_ds(request):
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """The three platform FMUs and the load source, built once per test session."""
-    from harness.build import build_all, build_force_source
+    from floatdamp.harness.fmus.build import build_all, build_force_source
 
     out = tmp_path_factory.mktemp("fmus")
     build_all(out, progress=None)
@@ -116,7 +116,7 @@ def native_dir(tmp_path_factory):
 
     if shutil.which("gcc") is None:
         pytest.skip("gcc not available")
-    from harness.native import build_native_all
+    from floatdamp.harness.fmus.native import build_native_all
 
     out = tmp_path_factory.mktemp("native")
     build_native_all(out, progress=None)

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from harness.backends import ExactBackend, FMUBackend
+from floatdamp.harness.evaluation.backends import ExactBackend, FMUBackend
 
 CASES = [
     ("baseline", "heave", None, {}),
@@ -38,9 +38,9 @@ def test_stale_fmus_are_rebuilt_only_when_built_by_a_backend(tmp_path):
     """FMUs built from other hydro data are never used silently: a backend rebuilds them
     when it built them itself, and refuses (naming the data) when a user built them."""
     from floatdamp.errors import FloatdampInputError
-    from harness.backends import (FMUBackend, ensure_fmus, fmu_is_current, read_manifest,
+    from floatdamp.harness.evaluation.backends import (FMUBackend, ensure_fmus, fmu_is_current, read_manifest,
                                   record_build)
-    from harness.build import build_fmu
+    from floatdamp.harness.fmus.build import build_fmu
 
     other = _other_hydro(tmp_path / "other.nc")
     mine, users = tmp_path / "auto", tmp_path / "user"

@@ -43,7 +43,7 @@ def test_frequency_error_states_the_data_range():
     ["modes", "--config", "tmd", "--k", "nan"],
 ])
 def test_cli_exits_2_with_one_line(argv):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", *argv], capture_output=True,
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *argv], capture_output=True,
                           text=True)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()

@@ -37,7 +37,7 @@ def test_two_builds_of_one_fmu_into_one_folder_at_once_both_succeed(bulky_raw_fm
     directory"."""
     out = tmp_path / "B"
     out.mkdir()
-    code = ("import sys; from pathlib import Path; from harness.build import guard_fmu; "
+    code = ("import sys; from pathlib import Path; from floatdamp.harness.fmus.build import guard_fmu; "
             "guard_fmu(Path(sys.argv[1]), Path(sys.argv[2]))")
     procs = [subprocess.Popen([sys.executable, "-c", code, str(bulky_raw_fmu),
                                str(out / "Sine.fmu")], stderr=subprocess.PIPE, text=True)
@@ -57,7 +57,7 @@ def test_a_rebuilt_native_fmu_replaces_the_file_instead_of_writing_into_it(tmp_p
     for writing: the reader saw it truncated and rewritten."""
     if shutil.which("gcc") is None:
         pytest.skip("gcc not available")
-    from harness.native import build_native_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
 
     fmu = build_native_fmu("baseline", tmp_path)
     with open(fmu, "rb") as reader:

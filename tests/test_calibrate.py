@@ -4,9 +4,9 @@ import csv
 import numpy as np
 import pytest
 
-from harness.backends import ExactBackend
-from harness.calibrate import calibrate, consistency, read_table
-from harness.optimize import optimize_cell
+from floatdamp.harness.evaluation.backends import ExactBackend
+from floatdamp.harness.design.calibrate import calibrate, consistency, read_table
+from floatdamp.harness.design.optimize import optimize_cell
 
 
 def test_synthetic_targets_recover_their_frequency(tmp_path):

@@ -51,7 +51,7 @@ def test_radiation_damping_is_positive_semidefinite(any_ds):
 def test_bem_pipeline_runs_capytaine_on_a_coarse_mesh(tmp_path):
     """`floatdamp hydro compute` end to end on a coarse mesh (real Capytaine solve)."""
     pytest.importorskip("capytaine")
-    from harness.cli import main
+    from floatdamp.harness.cli import main
     from floatdamp.hydrodynamics.hydro import load_dataset
 
     out = tmp_path / "coarse.nc"

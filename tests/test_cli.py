@@ -13,7 +13,7 @@ import time
 import pytest
 
 from floatdamp.dynamics.exact import FreeDecayRMS
-from harness.cli import build_parser, main
+from floatdamp.harness.cli import build_parser, main
 
 
 def cli(argv, capsys):
@@ -86,7 +86,7 @@ def test_the_default_backend_follows_the_model_and_the_command():
     FMUs (which equal the core to 1e-12) when gcc can build them."""
     import shutil
 
-    from harness.cli import _backend_name
+    from floatdamp.harness.cli.options import backend_name
 
     parser = build_parser()
     base = {"decay": ["decay", "--config", "tmd", "--test", "heave"],
@@ -97,10 +97,10 @@ def test_the_default_backend_follows_the_model_and_the_command():
     for extra, expected in (([], "exact"), (["--model", "oc4"], "core"),
                             (["--model", "oc4", "--no-drag", "--mooring", "linear"], "exact"),
                             (["--drag"], "core")):
-        got = {n: _backend_name(parser.parse_args(argv + extra)) for n, argv in base.items()}
+        got = {n: backend_name(parser.parse_args(argv + extra)) for n, argv in base.items()}
         study = nonlinear_study if expected == "core" else expected
         assert got == {"decay": expected, "optimize": expected, "study": study}, (extra, got)
-    assert _backend_name(parser.parse_args(["study", "--model", "oc4", "--backend",
+    assert backend_name(parser.parse_args(["study", "--model", "oc4", "--backend",
                                             "core"])) == "core"
 
 
@@ -339,7 +339,7 @@ def test_first_build_says_so_and_stiff_values_beyond_the_fmu_are_refused(tmp_pat
 
 
 # ---------------------------------------------------------------- study
-STUDY = [sys.executable, "-m", "harness.cli", "study", "--mass-ratios", "0.04", "--no-verify",
+STUDY = [sys.executable, "-m", "floatdamp.harness.cli", "study", "--mass-ratios", "0.04", "--no-verify",
          "--quiet"]
 
 

@@ -10,7 +10,7 @@ import pytest
 
 
 def _run(argv, cwd):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", *argv], cwd=cwd,
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *argv], cwd=cwd,
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     return proc

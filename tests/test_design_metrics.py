@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from floatdamp.platform import OC4
-from harness.design_metrics import free_stroke
+from floatdamp.harness.design.metrics import free_stroke
 
 
 def test_free_stroke_is_the_room_of_the_upper_column():
@@ -16,7 +16,7 @@ def test_free_stroke_is_the_room_of_the_upper_column():
 
 @pytest.fixture(scope="module")
 def tmd_pitch():
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", "optimize", "--config", "tmd",
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "optimize", "--config", "tmd",
                            "--test", "pitch", "--mass-ratio", "0.03", "--json"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr

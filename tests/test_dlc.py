@@ -21,12 +21,12 @@ ARGS = ["--wind-speeds", "8,14", "--seeds", "1", "--duration", "20", "--transien
 
 
 def _cli(*args, timeout=900):
-    return subprocess.run([sys.executable, "-m", "harness.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout)
 
 
 def test_ntm_class_b_turbulence():
-    from harness.dlc import ntm_turbulence_intensity
+    from floatdamp.harness.system.dlc import ntm_turbulence_intensity
 
     # IEC 61400-1 NTM: sigma_1 = I_ref (0.75 V + 5.6), class B I_ref = 0.14
     assert ntm_turbulence_intensity(10.0) == pytest.approx(0.14 * 13.1 / 10.0)
@@ -35,8 +35,8 @@ def test_ntm_class_b_turbulence():
 
 
 def test_the_shipped_table_and_its_interpolation():
-    from harness.dlc import DEFAULT_TABLE, read_table, sea_for
-    from harness.ssp import tp_range
+    from floatdamp.harness.system.dlc import DEFAULT_TABLE, read_table, sea_for
+    from floatdamp.harness.system.ssp import tp_range
 
     assert "WISDEM/WEIS" in DEFAULT_TABLE.read_text()  # the source is named in its header
     table = read_table(DEFAULT_TABLE)
@@ -49,7 +49,7 @@ def test_the_shipped_table_and_its_interpolation():
 
 
 def test_wind_speeds_parse_and_bad_ones_are_refused():
-    from harness.dlc import parse_speeds
+    from floatdamp.harness.system.dlc import parse_speeds
 
     assert parse_speeds("4:24:2") == tuple(float(v) for v in range(4, 25, 2))
     assert parse_speeds("8,14") == (8.0, 14.0)
@@ -68,8 +68,8 @@ def dlc(tmp_path_factory):
 
 
 def test_each_wind_speed_is_a_load_case_of_its_sea_and_turbulence(dlc):
-    from harness.dlc import DEFAULT_TABLE, folder_name, ntm_turbulence_intensity, read_table
-    from harness.dlc import sea_for
+    from floatdamp.harness.system.dlc import DEFAULT_TABLE, folder_name, ntm_turbulence_intensity, read_table
+    from floatdamp.harness.system.dlc import sea_for
 
     out, summary = dlc
     table = read_table(DEFAULT_TABLE)
@@ -86,7 +86,7 @@ def test_each_wind_speed_is_a_load_case_of_its_sea_and_turbulence(dlc):
 
 
 def test_the_lifetime_del_is_the_weibull_weighted_del_of_the_wind_speeds(dlc):
-    from harness.fatigue import lifetime_del, weibull_bin_probabilities
+    from floatdamp.harness.system.fatigue import lifetime_del, weibull_bin_probabilities
 
     out, summary = dlc
     p = weibull_bin_probabilities([8.0, 14.0], 2.0, 10.0)
@@ -106,7 +106,7 @@ def test_the_lifetime_del_is_the_weibull_weighted_del_of_the_wind_speeds(dlc):
 
 
 def test_a_rerun_resumes_case_by_case(dlc):
-    from harness.dlc import folder_name
+    from floatdamp.harness.system.dlc import folder_name
 
     out, _ = dlc
     cases = out / folder_name(14.0) / "cases"

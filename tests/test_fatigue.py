@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from floatdamp.errors import FloatdampInputError
-from harness.fatigue import (damage_equivalent_load, lifetime_del, rainflow_cycles,
+from floatdamp.harness.system.fatigue import (damage_equivalent_load, lifetime_del, rainflow_cycles,
                              weibull_bin_probabilities)
 
 

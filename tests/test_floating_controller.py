@@ -27,8 +27,8 @@ STEP = 0.025
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    from harness.native import build_native_fmu
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     d = tmp_path_factory.mktemp("fmus")
     return {ssp.WIND: build_wind_fmu(d), ssp.ROTOR: build_rotor_fmu(d),
@@ -63,7 +63,7 @@ def _offset_start(archive: Path, name: str, delta: float) -> None:
 
 def _run(folder: Path, fmus, wind: float, controller: str, stop: float,
          pitch_offset_deg: float = 0.0):
-    from harness.cosim_system import run
+    from floatdamp.harness.system.cosim import run
 
     out = folder / "FloatingTurbine_baseline.ssp"
     spec = ssp.SystemSpec("baseline", wind=wind, start="equilibrium", controller=controller,

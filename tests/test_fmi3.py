@@ -12,8 +12,8 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from harness.fmu_runner import FMURunner
-from harness.native import build_native_fmu, c_files
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
+from floatdamp.harness.fmus.native import build_native_fmu, c_files
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not available")
 

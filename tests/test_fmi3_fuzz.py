@@ -587,7 +587,7 @@ def _run_batches(fmus, sessions, timeout=150):
 def fmi3_fmus(tmp_path_factory):
     from concurrent.futures import ThreadPoolExecutor
 
-    from harness.native import build_native_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
 
     out = tmp_path_factory.mktemp("fmi3fuzz")
     with ThreadPoolExecutor(WORKERS) as pool:  # gcc and mingw-w64 per FMU, side by side

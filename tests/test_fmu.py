@@ -11,7 +11,7 @@ from conftest import FMU_NAMES, reframe_state, state_payload
 from floatdamp.dynamics.model import SemisubModel
 from floatdamp.dynamics.simulate import decay_initial_offsets, decay_rms, free_decay, simulate
 from floatdamp.engine.variables import variables_for
-from harness.fmu_runner import FMURunError, FMURunner, rms
+from floatdamp.harness.evaluation.fmu_runner import FMURunError, FMURunner, rms
 
 TESTS = {"heave": {"z1_0": 1.0}, "pitch": {"theta1_0": math.radians(5.0)}}
 
@@ -438,7 +438,7 @@ def test_wrong_guid_and_model_exchange_are_refused(fmu_dir):
     import pathlib
     from ctypes import byref
 
-    from harness.fmu_runner import _callbacks
+    from floatdamp.harness.evaluation.fmu_runner import _callbacks
 
     with FMURunner(fmu_dir / "SemisubBaseline.fmu") as r:
         resources = pathlib.Path(r._unzip, "resources").as_uri().encode()
@@ -525,7 +525,7 @@ def test_python_fmu_runs_and_exits_cleanly_in_a_c_host(fmu_dir, tmp_path):
 
     from fmpy import extract
 
-    from harness.native import fmi_headers_dir
+    from floatdamp.harness.fmus.native import fmi_headers_dir
 
     if shutil.which("gcc") is None:
         pytest.skip("gcc not available")
@@ -571,7 +571,7 @@ def test_a_slave_exception_does_not_crash_the_host(tmp_path):
     import subprocess
     import sys
 
-    from harness.build import guard_fmu
+    from floatdamp.harness.fmus.build import guard_fmu
 
     script = tmp_path / "raising_slave.py"
     script.write_text(_RAISING_SLAVE)
@@ -580,7 +580,7 @@ def test_a_slave_exception_does_not_crash_the_host(tmp_path):
     fmu = guard_fmu(tmp_path / "raw" / "Raising.fmu", tmp_path / "Raising.fmu")
     code = f"""
 import sys
-from harness.fmu_runner import FMURunner
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from fmpy.fmi1 import FMICallException
 r = FMURunner({str(fmu)!r})
 s = r.slave

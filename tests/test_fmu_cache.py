@@ -1,17 +1,17 @@
-"""The FMU cache (harness.fmu_cache): an unchanged build is a copy of the first, a changed
+"""The FMU cache (floatdamp.harness.fmus.fmu_cache): an unchanged build is a copy of the first, a changed
 input is a new build, a failed build leaves no entry, and the cache can be switched off."""
 import os
 import zipfile
 
 import pytest
 
-from harness import fmu_cache
+from floatdamp.harness.fmus import fmu_cache
 
 
 def test_a_second_build_of_unchanged_sources_is_a_copy_of_the_first(tmp_path, monkeypatch):
     """Two Wind FMU builds into two folders: the same bytes, from one cache entry; the
     FMU is complete (a real pythonfmu build behind it)."""
-    from harness.turbine_build import build_wind_fmu
+    from floatdamp.harness.fmus.turbine_build import build_wind_fmu
 
     monkeypatch.setenv(fmu_cache.ENV, str(tmp_path / "cache"))
     a = build_wind_fmu(tmp_path / "a")

@@ -90,7 +90,7 @@ class Binding:
                         for t in ("Real", "Integer", "Boolean", "String")}
         # fmpy's logger proxy has one target per process: the harness's, which hands every
         # message to this module's sink (a logger of our own would dangle when a binding dies)
-        from harness import fmu_runner
+        from floatdamp.harness.evaluation import fmu_runner
 
         self.messages = _MESSAGES
         if _record not in fmu_runner._SINKS:

@@ -32,7 +32,7 @@ def test_sanitized_native_fmus_survive_random_sessions(native_dir, tmp_path):
     runtime = _sanitizer_runtime()
     if runtime is None:
         pytest.skip("gcc without AddressSanitizer/UBSan")
-    from harness.native import LDLIBS, fmi_headers_dir
+    from floatdamp.harness.fmus.native import LDLIBS, fmi_headers_dir
 
     fmus, builds = [], []
     for fmu in sorted(native_dir.glob("Semisub*.fmu")):  # the three compile side by side

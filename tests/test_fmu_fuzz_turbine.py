@@ -9,7 +9,7 @@ TURBINE_SESSIONS = 1000  # per turbine FMU
 
 @pytest.fixture(scope="module")
 def turbine_fmus(tmp_path_factory):
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     out = tmp_path_factory.mktemp("turbine_fmus")
     return [build_rotor_fmu(out), build_wind_fmu(out)]

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def turbine_dir(tmp_path_factory):
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     out = tmp_path_factory.mktemp("turbine")
     build_rotor_fmu(out)
@@ -152,7 +152,7 @@ def test_mass_ratio_floor_is_declared_once_and_kept_alike(fmu_dir, native_dir, c
 
     from conftest import FMU_NAMES
     from floatdamp.engine.variables import MASS_RATIO_FMU_MIN
-    from harness.fmu_runner import FMURunError, FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunError, FMURunner
 
     name = FMU_NAMES[config]
     lows = set()

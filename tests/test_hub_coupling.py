@@ -62,7 +62,7 @@ def _coupled_pitch_decay(wind, offset_deg=3.0, duration=160.0, h=0.025):
         installed_rosco_files()
     except FileNotFoundError as exc:  # names `floatdamp install-rosco`
         pytest.skip(str(exc))
-    from harness.ssp import static_response, steady_thrust
+    from floatdamp.harness.system.ssp import static_response, steady_thrust
 
     p = PlatformStepper("baseline")
     assert p.set("mooring_model", 1) is None

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from floatdamp.aero import rotor
-from harness import rosco_setup
+from floatdamp.harness.fmus import rosco_setup
 
 
 def _wheel(tmp_path: Path) -> Path:
@@ -74,7 +74,7 @@ def test_missing_controller_names_the_command(tmp_path, monkeypatch):
 
 def test_cli_refuses_a_file_that_is_not_a_wheel(tmp_path):
     env = dict(os.environ, FLOATDAMP_ROSCO_HOME=str(tmp_path / "home"))
-    run = subprocess.run([sys.executable, "-m", "harness.cli", "install-rosco", "--wheel",
+    run = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "install-rosco", "--wheel",
                           __file__], capture_output=True, text=True, env=env)
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [
@@ -84,7 +84,7 @@ def test_cli_refuses_a_file_that_is_not_a_wheel(tmp_path):
 
 def test_cli_refuses_a_file_that_is_not_an_sdist(tmp_path):
     env = dict(os.environ, FLOATDAMP_ROSCO_HOME=str(tmp_path / "home"))
-    run = subprocess.run([sys.executable, "-m", "harness.cli", "install-rosco", "--sdist",
+    run = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "install-rosco", "--sdist",
                           __file__], capture_output=True, text=True, env=env)
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [
@@ -116,7 +116,7 @@ def test_an_index_without_the_sources_leaves_a_working_linux_install(tmp_path):
     wheel = _wheel(tmp_path / "dl")
     env = dict(os.environ, FLOATDAMP_ROSCO_HOME=str(tmp_path / "home"),
                PIP_INDEX_URL="http://127.0.0.1:9/simple")  # nothing listens on port 9
-    run = subprocess.run([sys.executable, "-m", "harness.cli", "install-rosco", "--wheel",
+    run = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "install-rosco", "--wheel",
                           str(wheel)], capture_output=True, text=True, env=env, timeout=300)
     assert run.returncode == 0, run.stderr
     assert "warning: ROSCO is not built for Windows" in run.stderr

@@ -15,7 +15,7 @@ from scipy.interpolate import PchipInterpolator
 
 from floatdamp.hydrodynamics import mooring, waves
 from floatdamp.mechanics.integrate import advance
-from harness.native import CFLAGS, LDLIBS, NATIVE_DIR
+from floatdamp.harness.fmus.native import CFLAGS, LDLIBS, NATIVE_DIR
 
 DP = POINTER(c_double)
 ROOT_FN = CFUNCTYPE(c_double, c_double, c_void_p)

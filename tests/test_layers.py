@@ -1,23 +1,58 @@
 """The folder layout shows the architecture: imports point one way, with no cycle among the
-harness modules and nothing of the harness imported by the physics core."""
+harness modules, each part of the harness importing only the parts before it, nothing of the
+harness imported by the physics core, and the harness installed inside floatdamp (no
+top-level ``harness`` package)."""
 import ast
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+HARNESS = "floatdamp.harness"
+#: The harness's parts in the order its package docstring gives; each imports only earlier
+#: ones (and the shared modules ``files`` and ``procs``).
+PARTS = ("fmus", "evaluation", "design", "study", "system", "cli")
+SHARED = ("files", "procs", "results")
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT / "harness").with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join([HARNESS, *parts])
 
 
 def _imports(path: Path, package: str) -> set[str]:
-    """Modules of ``package`` that the file imports anywhere (function-level imports too)."""
+    """Modules of ``package`` that the file imports anywhere (function-level and relative
+    imports too); ``from P import name`` counts as P.name when that is a module."""
+    here = _module_name(path) if path.is_relative_to(ROOT / "harness") else ""
+    is_package = path.name == "__init__.py"
     out = set()
     for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.module:
-            if node.module == package:
-                out |= {f"{package}.{a.name}" for a in node.names}
-            elif node.module.startswith(package + "."):
-                out.add(node.module)
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = here.split(".")
+                anchor = anchor if is_package else anchor[:-1]
+                anchor = anchor[:len(anchor) - (node.level - 1)]
+                base = ".".join(anchor + ([base] if base else []))
+            if base == package or base.startswith(package + "."):
+                out.add(base)
+                out |= {f"{base}.{a.name}" for a in node.names if _is_module(f"{base}.{a.name}")}
         elif isinstance(node, ast.Import):
-            out |= {a.name for a in node.names if a.name.startswith(package + ".")}
+            out |= {a.name for a in node.names if a.name.startswith(package + ".")
+                    or a.name == package}
     return out
+
+
+def _is_module(dotted: str) -> bool:
+    if not dotted.startswith(HARNESS + "."):
+        return False
+    rel = Path("harness", *dotted.split(".")[2:])
+    return (ROOT / rel.with_suffix(".py")).is_file() or (ROOT / rel / "__init__.py").is_file()
+
+
+def _harness_files():
+    return sorted((ROOT / "harness").rglob("*.py"))
 
 
 def _cycle(graph: dict) -> list[str] | None:
@@ -46,13 +81,46 @@ def _cycle(graph: dict) -> list[str] | None:
 
 
 def test_the_harness_modules_import_without_cycles():
-    graph = {f"harness.{p.stem}": {m for m in _imports(p, "harness") if m != f"harness.{p.stem}"}
-             for p in (ROOT / "harness").glob("*.py") if p.stem != "__init__"}
-    assert len(graph) > 20
+    graph = {}
+    for p in _harness_files():
+        name = _module_name(p)
+        # a package's own __init__ is imported with any of its modules: not an edge
+        graph[name] = {m for m in _imports(p, HARNESS)
+                       if m != name and not name.startswith(m + ".") and _is_module(m)}
+    assert len(graph) > 30
     assert _cycle(graph) is None, " -> ".join(_cycle(graph))
+
+
+def test_each_part_of_the_harness_imports_only_the_parts_before_it():
+    bad = []
+    for p in _harness_files():
+        parts = _module_name(p).split(".")
+        if len(parts) < 4 or parts[2] not in PARTS:
+            continue
+        mine = PARTS.index(parts[2])
+        for m in _imports(p, HARNESS):
+            other = m.split(".")[2] if m.count(".") >= 2 else None
+            if other in PARTS and PARTS.index(other) > mine:
+                bad.append(f"{p.relative_to(ROOT)} imports {m}")
+    assert bad == []
 
 
 def test_the_physics_core_never_imports_the_harness():
     core = ROOT / "fmu_src" / "floatdamp"
-    users = [str(p.relative_to(ROOT)) for p in core.rglob("*.py") if _imports(p, "harness")]
+    users = [str(p.relative_to(ROOT)) for p in core.rglob("*.py")
+             if _imports(p, HARNESS) or _imports(p, "harness")]
     assert users == []
+
+
+def test_the_harness_is_installed_inside_floatdamp():
+    """No top-level ``harness`` package: every installed package and the console script are
+    floatdamp's."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    packages = project["tool"]["setuptools"]["packages"]
+    assert packages and all(p == "floatdamp" or p.startswith("floatdamp.") for p in packages)
+    assert set(project["tool"]["setuptools"]["package-dir"]) == {"floatdamp",
+                                                                 "floatdamp.harness"}
+    # every folder of harness/ with modules is a package that is installed
+    folders = {_module_name(p) for p in (ROOT / "harness").rglob("__init__.py")}
+    assert folders == {p for p in packages if p.startswith(HARNESS)}
+    assert project["project"]["scripts"]["floatdamp"].startswith(HARNESS + ".cli:")

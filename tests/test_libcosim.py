@@ -1,6 +1,6 @@
 """An external co-simulation engine (OSP libcosim via libcosimpy) runs the FMUs.
 
-Each run is a separate process (``python -m harness.osp``): Python FMUs share the host's
+Each run is a separate process (``python -m floatdamp.harness.system.osp``): Python FMUs share the host's
 interpreter, and isolating the runs keeps a crash in one from turning another test flaky.
 """
 import json
@@ -19,7 +19,7 @@ pytest.importorskip("libcosimpy")
 
 
 def _osp(*args, timeout=300):
-    proc = subprocess.run([sys.executable, "-m", "harness.osp", *map(str, args)],
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.system.osp", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, f"libcosimpy run failed ({proc.returncode}): {proc.stderr[-2000:]}"
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -27,7 +27,7 @@ def _osp(*args, timeout=300):
 
 @pytest.mark.parametrize("config", FMU_NAMES)
 def test_heave_decay_in_libcosim_equals_fmpy(fmu_dir, config):
-    from harness.fmu_runner import FMURunner, rms
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner, rms
 
     path = fmu_dir / f"{FMU_NAMES[config]}.fmu"
     res = _osp("decay", path, "--set", "z1_0=1.0", "--steps", 25000, "--dt", 0.01)

@@ -22,7 +22,7 @@ ARGS = ["--wind", "9", "--ti", "0.08", "--hs", "2", "--tp", "8", "--duration", "
 
 
 def _cli(*args, cwd=None, timeout=900):
-    return subprocess.run([sys.executable, "-m", "harness.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout, cwd=cwd)
 
 

@@ -1,5 +1,5 @@
 """Fatigue in floatdamp loadcase (issue 18 item 4): damage-equivalent loads of the structural
-signals, reproducible bit for bit and equal to harness.fatigue applied to the case CSVs."""
+signals, reproducible bit for bit and equal to floatdamp.harness.system.fatigue applied to the case CSVs."""
 import json
 import shutil
 import subprocess
@@ -15,7 +15,7 @@ need_rosco()
 
 
 def _lc(**kw):
-    from harness.loadcase import LoadCase
+    from floatdamp.harness.system.loadcase import LoadCase
 
     args = dict(wind=9.0, ti=0.08, hs=2.0, tp=8.0, duration=30.0, transient=10.0, seeds=2,
                 mass_ratio=0.03, tmd={"k": 3e4, "c": 2e4},
@@ -28,7 +28,7 @@ def _lc(**kw):
 def two_runs(tmp_path_factory):
     """The same two-seed load case run twice into two folders (the second one's FMUs are a
     copy of the first's, so only the cases are run again)."""
-    from harness.loadcase import run
+    from floatdamp.harness.system.loadcase import run
 
     a = tmp_path_factory.mktemp("a") / "lc"
     b = tmp_path_factory.mktemp("b") / "lc"
@@ -50,9 +50,9 @@ def test_dels_of_a_two_seed_run_are_reproducible_bit_for_bit(two_runs):
 
 
 def test_the_del_is_harness_fatigue_applied_to_the_case_csv(two_runs):
-    from harness.cosim_system import read_csv
-    from harness.fatigue import damage_equivalent_load, lifetime_del
-    from harness.loadcase import fatigue_signals, wohler_exponents
+    from floatdamp.harness.system.cosim import read_csv
+    from floatdamp.harness.system.fatigue import damage_equivalent_load, lifetime_del
+    from floatdamp.harness.system.loadcase import fatigue_signals, wohler_exponents
 
     (out, summary), _ = two_runs
     saved = json.loads((out / "loadcase.json").read_text())
@@ -93,9 +93,9 @@ def test_the_del_is_harness_fatigue_applied_to_the_case_csv(two_runs):
 
 
 def test_the_wohler_exponent_is_overridable(two_runs):
-    from harness.cosim_system import read_csv
-    from harness.fatigue import damage_equivalent_load
-    from harness.loadcase import case_loads
+    from floatdamp.harness.system.cosim import read_csv
+    from floatdamp.harness.system.fatigue import damage_equivalent_load
+    from floatdamp.harness.system.loadcase import case_loads
 
     (out, _), _ = two_runs
     lc = _lc().checked()
@@ -113,7 +113,7 @@ def test_the_wohler_exponent_is_overridable(two_runs):
 @pytest.mark.parametrize("value, shown", [("tower=0", "(0, 20]"), ("mast=4", "tower, lines"),
                                           ("tower", "GROUP=M")])
 def test_a_bad_wohler_exponent_is_refused_by_name(tmp_path, value, shown):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", "loadcase", "--wind", "9",
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "loadcase", "--wind", "9",
                            "--duration", "40", "--seeds", "1", "--hs", "2", "--tp", "8",
                            "--wohler", value, "--out", str(tmp_path / "lc")],
                           capture_output=True, text=True, timeout=120)

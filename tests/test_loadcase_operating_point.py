@@ -14,7 +14,7 @@ need_rosco()
 
 
 def _case(**kw):
-    from harness.loadcase import LoadCase
+    from floatdamp.harness.system.loadcase import LoadCase
 
     args = dict(wind=11.4, ti=0.0, hs=2.0, tp=10.0, duration=900.0, seeds=1,
                 mass_ratio=0.02, tmd={"k": 3e4, "c": 2e4},
@@ -26,7 +26,7 @@ def _case(**kw):
 def test_load_cases_start_at_the_operating_point():
     lc = _case()
     assert lc.start == "equilibrium"
-    from harness.ssp import static_response, steady_thrust
+    from floatdamp.harness.system.ssp import static_response, steady_thrust
 
     spec = lc.spec("baseline", 1).checked()
     x, _z, th = static_response(spec.platform_model(), steady_thrust(11.4))
@@ -35,7 +35,7 @@ def test_load_cases_start_at_the_operating_point():
 
 
 def test_the_aerodynamic_damping_is_the_thrust_slope_at_the_operating_point():
-    from harness.loadcase import aero_damping
+    from floatdamp.harness.system.loadcase import aero_damping
     from floatdamp.aero import rotor as aero
 
     c = aero_damping(11.4)
@@ -49,7 +49,7 @@ def test_the_aerodynamic_damping_is_the_thrust_slope_at_the_operating_point():
 
 
 def test_default_transient_is_three_e_foldings_of_the_slowest_mode_capped_at_half():
-    from harness.loadcase import TRANSIENT_EFOLDINGS, default_transient, slowest_mode
+    from floatdamp.harness.system.loadcase import TRANSIENT_EFOLDINGS, default_transient, slowest_mode
 
     long = _case(duration=7200.0)
     t_long, rule = default_transient(long)
@@ -68,8 +68,8 @@ def test_default_transient_is_three_e_foldings_of_the_slowest_mode_capped_at_hal
 
 
 def test_damper_values_default_to_the_sea_optimum_and_are_recorded():
-    from harness.loadcase import LoadCase, resolve
-    from harness.sea_design import SeaState, optimize_sea
+    from floatdamp.harness.system.loadcase import LoadCase, resolve
+    from floatdamp.harness.design.sea_design import SeaState, optimize_sea
 
     lc = LoadCase(wind=11.4, ti=0.0, hs=2.0, tp=10.0, duration=900.0, seeds=1,
                   mass_ratio=0.02, tid={"k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5}).checked()
@@ -77,7 +77,7 @@ def test_damper_values_default_to_the_sea_optimum_and_are_recorded():
     ref = optimize_sea("tmd", 0.02, [SeaState(2.0, 10.0)], model="paper",
                        options={"mooring": "linear"})["parameters"]
     assert used.tmd == pytest.approx(ref, rel=0, abs=0)
-    assert how["dampers"] == {"tmd": "sea optimum (harness.sea_design.optimize_sea)",
+    assert how["dampers"] == {"tmd": "sea optimum (floatdamp.harness.design.sea_design.optimize_sea)",
                               "tid": "given"}
     assert used.tid == lc.tid
     # in still water there is no sea to tune for: refused by the flag
@@ -88,7 +88,7 @@ def test_damper_values_default_to_the_sea_optimum_and_are_recorded():
 
 
 def test_the_drift_check_flags_a_record_that_has_not_settled():
-    from harness.loadcase import DRIFT_TOLERANCE, drift_check
+    from floatdamp.harness.system.loadcase import DRIFT_TOLERANCE, drift_check
 
     settled = drift_check([(1.0, 1.03), (0.98, 1.0)])
     assert settled["ok"] and abs(settled["change_pct"]) < 100 * DRIFT_TOLERANCE
@@ -100,9 +100,9 @@ def test_the_drift_check_flags_a_record_that_has_not_settled():
 def fmus(tmp_path_factory):
     """Wind, Rotor5MW and the native baseline platform FMU (one build: the model and the
     mooring are parameters)."""
-    from harness.native import build_native_fmu
-    from harness.ssp import PLATFORM, ROTOR, WIND
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
+    from floatdamp.harness.system.ssp import PLATFORM, ROTOR, WIND
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     d = tmp_path_factory.mktemp("fmus")
     return {WIND: build_wind_fmu(d), ROTOR: build_rotor_fmu(d),
@@ -115,7 +115,7 @@ def test_the_static_equilibrium_with_catenary_lines_balances_every_load(config):
     and springs balance the thrust on the pitched pose and the lines' own load (the TID and
     low winds stalled scipy's fsolve before)."""
     from floatdamp.hydrodynamics.mooring import QuasiStaticCatenary
-    from harness.ssp import SystemSpec, static_response, steady_thrust
+    from floatdamp.harness.system.ssp import SystemSpec, static_response, steady_thrust
 
     damper = {"tmd": {"mass_ratio": 0.05, "k": 3e4, "c": 2e4},
               "tid": {"mass_ratio": 0.05, "k": 3e4, "c": 2e4, "b": 2e5, "kd": 1e5}}
@@ -137,11 +137,11 @@ def test_the_static_equilibrium_with_catenary_lines_balances_every_load(config):
 
 def test_the_catenary_equilibrium_under_thrust_holds_still(fmus):
     """The platform FMU alone (oc4, catenary lines, still water) under the steady rated
-    thrust at its hub: started at harness.ssp.static_response (the lines' own load at the
+    thrust at its hub: started at floatdamp.harness.system.ssp.static_response (the lines' own load at the
     offset) it stays within a centimetre over 200 s; started at the linear answer (the
     lines' stiffness at rest) it swings by more than half a metre."""
-    from harness.fmu_runner import FMURunner
-    from harness.ssp import PLATFORM, SystemSpec, static_response, steady_thrust
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
+    from floatdamp.harness.system.ssp import PLATFORM, SystemSpec, static_response, steady_thrust
     from test_native import simulate_with
 
     thrust = steady_thrust(11.4)
@@ -165,8 +165,8 @@ def test_the_catenary_equilibrium_under_thrust_holds_still(fmus):
 
 
 def _run_baseline(lc, fmus, folder):
-    from harness.loadcase import case_loads, run_case
-    from harness.ssp import write_system
+    from floatdamp.harness.system.loadcase import case_loads, run_case
+    from floatdamp.harness.system.ssp import write_system
 
     ssp = folder / "FloatingTurbine.ssp"
     write_system(lc.spec("baseline", 1), ssp, fmus=fmus)
@@ -178,8 +178,8 @@ def _run_baseline(lc, fmus, folder):
 def test_the_operating_point_start_removes_the_thrust_transient(tmp_path, fmus):
     """Steady 11.4 m/s, still water: started at rest the mean thrust (about 580 kN) swings
     the platform by metres in surge; started at the operating point a tenth of that (what
-    is left: the rotor starts at the Wind FMU's 8 m/s before its first step, harness.ssp)."""
-    from harness.cosim_system import read_csv
+    is left: the rotor starts at the Wind FMU's 8 m/s before its first step, floatdamp.harness.system.ssp)."""
+    from floatdamp.harness.system.cosim import read_csv
 
     swing = {}
     for start in ("rest", "equilibrium"):
@@ -194,7 +194,7 @@ def test_the_operating_point_start_removes_the_thrust_transient(tmp_path, fmus):
 
 # The sea is a random record: its elevation std over the window's halves (225 s each) is
 # 0.451 and 0.562 m for seed 1 (22 %), so the halves are compared with the sea's own change
-# taken out (harness.loadcase.sea_halves). Measured, native FMUs, seed 1: started at rest in a
+# taken out (floatdamp.harness.system.loadcase.sea_halves). Measured, native FMUs, seed 1: started at rest in a
 # sea switched on at t = 0 the surge halves differed by 34 % (paper) and 40 % (oc4 catenary);
 # the start in the steady wave response and at the catenary's own equilibrium removed it.
 @pytest.mark.parametrize("model, mooring", [("paper", "linear"), ("oc4", "catenary")])
@@ -203,7 +203,7 @@ def test_a_case_started_at_the_operating_point_has_settled_halves(tmp_path, fmus
     """Issue 18: surge and pitch std over the first and the second half of the window agree
     within 5 % (900 s, Hs 2 m, Tp 10 s, 11.4 m/s, steady wind, baseline), the sea's own
     change between the halves taken out."""
-    from harness.loadcase import drift_check, resolve, sea_halves
+    from floatdamp.harness.system.loadcase import drift_check, resolve, sea_halves
 
     lc = _case(model=model, mooring=mooring, native=True)
     used, _ = resolve(lc, None, progress=lambda m: None)

@@ -22,7 +22,7 @@ DT_ULP = math.nextafter(0.01, 1.0)
 def native_fmu(tmp_path_factory):
     if shutil.which("gcc") is None:
         pytest.skip("gcc not available")
-    from harness.native import build_native_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
 
     return build_native_fmu("baseline", tmp_path_factory.mktemp("native_md"))
 
@@ -62,7 +62,7 @@ def test_python_core_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_
 
 def test_native_fmu_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_ms(native_fmu):
     """The native FMU over 50 s (fmpy): 9.7e-5 m of heave apart before, now within 1e-12."""
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     with FMURunner(native_fmu) as r:
         p = {"z1_0": 1.0, "mooring_model": 2}
@@ -74,8 +74,8 @@ def test_native_fmu_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_m
 
 def test_python_fmu_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_ms(tmp_path):
     """The Python platform FMU (its private copy of the core) over 20 s through fmpy."""
-    from harness.build import build_fmu
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.fmus.build import build_fmu
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     with FMURunner(build_fmu("baseline", tmp_path)) as r:
         p = {"z1_0": 1.0, "mooring_model": 2}
@@ -101,7 +101,7 @@ _THREADS = textwrap.dedent('''
 
     def builds(k):
         if kind == "native":
-            from harness.fmu_runner import FMURunner
+            from floatdamp.harness.evaluation.fmu_runner import FMURunner
             with FMURunner(target, instance_name=f"t{k}") as r:
                 for _ in range(3):  # every run builds MoorDyn's lines at its initial pose
                     r.run({"z1_0": 1.0, "mooring_model": 2}, 5, 0.01)

@@ -14,8 +14,8 @@ from fmpy.validation import validate_fmu
 from conftest import FMU_NAMES, reframe_state, state_payload
 from fmpy.fmi1 import FMICallException
 
-from harness.fmu_runner import FMURunError, FMURunner, rms
-from harness.native import C_FILES, CFLAGS, LDLIBS, fmi_headers_dir
+from floatdamp.harness.evaluation.fmu_runner import FMURunError, FMURunner, rms
+from floatdamp.harness.fmus.native import C_FILES, CFLAGS, LDLIBS, fmi_headers_dir
 
 TESTS = {"heave": {"z1_0": 1.0}, "pitch": {"theta1_0": math.radians(5.0)}}
 
@@ -86,7 +86,7 @@ def test_native_fmu_validates_and_matches_python_interface(native_dir, fmu_dir, 
         if a.type == "Real" and b.start is not None:
             assert float(a.start) == pytest.approx(float(b.start), rel=1e-15)
     assert not nat.coSimulation.needsExecutionTool
-    from harness.backends import fmu_is_current
+    from floatdamp.harness.evaluation.backends import fmu_is_current
 
     assert fmu_is_current(path, native=True)
     assert nat.coSimulation.modelIdentifier == FMU_NAMES[config]
@@ -317,14 +317,14 @@ def test_native_fmu_runs_in_an_isolated_fmpy_process(native_dir, fmu_dir, config
      "native", "--json"],
 ])
 def test_cli_native_backend(native_dir, argv):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", *argv, "--build-dir",
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *argv, "--build-dir",
                            str(native_dir)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = json.loads(proc.stdout)
     assert res["backend"] == "native" and res["rms"] > 0
-    from harness.backends import ExactBackend
+    from floatdamp.harness.evaluation.backends import ExactBackend
     if argv[0] == "optimize":
-        from harness.study import PARAMETER_KEYS
+        from floatdamp.harness.results import PARAMETER_KEYS
 
         names = {key: name for name, key in PARAMETER_KEYS.items()}
         params = {names.get(k, k): v for k, v in res["parameters"].items()}
@@ -579,7 +579,7 @@ def test_declared_output_dependencies_are_the_direct_feedthrough(native_dir, tmp
     declared output is moved by some input."""
     if config == "tmd_inerter":
         from floatdamp.mechanics.networks import load_network
-        from harness.native import build_native_fmu
+        from floatdamp.harness.fmus.native import build_native_fmu
 
         root = Path(__file__).resolve().parents[1]
         name = load_network(root / "examples" / "networks" / "tmd_inerter.toml").name

@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 from conftest import FMU_NAMES, reframe_state, state_payload
-from harness.fmu_runner import FMURunner
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from test_native import refused, simulate_with
 
 DT = 0.0125
@@ -252,7 +252,7 @@ def _md_words(payload):
 def test_corrupted_moordyn_words_are_refused(two_tmd, native_dir):
     """A count word that differs from the layout, or a real word that would unpack to
     infinity, is refused by name; the instance carries on unchanged."""
-    from harness.native import moordyn_layout
+    from floatdamp.harness.fmus.native import moordyn_layout
 
     a, _ = two_tmd
     s = _start(a, {**OC4, "z1_0": 1.0}, 50)
@@ -447,7 +447,7 @@ def test_moordyn_layout_is_the_libraries_own(native_dir):
     against) do not depend on the state: a system that moved has the same counts at the
     same places, and its reals differ; a truncated state does not fit the layout."""
     from floatdamp.hydrodynamics.mooring import MoorDynMooring
-    from harness.native import moordyn_layout
+    from floatdamp.harness.fmus.native import moordyn_layout
 
     with MoorDynMooring() as m:
         rest = np.frombuffer(m.get_state(), dtype=np.uint64)

@@ -1,4 +1,4 @@
-"""The native Rotor5MW FMU (fmu_src/native/rotor_model.c, harness/native_rotor.py): the Python
+"""The native Rotor5MW FMU (fmu_src/native/rotor_model.c, harness/fmus/native_rotor.py): the Python
 Rotor5MW's interface and numbers (1e-9 over one hour of turbulent wind with an oscillating hub),
 ROSCO private per instance, its output logged and never printed, refusals; 1,000 fuzzed
 sessions."""
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not ava
 
 OUTPUTS = ("thrust", "rotor_speed", "blade_pitch", "generator_torque", "generator_power",
            "aero_power")
-#: the floating controller of `system --controller floating` (harness.ssp), oc4's pitch mode
+#: the floating controller of `system --controller floating` (floatdamp.harness.system.ssp), oc4's pitch mode
 FLOATING = {"pitch_loop_frequency": 0.232, "pitch_loop_damping": 1.0,
             "floating_feedback_gain": -0.07, "floating_filter_frequency": 0.247,
             "peak_shaving": 0}
@@ -30,7 +30,7 @@ FLOATING = {"pitch_loop_frequency": 0.232, "pitch_loop_damping": 1.0,
 
 @pytest.fixture(scope="module")
 def rotors(tmp_path_factory):
-    from harness.native_rotor import build_native_rotor_fmu
+    from floatdamp.harness.fmus.native_rotor import build_native_rotor_fmu
 
     out = tmp_path_factory.mktemp("rotor")
     return {"native": build_native_rotor_fmu(out / "native"),
@@ -50,7 +50,7 @@ class Native:
         if logger is None:
             self.s.instantiate()
         else:
-            from harness.fmu_runner import _callbacks, register_logger
+            from floatdamp.harness.evaluation.fmu_runner import _callbacks, register_logger
 
             self.logger = logger  # the registry holds it weakly
             register_logger(name, logger)
@@ -347,11 +347,11 @@ def test_fmpy_rebuilds_it_from_its_sources(rotors, tmp_path):
 def test_build_native_writes_the_whole_turbine(tmp_path):
     """`floatdamp build --native` (no --config): beside the platform FMUs, the native Wind and
     Rotor5MW, FMI 2.0 or 3.0 as asked."""
-    from harness.cli import _build_native_turbine
+    from floatdamp.harness.cli.build import build_native_turbine
 
     said = []
     for fmi in (2, 3):
-        paths = _build_native_turbine(tmp_path / str(fmi), fmi, said.append)
+        paths = build_native_turbine(tmp_path / str(fmi), fmi, said.append)
         assert [p.name for p in paths] == ["Wind.fmu", "Rotor5MW.fmu"]
         for p in paths:
             assert read_model_description(str(p)).fmiVersion == f"{fmi}.0"

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from conftest import FMU_NAMES
-from harness.fmu_runner import FMURunner
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from test_native import refused, simulate_with
 
 from floatdamp.engine.cosim import WAVE_SUBSTEP, PlatformStepper
@@ -52,7 +52,7 @@ def wave_dir(request, tmp_path_factory):
     """The native FMUs of HYDRO (the session's shipped-data build when it is the default)."""
     if HYDRO is None:
         return request.getfixturevalue("native_dir")
-    from harness.native import build_native_all
+    from floatdamp.harness.fmus.native import build_native_all
 
     out = tmp_path_factory.mktemp("native_waves")
     build_native_all(out, hydro=HYDRO, progress=None)
@@ -291,7 +291,7 @@ def test_data_without_excitation_refuse_waves_only(tmp_path):
     """A native FMU built from data without the wave excitation refuses a sea that is not
     still water by a message naming it (as the Python engine refuses it) and runs still
     water, zero wave height included."""
-    from harness.native import build_native_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
 
     t = as_table(HYDRO)
     bare = HydroTable(t.omega, t.A, t.B, t.K, t.reference_point, t.attrs, t.A_inf, t.radiation)

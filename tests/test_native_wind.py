@@ -1,4 +1,4 @@
-"""The native Wind FMU (fmu_src/native/wind_model.c, harness/native_wind.py): the Python Wind
+"""The native Wind FMU (fmu_src/native/wind_model.c, harness/fmus/native_wind.py): the Python Wind
 FMU's interface and, from the same parameters and seed, the same turbulence series (PyConTurb's
 one-point Kaimal record) to 1e-12; refusals, FMU states, FMI 3.0; 1,000 fuzzed sessions."""
 import shutil
@@ -18,8 +18,8 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not ava
 
 @pytest.fixture(scope="module")
 def winds(tmp_path_factory):
-    from harness.native_wind import build_native_wind_fmu
-    from harness.turbine_build import build_wind_fmu
+    from floatdamp.harness.fmus.native_wind import build_native_wind_fmu
+    from floatdamp.harness.fmus.turbine_build import build_wind_fmu
 
     out = tmp_path_factory.mktemp("wind")
     return {"native": build_native_wind_fmu(out / "native"),
@@ -94,7 +94,7 @@ def test_refusals_and_fmu_states(winds, tmp_path):
     vr = {v.name: v.valueReference for v in md.modelVariables}
     with zipfile.ZipFile(winds["native"]) as z:
         z.extractall(tmp_path)
-    from harness.fmu_runner import _callbacks, register_logger
+    from floatdamp.harness.evaluation.fmu_runner import _callbacks, register_logger
 
     class Messages(list):
         def log_message(self, status, text):

@@ -47,7 +47,7 @@ def test_modes_cli_json_keys_and_order():
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "harness.cli", "modes", "--config", "tid",
+    out = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "modes", "--config", "tid",
                           "--mass-ratio", "0.03", "--mooring", "linear", "--json"], capture_output=True,
                          text=True, check=True).stdout
     res = json.loads(out)
@@ -56,7 +56,7 @@ def test_modes_cli_json_keys_and_order():
     assert len(T) == len(z) >= 5 and T == sorted(T)
     assert all(0 <= v < 1 for v in z)
     # fixed-frequency mode: every mode at the same frequency
-    res2 = json.loads(subprocess.run([sys.executable, "-m", "harness.cli", "modes", "--config",
+    res2 = json.loads(subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "modes", "--config",
                                       "baseline", "--omega", "0.3", "--json"],
                                      capture_output=True, text=True, check=True).stdout)
     assert set(res2["omega_rad_s"]) == {0.3}

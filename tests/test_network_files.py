@@ -9,7 +9,7 @@ import pytest
 
 from floatdamp.mechanics.networks import (NetworkFileError, builtin_equivalent,
                                           load_network, parse_network)
-from harness.cli import main
+from floatdamp.harness.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples" / "networks"
@@ -278,7 +278,7 @@ def test_a_study_runs_a_network_file_beside_the_tmd_and_tid(tmp_path, capsys):
     code, res, err = cli(argv, capsys)
     assert code == 0, err
     assert json.loads(res)["cells"] == 6
-    from harness.study import CONFIGS, read_rows, study_columns
+    from floatdamp.harness.study.run import CONFIGS, read_rows, study_columns
 
     rows = read_rows(out / "study.csv", study_columns(CONFIGS + ("tid_series",)))
     mine = {r["test"]: r for r in rows if r["config"] == "tid_series"}

@@ -7,18 +7,16 @@ import pytest
 
 
 def _parser():
-    from harness.cli_system import _Parser, add_parsers
+    from floatdamp.harness.cli import build_parser
 
-    p = _Parser(prog="floatdamp")
-    add_parsers(p.add_subparsers(dest="command", required=True, parser_class=_Parser))
-    return p
+    return build_parser()
 
 
 FLAGS = ["--controller", "land", "--no-peak-shaving", "--rotor", "idling"]
 
 
 def test_system_flags_reach_the_spec():
-    from harness.cli_system import spec_from_args
+    from floatdamp.harness.cli.system import spec_from_args
 
     args = _parser().parse_args(["system", "--config", "tmd", *FLAGS])
     spec = spec_from_args(args)
@@ -32,8 +30,8 @@ def test_system_flags_reach_the_spec():
     ("dlc", ["--wind-speeds", "4:8:2"]),
 ])
 def test_loadcase_and_dlc_flags_reach_every_case(command, extra):
-    from harness.cli_system import case_options
-    from harness.loadcase import LoadCase
+    from floatdamp.harness.cli.cases import case_options
+    from floatdamp.harness.system.loadcase import LoadCase
 
     args = _parser().parse_args([command, *extra, "--duration", "60", "--seeds", "1",
                                  "--out", "x", *FLAGS, "--mooring", "catenary"])
@@ -47,7 +45,7 @@ def test_loadcase_and_dlc_flags_reach_every_case(command, extra):
 
 
 def test_a_bad_rotor_state_is_one_line_and_status_2(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", "loadcase", "--wind", "9",
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "loadcase", "--wind", "9",
                            "--duration", "60", "--seeds", "1", "--rotor", "spinning",
                            "--out", str(tmp_path / "lc")], capture_output=True, text=True,
                           timeout=120)

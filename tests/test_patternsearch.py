@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from harness.patternsearch import pattern_search
+from floatdamp.harness.design.patternsearch import pattern_search
 
 
 def test_quadratic_bowl_exact_optimum():
@@ -35,8 +35,8 @@ def test_start_outside_bounds_is_an_error():
 
 def test_single_dof_tmd_optimum_matches_brute_force():
     """TMD on the heave-only platform: GPS optimum equals a fine grid's optimum."""
-    from harness.backends import ExactBackend
-    from harness.optimize import optimize_cell
+    from floatdamp.harness.evaluation.backends import ExactBackend
+    from floatdamp.harness.design.optimize import optimize_cell
 
     be = ExactBackend()
     opt = optimize_cell("tmd", "heave", 0.03, 0.3628, be)

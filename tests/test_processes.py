@@ -28,12 +28,12 @@ STUDY_ARGS = ["--backend", "exact", "--no-verify", "--mass-ratios", "0.03", "--q
 
 
 def _cli(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "harness.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout)
 
 
 def _start(*args):
-    return subprocess.Popen([sys.executable, "-m", "harness.cli", *map(str, args)],
+    return subprocess.Popen([sys.executable, "-m", "floatdamp.harness.cli", *map(str, args)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
 
@@ -67,7 +67,7 @@ def _cosim_children(procs):
     out = []
     for p in _alive(procs):
         try:
-            if "harness.cli_system" in " ".join(p.cmdline()):
+            if "--as-child" in p.cmdline():
                 out.append(p)
         except psutil.NoSuchProcess:
             pass

@@ -5,7 +5,7 @@ or steps it after freeing it (issue 19, items 3 and 5c).
 
 A one-variable slave (y = sin(t) at the end of every step, through ``math``, an extension
 module of the Python that built it) keeps the builds to seconds; the guard is the same as in
-every floatdamp Python FMU (harness.build.guard_fmu)."""
+every floatdamp Python FMU (floatdamp.harness.fmus.build.guard_fmu)."""
 import math
 import os
 import shutil
@@ -16,8 +16,8 @@ import textwrap
 import pytest
 from fmpy import extract, read_model_description
 
-from harness.build import guard_fmu
-from harness.native import fmi_headers_dir
+from floatdamp.harness.fmus.build import guard_fmu
+from floatdamp.harness.fmus.native import fmi_headers_dir
 
 SLAVE = '''
 import math

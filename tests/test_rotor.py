@@ -316,7 +316,7 @@ def test_bad_input_mid_run_rejects_the_step_and_keeps_the_state():
 # ----------------------------------------------------------------------- FMU
 @pytest.fixture(scope="module")
 def rotor_fmu(tmp_path_factory):
-    from harness.turbine_build import build_rotor_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu
 
     return build_rotor_fmu(tmp_path_factory.mktemp("rotor_fmu"))
 
@@ -360,7 +360,7 @@ def test_rotor_fmu_equals_the_core_through_fmpy(rotor_fmu, tmp_path, monkeypatch
 
 
 def test_two_fmu_instances_in_one_process_are_independent(rotor_fmu):
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     runners = [FMURunner(rotor_fmu, instance_name=f"rotor_{i}") for i in range(2)]
     winds = (8.0, 15.0)
@@ -392,7 +392,7 @@ def test_two_fmu_instances_in_one_process_are_independent(rotor_fmu):
 
 def test_rotor_fmu_refuses_bad_parameters_with_a_logged_error(rotor_fmu):
     from fmpy.fmi1 import FMICallException
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     r = FMURunner(rotor_fmu, instance_name="rotor_bad")
     try:

@@ -54,8 +54,8 @@ def test_rotor_state_field_is_checked_and_written():
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    from harness.native import build_native_fmu
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     d = tmp_path_factory.mktemp("fmus")
     return {ssp.WIND: build_wind_fmu(d), ssp.ROTOR: build_rotor_fmu(d),
@@ -68,7 +68,7 @@ def test_parked_rotor_in_waves_is_the_platform_alone(tmp_path, fmus):
     alone with the same parameters (fmpy) within 1 %."""
     from fmpy import simulate_fmu
 
-    from harness.cosim_system import run
+    from floatdamp.harness.system.cosim import run
 
     stop = 300.0
     spec = ssp.SystemSpec("baseline", native=True, model="oc4", mooring="catenary",

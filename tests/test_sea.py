@@ -130,7 +130,7 @@ def test_equivalent_linearisation_converges_to_its_fixed_point(table):
 
 def test_sea_command_prints_the_stds_and_refuses_a_bad_sea():
     def cli(*args):
-        return subprocess.run([sys.executable, "-m", "harness.cli", "sea", *args],
+        return subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "sea", *args],
                               capture_output=True, text=True, timeout=300)
 
     proc = cli("--config", "tmd", "--model", "oc4", "--hs", "3", "--tp", "8", "--json")
@@ -151,7 +151,7 @@ def test_equivalent_linearisation_against_a_monte_carlo_of_the_nonlinear_model(n
     quadratic drag on the relative velocity with the wave kinematics, linearised mooring)
     over two seeds of 40 min, within 5 %. Surge is not compared: quadratic drag drives
     slow surge at difference frequencies, which no linearisation has."""
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
     from test_native import simulate_with
 
     fd = sea_response("baseline", hs=HS, tp=TP, drag=True, **OC4_LINEAR)["std"]

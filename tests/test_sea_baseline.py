@@ -8,7 +8,7 @@ import pytest
 
 from floatdamp.dynamics.model import model_options
 from floatdamp.dynamics.spectral import sea_response
-from harness.sea_design import SeaObjective, SeaState, optimize_sea
+from floatdamp.harness.design.sea_design import SeaObjective, SeaState, optimize_sea
 from test_cli import cli
 
 #: The sea state of the issue (oc4: drag linearised, Cummins radiation, catenary MoorDyn).

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from harness.sea_design import SeaObjective, SeaState, optimize_sea, read_scatter
+from floatdamp.harness.design.sea_design import SeaObjective, SeaState, optimize_sea, read_scatter
 from floatdamp.dynamics.model import model_options
 from floatdamp.errors import FloatdampInputError
 
@@ -59,7 +59,7 @@ def test_a_scatter_diagram_weights_its_sea_states(tmp_path):
 
 
 def test_pareto_front_trades_heave_for_pitch(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", "design", "--config", "tmd",
+    proc = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "design", "--config", "tmd",
                            "--mass-ratio", "0.05", "--model", "oc4", "--pareto", "--hs", "3",
                            "--tp", "9", "--points", "3", "--out", str(tmp_path), "--json"],
                           capture_output=True, text=True, timeout=600)
@@ -86,7 +86,7 @@ def test_pareto_front_trades_heave_for_pitch(tmp_path):
 def test_pareto_figure_shows_the_baseline_and_does_not_exaggerate_a_tiny_span():
     """A front 0.004 deg long in pitch (the issue's): drawn against the baseline, the baseline
     point inside the axes, each axis at least PARETO_MIN_SPAN of the baseline wide."""
-    from harness.sea_design import PARETO_MIN_SPAN, pareto_figure
+    from floatdamp.harness.design.sea_design import PARETO_MIN_SPAN, pareto_figure
 
     hb, pb = 0.4089, 0.4562
     rows = []

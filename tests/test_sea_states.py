@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-import harness.sea_design as sea_design
+import floatdamp.harness.design.sea_design as sea_design
 from floatdamp.dynamics.model import SemisubModel, model_options
 from floatdamp.dynamics.spectral import model_poles, response_power, sea_band, sea_response
 from floatdamp.hydrodynamics.hydro import shipped_table
 from floatdamp.hydrodynamics.waves import jonswap
 from floatdamp.platform import OC4
-from harness.sea_design import SeaObjective, SeaState, optimize_sea
+from floatdamp.harness.design.sea_design import SeaObjective, SeaState, optimize_sea
 from test_cli import assert_refused, cli
 
 

@@ -3,7 +3,7 @@ libcosim runs it exactly as an fmpy master loop of the same FMUs does, and the c
 system is physical (thrust pushes the platform downwind; its moment about the CG is the
 lever arm times the thrust).
 
-Every libcosim or fmpy run is a separate process (``python -m harness.cli_system``): Python
+Every libcosim or fmpy run is a separate process (``python -m floatdamp.harness.cli``): Python
 FMUs share the host's interpreter, and a crash in one run must not take the test run down.
 """
 import json
@@ -21,8 +21,8 @@ import pytest
 from conftest import FMU_NAMES
 from floatdamp.dynamics.model import SemisubModel
 from floatdamp.platform import OC4
-from harness import ssp
-from harness.cosim_system import read_csv
+from floatdamp.harness.system import ssp
+from floatdamp.harness.system.cosim import read_csv
 
 pytest.importorskip("lxml")
 
@@ -38,7 +38,7 @@ def turbine_fmus(tmp_path_factory):
         installed_rosco_files()
     except FileNotFoundError as exc:  # names `floatdamp install-rosco`
         pytest.skip(str(exc))
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     out = tmp_path_factory.mktemp("turbine")
     return {ssp.WIND: build_wind_fmu(out), ssp.ROTOR: build_rotor_fmu(out)}
@@ -49,7 +49,7 @@ def _fmus(turbine_fmus, fmu_dir, config):
 
 
 def _cli(*args, timeout=600, cwd=None):
-    return subprocess.run([sys.executable, "-m", "harness.cli_system", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout, cwd=cwd)
 
 
@@ -175,7 +175,7 @@ def test_native_platform_system_equals_the_python_one(tmp_path, turbine_fmus, fm
 
     if shutil.which("gcc") is None:
         pytest.skip("gcc not available")
-    from harness.native import build_native_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
 
     native = build_native_fmu("baseline", tmp_path / "native")
     names = ssp.fmu_variables(native)
@@ -229,7 +229,7 @@ _PINNED_COUNT = """
 import ctypes, os, subprocess, sys, tempfile
 from pathlib import Path
 os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-from harness.cosim_system import _pinned_pool_env
+from floatdamp.harness.system.cosim import _pinned_pool_env
 with tempfile.TemporaryDirectory() as tmp:
     env = _pinned_pool_env(dict(os.environ), Path(tmp))
     out = subprocess.run([sys.executable, "-c",
@@ -245,7 +245,7 @@ def test_a_pinned_run_gives_libcosim_the_cpus_it_has_and_the_same_numbers(tmp_pa
     """Pinned to one core, the libcosim child sees get_nprocs() = 1 (so libcosim keeps no
     worker thread that only shares the core); unpinned, its environment is unchanged; and a
     pinned run's statistics equal an unpinned run's exactly."""
-    from harness.cosim_system import _pinned_pool_env
+    from floatdamp.harness.system.cosim import _pinned_pool_env
 
     proc = subprocess.run([sys.executable, "-c", _PINNED_COUNT], capture_output=True,
                           text=True, timeout=120)
@@ -254,7 +254,7 @@ def test_a_pinned_run_gives_libcosim_the_cpus_it_has_and_the_same_numbers(tmp_pa
         assert _pinned_pool_env({"A": "1"}, tmp_path) == {"A": "1"}
     files = ssp.write_system(ssp.SystemSpec("tmd", native=True, wind=13.0, ti=0.1),
                              tmp_path / "FT.ssp")
-    args = [sys.executable, "-m", "harness.cli_system", "cosim", "--system", str(files.ssp),
+    args = [sys.executable, "-m", "floatdamp.harness.cli", "cosim", "--system", str(files.ssp),
             "--stop-time", "10", "--step", str(STEP), "--transient", "2", "--json"]
     one = min(os.sched_getaffinity(0))
     runs = [subprocess.run(args, capture_output=True, text=True, timeout=600, preexec_fn=pin)
@@ -450,7 +450,7 @@ def test_fmi3_systems_are_refused_and_the_reason_holds(tmp_path, native_dir):
     proc = _cli("system", "--config", "tmd", "--fmi", "3", "--out", tmp_path / "x.ssp")
     assert proc.returncode == 2 and "--fmi = 3" in proc.stderr and "libcosim" in proc.stderr
     assert list(tmp_path.iterdir()) == []
-    from harness.native import build_native_fmu
+    from floatdamp.harness.fmus.native import build_native_fmu
 
     fmu3 = build_native_fmu("tmd", tmp_path / "fmi3", fmi=3)
     child = ("from libcosimpy.CosimExecution import CosimExecution\n"

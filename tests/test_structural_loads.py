@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import fsolve
 
 from conftest import FMU_NAMES
-from harness.fmu_runner import FMURunner
+from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from floatdamp.engine.cosim import PlatformStepper
 from floatdamp.hydrodynamics.mooring import OC4_MOORING, CatenaryMooring
 from floatdamp.platform import (OC4, RNA_MASSES, TOWER_BASE_HEIGHT, TOWER_DIAMETER,

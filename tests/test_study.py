@@ -10,10 +10,10 @@ import time
 import numpy as np
 import pytest
 
-from harness.backends import ExactBackend
-from harness.optimize import AGREEMENT, cross_check, search_bounds
-from harness.report import equal_performance_table, log_fit
-from harness.study import COLUMNS, read_rows, run_study
+from floatdamp.harness.evaluation.backends import ExactBackend
+from floatdamp.harness.design.optimize import AGREEMENT, cross_check, search_bounds
+from floatdamp.harness.study.report import equal_performance_table, log_fit
+from floatdamp.harness.study.run import COLUMNS, read_rows, run_study
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +53,8 @@ def test_design_checks_of_every_optimum(study):
     """Each cell carries its optimum's design checks: an optimum of k is a minimum, so the
     RMS grows when k is mistuned either way; the stroke's RMS is below its largest value;
     the tuned mode sits near the tested baseline mode (heave 17.3 s, pitch 26.4 s)."""
-    from harness.design_metrics import free_stroke
-    from harness.optimize import INERTANCE_RATIO_MAX
+    from floatdamp.harness.design.metrics import free_stroke
+    from floatdamp.harness.design.optimize import INERTANCE_RATIO_MAX
     from floatdamp.platform import OC4
 
     out, rows = study
@@ -115,8 +115,8 @@ def test_optima_on_a_search_bound_are_flagged(study):
     marked in the report. With the shipped data the pitch TID at mu = 0.01 pushes its
     dashpot to the upper bound: it locks the inerter branch to the column top and leaves an
     undamped absorber, which wins over 250 s."""
-    from harness.optimize import ON_BOUND_DECADES
-    from harness.study import parameters_of
+    from floatdamp.harness.design.optimize import ON_BOUND_DECADES
+    from floatdamp.harness.results import parameters_of
 
     report = (study[0] / "report.md").read_text()
     for r in study[1]:
@@ -151,7 +151,7 @@ def _csv_rows(path):
 
 
 def test_interrupted_study_resumes_to_the_same_csv(tmp_path, fmu_dir):
-    args = [sys.executable, "-m", "harness.cli", "study", "--mass-ratios", "0.02",
+    args = [sys.executable, "-m", "floatdamp.harness.cli", "study", "--mass-ratios", "0.02",
             "--build-dir", str(fmu_dir), "--quiet"]
     full = tmp_path / "full"
     subprocess.run(args + ["--out", str(full)], check=True, capture_output=True)
@@ -199,7 +199,7 @@ def test_cli_bad_arguments_exit_2(tmp_path):
         ["decay", "--config", "tmd", "--test", "heave", "--k", "-1", "--backend", "exact"],
     ]
     for argv in cases:
-        p = subprocess.run([sys.executable, "-m", "harness.cli", *argv], capture_output=True,
+        p = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *argv], capture_output=True,
                            text=True)
         assert p.returncode == 2, (argv, p.stderr)
         lines = p.stderr.strip().splitlines()
@@ -211,7 +211,7 @@ def test_study_keeps_written_rows_when_rerun_with_bad_arguments(tmp_path, study)
     out.mkdir()
     src = study[0] / "study.csv"
     (out / "study.csv").write_bytes(src.read_bytes())
-    p = subprocess.run([sys.executable, "-m", "harness.cli", "study", "--out", str(out),
+    p = subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", "study", "--out", str(out),
                         "--mass-ratios", "0.9"], capture_output=True, text=True)
     assert p.returncode == 2
     assert (out / "study.csv").read_bytes() == src.read_bytes()
@@ -220,7 +220,7 @@ def test_study_keeps_written_rows_when_rerun_with_bad_arguments(tmp_path, study)
 def test_mass_ratio_ticks_stay_readable_for_any_set():
     """The studied mass ratios label the log axis when few and at least 0.06 decades
     apart; otherwise 1-2-5 ticks inside their span (never two labels on top of each other)."""
-    from harness.report import mass_ratio_ticks
+    from floatdamp.harness.study.report import mass_ratio_ticks
 
     assert list(mass_ratio_ticks([0.01, 0.03, 0.05, 0.07])) == [0.01, 0.03, 0.05, 0.07]
     for mus in (np.linspace(0.01, 0.07, 25), np.geomspace(1e-3, 0.5, 12)):

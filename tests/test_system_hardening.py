@@ -21,8 +21,8 @@ from xml.etree import ElementTree as ET
 import pytest
 
 from floatdamp.engine.variables import variables_for
-from harness import ssp
-from harness.cosim_system import CSV_COLUMNS, MAX_STEP
+from floatdamp.harness.system import ssp
+from floatdamp.harness.system.cosim import CSV_COLUMNS, MAX_STEP
 
 pytest.importorskip("lxml")
 
@@ -37,7 +37,7 @@ def _rosco():
 
 
 def _cli(*args, timeout=300, cwd=None, env=None):
-    return subprocess.run([sys.executable, "-m", "harness.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "floatdamp.harness.cli", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout, cwd=cwd, env=env)
 
 
@@ -53,8 +53,8 @@ def _one_line(proc, status):
 def fmus(tmp_path_factory):
     """Wind, Rotor5MW and the Python TMD and TID platform FMUs."""
     _rosco()
-    from harness.build import build_fmu
-    from harness.turbine_build import build_rotor_fmu, build_wind_fmu
+    from floatdamp.harness.fmus.build import build_fmu
+    from floatdamp.harness.fmus.turbine_build import build_rotor_fmu, build_wind_fmu
 
     out = tmp_path_factory.mktemp("fmus")
     return {ssp.WIND: build_wind_fmu(out), ssp.ROTOR: build_rotor_fmu(out),
@@ -194,7 +194,7 @@ def test_two_systems_in_one_folder_keep_their_own_osp_files(fmus, tmp_path):
 # ------------------------------------------------------------------ item 12
 _WRITER = r"""
 import sys
-from harness import ssp
+from floatdamp.harness.system import ssp
 fmus = {ssp.WIND: sys.argv[1], ssp.ROTOR: sys.argv[2], ssp.PLATFORM: sys.argv[3]}
 for _ in range(8):
     ssp.write_system(ssp.SystemSpec("tmd"), sys.argv[4], fmus=fmus)

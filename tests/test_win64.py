@@ -5,7 +5,7 @@ are the Linux binary's; MoorDyn (mooring_model = 2) refused with a clear message
 
 Both binaries of one SemisubTMD FMU are driven by the same small C host
 (tests/data/fmi2_host.c, tests/data/fmi3_host.c), cross-built for Windows and built for
-Linux; the FMI 2.0 Linux host is itself checked against fmpy (harness.fmu_runner), and the
+Linux; the FMI 2.0 Linux host is itself checked against fmpy (floatdamp.harness.evaluation.fmu_runner), and the
 FMI 3.0 decays against the FMI 2.0 ones.
 """
 import math
@@ -21,9 +21,9 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
-from harness.build import fmi_headers_dir
-from harness.native import BINARY_FOLDER, WIN64_FOLDER
-from harness.win64 import MACHINE_AMD64, build_win64_binary, mingw_compiler, pe_exports
+from floatdamp.harness.fmus.build import fmi_headers_dir
+from floatdamp.harness.fmus.native import BINARY_FOLDER, WIN64_FOLDER
+from floatdamp.harness.fmus.win64 import MACHINE_AMD64, build_win64_binary, mingw_compiler, pe_exports
 
 HOST_C = {fmi: Path(__file__).parent / "data" / f"fmi{fmi}_host.c" for fmi in (2, 3)}
 DT, STOP = 0.01, 250.0
@@ -75,7 +75,7 @@ class Win64:
     a new prefix."""
 
     def __init__(self, root: Path, fmi: int = 2, env: dict | None = None, fmu=None):
-        from harness.native import build_native_fmu
+        from floatdamp.harness.fmus.native import build_native_fmu
 
         if fmu is None:
             fmu = build_native_fmu("tmd", root / "fmu", fmi=fmi)
@@ -206,7 +206,7 @@ def assert_same_decay(win64, values):
 
 def test_heave_decay_under_wine_equals_linux64(win64):
     """250 s heave decay from z1_0 = 1 m at 0.01 s; the Linux host is fmpy's run too."""
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     y_l, rms_l = assert_same_decay(win64, {"z1_0": 1.0})
     fmu = next((win64.unzip.parent / "fmu").glob("*.fmu"))
@@ -220,7 +220,7 @@ def test_native_wind_under_wine_equals_linux64(win64, tmp_path):
     binary, same host and calls: ten minutes of Kaimal turbulence (U 11 m/s, TI 0.1, seed
     7) at 0.01 s, equal to 1e-12 of the speed, and turbulent indeed (std within 15 % of
     TI U)."""
-    from harness.native_wind import build_native_wind_fmu
+    from floatdamp.harness.fmus.native_wind import build_native_wind_fmu
 
     wind = Win64(tmp_path, env=win64.env, fmu=build_native_wind_fmu(tmp_path / "fmu"))
     values = {"mean_wind_speed": 11.0, "turbulence_intensity": 0.1, "wind_seed": 7}
@@ -239,7 +239,7 @@ def test_native_rotor_under_wine_equals_linux64(win64, tmp_path):
     1e-12 in blade pitch, rotor speed and thrust; ROSCO's text stays off the host's output,
     and its temporary files are gone."""
     from floatdamp.aero.rotor import installed_rosco_files
-    from harness.native_rotor import build_native_rotor_fmu
+    from floatdamp.harness.fmus.native_rotor import build_native_rotor_fmu
 
     if installed_rosco_files().windows_library is None:
         pytest.skip("ROSCO is not built for Windows: apt-get install gfortran-mingw-w64-x86-64, "

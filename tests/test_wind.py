@@ -100,7 +100,7 @@ def test_bad_values_are_refused_naming_the_variable(name, value, allowed):
 # ----------------------------------------------------------------------- FMU
 @pytest.fixture(scope="module")
 def wind_fmu(tmp_path_factory):
-    from harness.turbine_build import build_wind_fmu
+    from floatdamp.harness.fmus.turbine_build import build_wind_fmu
 
     return build_wind_fmu(tmp_path_factory.mktemp("wind_fmu"))
 
@@ -134,7 +134,7 @@ def test_wind_fmu_equals_the_core_through_fmpy(wind_fmu):
 
 def test_wind_fmu_refuses_bad_parameters_with_a_logged_error(wind_fmu):
     from fmpy.fmi1 import FMICallException
-    from harness.fmu_runner import FMURunner
+    from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     r = FMURunner(wind_fmu, instance_name="wind_bad")
     try:

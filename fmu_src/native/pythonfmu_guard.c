@@ -45,7 +45,7 @@
  *
  * Messages: fmi2Error, fmi2Discard and fmi2Fatal messages are always delivered, others only
  * with logging on. The model-specific tables (GUID, value references, types, causalities,
- * log categories, file names) are in "guard_model.h", written by harness/build.py from the
+ * log categories, file names) are in "guard_model.h", written by harness/fmus/build.py from the
  * FMU's modelDescription.xml.
  */
 #define _GNU_SOURCE

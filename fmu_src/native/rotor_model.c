@@ -10,7 +10,7 @@
  * FMUs give the same numbers.
  *
  * What Python computes once is data here, written into "rotor_model.h" by
- * harness/native_rotor.py: the variable table, the turbine's constants, the performance
+ * harness/fmus/native_rotor.py: the variable table, the turbine's constants, the performance
  * tables, the DISCON.IN settings of the steady operating point, and the parts of the pitch-loop
  * tuning (floatdamp.aero.tuning.tune_pitch_loop) that do not depend on the parameters: the
  * schedule's pitch angles, the fitted plant pole a and gain b, and the floating feedback gain.

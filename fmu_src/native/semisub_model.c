@@ -7,7 +7,7 @@
  * The model-specific parts (equations of motion generated from the sympy derivation, the
  * variable table, the hydrodynamic coefficient table, the Cummins radiation fit, the
  * Morison drag strips, the MoorDyn coupling layout and the catenary lines' data) are in
- * "model.h", written by `floatdamp build --native` (harness/native.py) from the Python
+ * "model.h", written by `floatdamp build --native` (harness/fmus/native.py) from the Python
  * core, so that no number exists twice. This file holds what every configuration shares:
  *
  *   - the values: their ranges (VAR_MIN/VAR_MAX of model.h), fixed parameters kept after
@@ -80,7 +80,7 @@
 #define NAUG (NY + NU)
 #define N_CACHE 4
 #define MAX_SUBSTEPS 100000
-#ifndef MAX_STEP /* floatdamp.engine.cosim.MAX_STEP, s: harness/native.py writes it to model.h */
+#ifndef MAX_STEP /* floatdamp.engine.cosim.MAX_STEP, s: harness/fmus/native.py writes it to model.h */
 #error "model.h must define MAX_STEP"
 #endif
 #define MD_NDOF (3 * MD_NLINES)
@@ -716,7 +716,7 @@ static void sea_free(Sea *sea)
  * the water velocity of the sea at time t at the drag points' still-water positions (zero
  * in still water): floatdamp.hydrodynamics.drag.MorisonDrag.force with the velocity of
  * WaveKinematics (SemisubModel.held_load), term by term over the
- * strip table DRAG_* that harness/native.py generates from MorisonDrag.strip_table()
+ * strip table DRAG_* that harness/fmus/native.py generates from MorisonDrag.strip_table()
  * (strips, then end faces with axial drag; (x, z) of the strip start and its extent
  * relative to the CG of a platform with zG = DRAG_ZG, unit axis or face normal, and the
  * coefficients 1/2 rho Cd D ds and 1/2 rho Cd_ax A). Each strip carries the drag of its

@@ -3,7 +3,7 @@
  * variable a double (Integer ones hold whole numbers), with one flag per variable saying that
  * the last value set for it was refused, so that initialisation and stepping refuse to start
  * from it. The table itself (names, units, types, causalities, ranges, starts) is generated
- * into each model's header (harness.native.table_header) as VALUE_TABLE.
+ * into each model's header (floatdamp.harness.fmus.native.table_header) as VALUE_TABLE.
  */
 #ifndef FLOATDAMP_VALUES_H
 #define FLOATDAMP_VALUES_H

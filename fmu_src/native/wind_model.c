@@ -11,7 +11,7 @@
  * wind_seed (the Nyquist phase of an even record rounded to 0 or pi); the inverse real DFT;
  * the mean added. Between samples the output is linear in time, and the record repeats.
  * The variable table, hub height and bounds are in "wind_model.h", written by
- * harness/native_wind.py from floatdamp.aero.wind.
+ * harness/fmus/native_wind.py from floatdamp.aero.wind.
  */
 #include <math.h>
 #include <stdint.h>

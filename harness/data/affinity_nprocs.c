@@ -1,6 +1,6 @@
 /*
  * get_nprocs() as the number of CPUs this process may run on (its affinity mask), preloaded
- * into the libcosim engine child of harness/cosim_system.py when the process is pinned to
+ * into the libcosim engine child of harness/system/cosim.py when the process is pinned to
  * fewer CPUs than the machine has.
  *
  * Why: libcosim sizes the thread pool of its fixed-step algorithm by

@@ -7,9 +7,9 @@
  *   fmi2_host LIBRARY GUID RESOURCE_URI STOP_S DT_S OUTPUT_VR [r|i|b VR VALUE]...
  *
  * Instantiates LIBRARY's FMU, sets up the experiment from 0 (no stop time, as
- * harness.fmu_runner does), sets each r (Real), i (Integer) or b (Boolean, 0/1) variable
+ * floatdamp.harness.evaluation.fmu_runner does), sets each r (Real), i (Integer) or b (Boolean, 0/1) variable
  * in initialisation mode, then takes steps of DT_S (communication points i DT_S, as
- * harness.fmu_runner) until STOP_S and prints, one per line,
+ * floatdamp.harness.evaluation.fmu_runner) until STOP_S and prints, one per line,
  * "y <value>" of the Real OUTPUT_VR after every step and finally "rms <value>" (%.17g,
  * exact round trip). The FMU's log messages are printed as "log <status> <category>:
  * <message>". A call that does not return fmi2OK prints "error <call> <status>" and the

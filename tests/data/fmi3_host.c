@@ -9,7 +9,7 @@
  * Instantiates LIBRARY's FMU for co-simulation (RESOURCE_PATH: the resources folder as a
  * local path with a trailing separator, FMI 3.0 section 2.3.1; no event mode, no early
  * return), enters initialisation mode from 0 (no tolerance, no stop time, as
- * harness.fmu_runner does), sets each r (Float64), i (Int32) or b (Boolean, 0/1) variable
+ * floatdamp.harness.evaluation.fmu_runner does), sets each r (Float64), i (Int32) or b (Boolean, 0/1) variable
  * there, then takes steps of DT_S (communication points i DT_S) until STOP_S and prints,
  * one per line, "y <value>" of the Float64 OUTPUT_VR after every step and finally
  * "rms <value>" (%.17g, exact round trip). The FMU's log messages are printed as

@@ -50,7 +50,7 @@ frequency. The toolbox's gain is ``(dQ/dV) / (dQ/dbeta)`` at 1.05 x rated wind (
 0.6 rad/s) by the one :func:`floatdamp.aero.tuning.tune_pitch_loop` places at that
 closed-loop frequency and ``pitch_loop_damping``; the DISCON.IN run is
 :func:`floatdamp.aero.tuning.controller_discon` of the parameters (``RotorStepper.discon``;
-``harness.ssp`` writes the same file into the system's archive). A non-zero
+``floatdamp.harness.system.ssp`` writes the same file into the system's archive). A non-zero
 ``floating_feedback_gain`` overrides the file's Fl_Mode/Fl_Kp; 0 keeps them.
 
 Rotor states (``rotor_state``): 0 operating; 1 parked (blades feathered to 90 deg, rotor held
@@ -176,7 +176,7 @@ def installed_rosco_files() -> RoscoFiles:
 
 
 def bundled_rosco_files(folder) -> RoscoFiles:
-    """The files as :func:`harness.turbine_build.build_rotor_fmu` lays them in the FMU."""
+    """The files as :func:`floatdamp.harness.fmus.turbine_build.build_rotor_fmu` lays them in the FMU."""
     folder = Path(folder)
     runtime = tuple(sorted((folder / "runtime").glob("*.so*")))
     files = RoscoFiles(folder / "libdiscon.so", runtime, folder / DISCON_NAME,

@@ -27,7 +27,7 @@ Land tuning (ROSCO's shipped NREL 5 MW file): ``omega_pc = 0.6 rad/s, zeta_pc = 
 Floating detuning (Larsen and Hanson 2007, J. Phys. Conf. Ser. 75 012073; Jonkman 2008, AIAA
 2008-1306, for OC3-Hywind): the pitch loop's natural frequency below the platform pitch
 frequency, so the loop does not turn the platform pitch mode's aerodynamic damping negative.
-The rule used by ``harness.ssp`` (``--controller floating``): ``omega_pc = (0.2 / 0.213)
+The rule used by ``floatdamp.harness.system.ssp`` (``--controller floating``): ``omega_pc = (0.2 / 0.213)
 omega_pitch``, ``zeta_pc = 1.0``, the ratio and damping of ROSCO's own semisubmersible tuning
 (0.2 rad/s below a 0.213 rad/s platform pitch mode; Jonkman 2008 likewise put 0.2 rad/s below
 OC3-Hywind's 0.2137 rad/s), with ``omega_pitch`` this project's own pitch mode

@@ -146,7 +146,7 @@ def network_module(net):
     mod_name = network_module_name(net)
     if mod_name in sys.modules:
         return sys.modules[mod_name]
-    shipped = GENERATED_DIR / f"{mod_name}.py"  # carried by a Python FMU (harness.build)
+    shipped = GENERATED_DIR / f"{mod_name}.py"  # carried by a Python FMU (floatdamp.harness.fmus.build)
     out = network_cache_dir()
     path = shipped if shipped.is_file() else out / f"{mod_name}.py"
     if not path.is_file():

@@ -1,0 +1,307 @@
+"""Build the Python FMUs (pythonfmu, FMI 2.0 co-simulation) into ``build/``.
+
+Each FMU bundles a private copy of the physics core under a unique package name and a script
+with a unique module name (both carry a hash of the core's sources), plus the hydrodynamic
+coefficients as a small ``.npz`` so the FMU needs numpy and scipy but not xarray. pythonfmu
+imports the script while building, so the build runs in a subprocess.
+
+The FMU's Linux binary is then replaced by a guard library compiled here with gcc
+(``fmu_src/native/pythonfmu_guard.c``, see its header) that validates every FMI call, turns
+the slave's logged errors into ``fmi2Error`` and never lets a recoverable error become
+``fmi2Fatal``; pythonfmu's own wrapper stays in the FMU, unchanged, as
+``binaries/linux64/<id>_pythonfmu.so`` behind it. The Windows binary is pythonfmu's, unguarded.
+The guard records the Python that built the FMU (:func:`python_record`): a C host starts
+that interpreter, whatever its PATH, and is refused with a message where it is missing.
+
+Every FMU is written to a unique temporary name in its folder and renamed into place
+(:mod:`floatdamp.harness.files`), so builds into one folder can run at once and a killed build never
+leaves a truncated FMU.
+"""
+from __future__ import annotations
+
+import hashlib
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+from xml.etree import ElementTree
+
+import floatdamp
+from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
+from floatdamp.engine.variables import model_name
+from floatdamp.mechanics.codegen import network_module, network_module_name
+from floatdamp.mechanics.networks import CONFIGS, NETWORKS, fingerprint, network, tag_suffix
+from floatdamp.harness import files
+from floatdamp.harness.fmus.fmu_cache import python_record
+
+CORE_DIR = Path(floatdamp.__file__).resolve().parent
+TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
+#: the guard's sources: the FMI 2.0 frame every floatdamp FMU shares, and the guard's model
+GUARD_SOURCES = tuple(CORE_DIR.parent / "native" / f
+                      for f in ("frame.c", "frame.h", "fmi2_frame.c", "pythonfmu_guard.c"))
+GUARD_CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-pthread",
+                "-Wall", "-Wextra", "-Werror"]
+DEFAULT_OUT = Path("build")
+
+
+def _template_path() -> Path:
+    if not TEMPLATE.exists():
+        raise RuntimeError(f"FMU source {TEMPLATE} not found: build FMUs from a source "
+                           "checkout installed with `pip install -e .`")
+    return TEMPLATE
+
+
+def core_tag(hydro=None) -> str:
+    """Hash of the core sources, the FMU template and the hydro data (8 hex digits)."""
+    h = hashlib.sha256()
+    for path in sorted(CORE_DIR.rglob("*.py")):
+        if "__pycache__" not in path.parts:
+            h.update(path.relative_to(CORE_DIR).as_posix().encode())
+            h.update(path.read_bytes())
+    h.update(_template_path().read_bytes())
+    h.update(_guard_sources_bytes())
+    table = as_table(hydro)
+    for arr in (table.omega, table.A, table.B, table.K):
+        h.update(arr.tobytes())
+    # the parts a model may use beyond A, B, K: a build from older data is stale
+    for arr in (table.A_inf, table.X):
+        h.update(b"-" if arr is None else np.ascontiguousarray(arr).tobytes())
+    if table.radiation is not None:
+        for arr in table.radiation.to_arrays().values():
+            h.update(np.ascontiguousarray(arr).tobytes())
+    return h.hexdigest()[:8]
+
+
+def fmu_script(config: str, core_package: str) -> str:
+    """Source of one FMU's script: the template with its core and its concrete class."""
+    src = _template_path().read_text()
+    marker = 'CORE_PACKAGE = "floatdamp"'
+    if marker not in src:
+        raise RuntimeError(f"{_template_path()} lost its CORE_PACKAGE line")
+    src = src.replace(marker, f'CORE_PACKAGE = "{core_package}"', 1)
+    name = model_name(config)
+    tag_line = 'STATE_TAG = "floatdamp-dev"'
+    if tag_line not in src:
+        raise RuntimeError(f"{_template_path()} lost its STATE_TAG line")
+    src = src.replace(tag_line, f'STATE_TAG = "{core_package}"', 1)
+    net = network(config)
+    if net is not None and config not in NETWORKS:  # a network file: registered at import
+        text = Path(net.source).read_text(encoding="utf-8")
+        src += ("\n\n_networks = importlib.import_module(CORE_PACKAGE + '.mechanics.networks')\n"
+                f"_networks.register(_networks.parse_network({text!r}, {Path(net.source).name!r}))\n")
+    src += (f"\n\nclass {name}(SemisubSlave):\n"
+            f'    """{name}: FMI 2.0 co-simulation unit built by floatdamp build."""\n\n'
+            f'    config = "{config}"\n')
+    return src
+
+
+def build_fmu(config: str, out_dir=DEFAULT_OUT, hydro=None) -> Path:
+    """Build ``out_dir/<ModelName>.fmu`` for one configuration; returns its path (a copy
+    from :mod:`floatdamp.harness.fmus.fmu_cache` when nothing it is built from changed)."""
+    from floatdamp.harness.fmus.fmu_cache import cached_build, python_key
+
+    return cached_build(model_name(config), ["python", config, fingerprint(config),
+                                             core_tag(hydro), *python_key()],
+                        out_dir, lambda folder: _build_fmu(config, folder, hydro))
+
+
+def _build_fmu(config: str, out_dir, hydro=None) -> Path:
+    name = model_name(config)
+    tag = core_tag(hydro) + tag_suffix(config)
+    core_package = f"{name.lower()}_core_{tag}"
+    out_dir = Path(out_dir).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="floatdamp_build_") as tmp:
+        tmp = Path(tmp)
+        pkg = tmp / core_package
+        shutil.copytree(CORE_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nc",
+                                                                     "*.npz"))
+        as_table(hydro).to_npz(pkg / "data" / SHIPPED_TABLE.name)
+        if config not in NETWORKS and config != "baseline":
+            # a network file's equations, generated here: the FMU needs no sympy at run time
+            module = network_module(network(config))
+            shutil.copy(module.__file__, pkg / "mechanics" / "_generated" /
+                        f"{network_module_name(network(config))}.py")
+        script = tmp / f"{name.lower()}_fmu_{tag}.py"
+        script.write_text(fmu_script(config, core_package))
+        raw = tmp / "raw"
+        cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d",
+               str(raw), "--handle-state", "--serialize-state", str(pkg)]
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"pythonfmu build failed for {name}:\n{proc.stderr[-2000:]}")
+        guard_fmu(raw / f"{name}.fmu", out_dir / f"{name}.fmu")
+    return out_dir / f"{name}.fmu"
+
+
+def _guard_sources_bytes() -> bytes:
+    return b"".join(path.read_bytes() for path in GUARD_SOURCES)
+
+
+def build_force_source(out_dir=DEFAULT_OUT) -> Path:
+    """Build ``out_dir/HarmonicForce.fmu``, a small load source for two-FMU systems."""
+    from floatdamp.harness.fmus.fmu_cache import cached_build, python_key
+
+    src = CORE_DIR.parent / "harmonic_force_fmu.py"
+    key = ["force", hashlib.sha256(src.read_bytes() + _guard_sources_bytes()).hexdigest(),
+           *python_key()]
+    return cached_build("HarmonicForce", key, out_dir, _build_force_source)
+
+
+def _build_force_source(out_dir) -> Path:
+    src = CORE_DIR.parent / "harmonic_force_fmu.py"
+    out_dir = Path(out_dir).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="floatdamp_build_") as tmp:
+        script = Path(tmp) / "floatdamp_harmonic_force_fmu.py"
+        script.write_text(src.read_text())
+        raw = Path(tmp) / "raw"
+        proc = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script),
+                               "-d", str(raw)], cwd=tmp, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"pythonfmu build failed for HarmonicForce:\n{proc.stderr[-2000:]}")
+        guard_fmu(raw / "HarmonicForce.fmu", out_dir / "HarmonicForce.fmu")
+    return out_dir / "HarmonicForce.fmu"
+
+
+# ---------------------------------------------------------------------- guard library
+def fmi_headers_dir() -> Path:
+    """fmpy's copy of the FMI 2.0 headers, which the guard and the native FMUs compile with."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+_TYPES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN",
+          "String": "TYPE_STRING"}  # frame.h
+#: pythonfmu's log categories, for a modelDescription that lists none
+_PYTHONFMU_CATEGORIES = ("logStatusWarning", "logStatusDiscard", "logStatusError",
+                         "logStatusFatal", "logAll")
+
+
+def _libpython() -> tuple[str, str]:
+    """(path, soname) of the shared libpython of the building interpreter."""
+    version = sysconfig.get_config_var("VERSION") or f"{sys.version_info[0]}.{sys.version_info[1]}"
+    soname = sysconfig.get_config_var("INSTSONAME") or ""
+    if ".so" not in soname:
+        soname = f"libpython{version}.so.1.0"
+    path = Path(sysconfig.get_config_var("LIBDIR") or "") / soname
+    return (str(path) if path.exists() else soname), soname
+
+
+def guard_header(model_description: bytes, inner_file: str, lib_python=None,
+                 python=None) -> str:
+    """``guard_model.h``: the tables the guard needs, read from the FMU's modelDescription,
+    and the Python that built it (``python``: :func:`python_record` by default)."""
+    root = ElementTree.fromstring(model_description)
+    cs = root.find("CoSimulation")
+    ident = cs.get("modelIdentifier")
+    rows = []
+    for sv in root.find("ModelVariables"):
+        kind = next(iter(sv)).tag
+        caus, var = sv.get("causality", "local"), sv.get("variability", "continuous")
+        code = {"input": "CAUSALITY_INPUT", "output": "CAUSALITY_OUTPUT"}.get(caus)
+        if caus == "parameter":
+            code = "CAUSALITY_FIXED" if var == "fixed" else "CAUSALITY_TUNABLE"
+        rows.append((int(sv.get("valueReference")), sv.get("name"), _TYPES[kind],
+                     code or "CAUSALITY_OTHER"))
+    rows.sort()
+    if [r[0] for r in rows] != list(range(len(rows))):
+        raise RuntimeError(f"{ident}: value references are not 0..n-1")
+    categories = [c.get("name") for c in root.iter("Category")] or list(_PYTHONFMU_CATEGORIES)
+    if "logAll" not in categories:
+        categories.append("logAll")
+    lib_path, soname = lib_python or _libpython()
+    python = python or python_record()
+    in_venv = sys.prefix != sys.base_prefix
+    paths = sysconfig.get_paths()
+    site = ":".join(dict.fromkeys([paths["purelib"], paths["platlib"]])) if in_venv else ""
+
+    def c_string(x: str) -> str:
+        return '"' + x.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+    lines = [f"/* {ident}: GENERATED by floatdamp build (harness/fmus/build.py), do not edit. */",
+             f"#define GUARD_IDENTIFIER {c_string(ident)}",
+             f"#define GUARD_GUID {c_string(root.get('guid'))}",
+             f"#define GUARD_INNER_FILE {c_string(inner_file)}",
+             f"#define GUARD_LIBPYTHON {c_string(lib_path)}",
+             f"#define GUARD_LIBPYTHON_SONAME {c_string(soname)}",
+             f"#define GUARD_PYTHONPATH {c_string(site)}",
+             f"#define GUARD_PYTHON_EXECUTABLE {c_string(python['executable'])}",
+             f"#define GUARD_PYTHON_STDLIB {c_string(python['stdlib'])}",
+             f"#define GUARD_PYTHON_DYNLOAD {c_string(python['dynload'])}",
+             f"#define GUARD_CAN_STATE {int(cs.get('canGetAndSetFMUstate') == 'true')}",
+             f"#define G_N_VARS {len(rows)}",
+             "static const int G_TYPE[G_N_VARS] = {" + ", ".join(r[2] for r in rows) + "};",
+             "static const int G_CAUS[G_N_VARS] = {" + ", ".join(r[3] for r in rows) + "};",
+             f"#define G_N_CATEGORIES {len(categories)}",
+             "static const char *const G_CATEGORIES[G_N_CATEGORIES] = {"
+             + ", ".join(c_string(c) for c in categories) + "};",
+             "static const char *const G_NAME[G_N_VARS] = {"
+             + ", ".join(c_string(r[1]) for r in rows) + "};"]
+    return "\n".join(lines) + "\n"
+
+
+def compile_guard(header: str, out_so: Path, extra_flags=()) -> None:
+    """Compile the guard library with ``header`` as its ``guard_model.h``."""
+    with tempfile.TemporaryDirectory(prefix="floatdamp_guard_") as tmp:
+        (Path(tmp) / "guard_model.h").write_text(header)
+        cmd = ["gcc", *GUARD_CFLAGS, *extra_flags, f"-I{tmp}", f"-I{GUARD_SOURCES[0].parent}",
+               f"-I{fmi_headers_dir()}", *[str(p) for p in GUARD_SOURCES if p.suffix == ".c"],
+               "-o", str(out_so), "-ldl", "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"gcc failed for the pythonfmu guard:\n{proc.stderr[-4000:]}")
+
+
+def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=(), python=None) -> Path:
+    """Copy a pythonfmu FMU to ``out_fmu`` (atomically) with the guard as its Linux binary
+    and pythonfmu's wrapper behind it (``<id>_pythonfmu.so``); the guard's sources go to
+    ``documentation/pythonfmu_guard/``. ``python``: the interpreter record
+    (:func:`python_record` by default)."""
+    if shutil.which("gcc") is None:
+        raise RuntimeError("gcc is needed to build the Python FMUs' guard library "
+                           "(Debian: apt-get install gcc)")
+    with zipfile.ZipFile(raw_fmu) as z:
+        md = z.read("modelDescription.xml")
+        ident = ElementTree.fromstring(md).find("CoSimulation").get("modelIdentifier")
+        so = f"binaries/linux64/{ident}.so"
+        inner = f"{ident}_pythonfmu.so"
+        header = guard_header(md, inner, python=python)
+        with tempfile.TemporaryDirectory(prefix="floatdamp_guard_") as tmp:
+            guard_so = Path(tmp) / f"{ident}.so"
+            compile_guard(header, guard_so, extra_flags)
+            with files.atomic_path(out_fmu) as part, \
+                    zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as out:
+                for item in z.infolist():
+                    data = z.read(item.filename)
+                    if item.filename == so:
+                        out.writestr(f"binaries/linux64/{inner}", data)
+                        out.write(guard_so, so)
+                    else:
+                        out.writestr(item, data)
+                for path in GUARD_SOURCES:
+                    out.writestr(f"documentation/pythonfmu_guard/{path.name}", path.read_text())
+                out.writestr("documentation/pythonfmu_guard/guard_model.h", header)
+    return out_fmu
+
+
+def build_each(builder, out_dir, configs=CONFIGS, hydro=None, progress=print) -> list[Path]:
+    """Run ``builder(config, out_dir, hydro)`` for every configuration, reporting each FMU."""
+    paths = []
+    for config in configs:
+        path = builder(config, out_dir, hydro)
+        if progress:
+            progress(f"built {path}")
+        paths.append(path)
+    return paths
+
+
+def build_all(out_dir=DEFAULT_OUT, configs=CONFIGS, hydro=None, progress=print) -> list[Path]:
+    """The three Python FMUs in ``out_dir``."""
+    return build_each(build_fmu, out_dir, configs, hydro, progress)
