@@ -3,7 +3,7 @@
 Each FMU is a source FMU (``sources/``: the co-simulation frame that every FMU of floatdamp
 shares, ``fmu_src/native/frame.c/.h``, with its FMI 2.0 layer ``fmi2_frame.c`` (FMI 3.0:
 ``fmi3_frame.c``), the numerical kernels ``kernels.c/.h``, the Semisub model
-``semisub_model.c``, the MoorDyn run-time module ``moordyn_runtime.c/.h``, a generated
+``semisub_model.c`` with its modules per physics (``semisub.h``), the MoorDyn run-time module ``moordyn_runtime.c/.h``, a generated
 ``model.h`` and the FMI headers that fmpy ships) with a compiled
 ``binaries/linux64/<ModelIdentifier>.so`` that depends on libc and libm only (and, where
 mingw-w64 is installed, ``binaries/win64/<ModelIdentifier>.dll``, :mod:`floatdamp.harness.fmus.win64`).
@@ -60,7 +60,6 @@ from floatdamp.harness.fmus.build import build_each, core_tag, fmi_headers_dir  
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 NATIVE_DIR = CORE_DIR.parent / "native"
-C_SOURCE = NATIVE_DIR / "semisub_model.c"
 #: the FMI versions a native FMU is built for, and the frame's layer for each
 FMI_LAYERS = {2: "fmi2_frame.c", 3: "fmi3_frame.c"}
 #: the FMI headers (from fmpy) each version compiles with; the frame speaks FMI 2.0's types
@@ -75,11 +74,16 @@ BINARY_FOLDER = {2: "linux64", 3: "x86_64-linux"}
 WIN64_FOLDER = {2: "win64", 3: "x86_64-windows"}
 
 
+#: the Semisub model: one module per physics behind its shared header, and the model itself
+SEMISUB_FILES = ("semisub.h", "semisub_hydro.c", "semisub_waves.c", "semisub_drag.c",
+                 "semisub_mooring.c", "semisub_model.c")
+
+
 def c_files(fmi: int = 2) -> tuple[str, ...]:
     """Every file of the native implementation copied into ``sources/`` (C files compiled):
     the frame and its FMI layer, the numerical kernels, the Semisub model and the MoorDyn
     run-time module."""
-    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "kernels.c", "kernels.h", "semisub_model.c",
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "kernels.c", "kernels.h", *SEMISUB_FILES,
             "moordyn_runtime.c", "moordyn_runtime.h")
 
 
@@ -468,6 +472,18 @@ def table_model_description(name: str, table, guid: str, fmi: int, *, descriptio
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
+def _every_module_includes(lines: list[str]) -> list[str]:
+    """The header as every module of the model includes it: once per translation unit, and
+    each module uses only some of its tables and functions (GCC and Clang would warn of the
+    rest; other compilers do not)."""
+    quiet = ["#if defined(__GNUC__)", "#pragma GCC diagnostic push",
+             '#pragma GCC diagnostic ignored "-Wunused-const-variable"',
+             '#pragma GCC diagnostic ignored "-Wunused-function"', "#endif"]
+    return ([lines[0], "#ifndef FLOATDAMP_MODEL_H", "#define FLOATDAMP_MODEL_H", *quiet]
+            + lines[1:] + ["#if defined(__GNUC__)", "#pragma GCC diagnostic pop", "#endif",
+                           "#endif"])
+
+
 def model_header(config: str, guid: str, hydro=None) -> str:
     """The generated ``model.h``: equations, variable table, hydrodynamic table."""
     table = as_table(hydro)
@@ -537,8 +553,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     lines += ["", *radiation_header(table), "", *drag_header(), "", *waves_header(table), "",
               *moordyn_header(), *catenary_header()]
     lines += ["", render_c(derive(config))]
-    return "\n".join(lines) + "\n"
-
+    return "\n".join(_every_module_includes(lines)) + "\n"
 
 AUTHOR = "floatdamp developers"
 LICENSE = "Apache-2.0"

@@ -1,0 +1,439 @@
+/*
+ * The sea state of the native Semisub FMUs: JONSWAP components, their first-order load about
+ * the CG and the water kinematics at the drag points (floatdamp/hydrodynamics/waves.py).
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "semisub.h"
+
+/* The sea of floatdamp/hydrodynamics/waves.py, operation by operation (so that the same
+ * parameters give the same components to the last bits or so): SplitMix64 draws, the
+ * DNV-RP-C205 JONSWAP density, the variance fraction by the same fixed composite Simpson
+ * rule (numpy's linspace and pairwise sums), the refusals with the same allowed ranges
+ * (the JONSWAP period range by scipy's brentq, ported), the dispersion relation by the
+ * same Newton iteration, the excitation interpolated as np.interp between the data's
+ * frequencies (real and imaginary parts of the conjugate of the stored Capytaine X, WAMIT
+ * convention) and moved to the CG, and the Airy kinematics at the drag points' still-water
+ * positions (no stretching). */
+
+/* Integral of the JONSWAP density (Hs = 1) over [a, b] by waves._simpson's composite rule
+ * with WAVE_SIMPSON_N intervals on numpy's linspace. */
+static double simpson_jonswap(double a, double b, double tp, double gamma)
+{
+    const int n = WAVE_SIMPSON_N;
+    double y[WAVE_SIMPSON_N + 1], odd[WAVE_SIMPSON_N / 2], even[WAVE_SIMPSON_N / 2];
+    const double step = (b - a) / n;
+    int i;
+    for (i = 0; i < n; i++) {
+        y[i] = fd_jonswap_density((double)i * step + a, 1.0, tp, gamma);
+    }
+    y[n] = fd_jonswap_density(b, 1.0, tp, gamma);
+    for (i = 0; i < n / 2; i++) {
+        odd[i] = y[2 * i + 1];          /* y[1:-1:2] */
+    }
+    for (i = 0; i < n / 2 - 1; i++) {
+        even[i] = y[2 * i + 2];         /* y[2:-1:2] */
+    }
+    return (b - a) / (3.0 * n) * (y[0] + y[n] + 4.0 * fd_pairwise_sum(odd, n / 2) +
+                                  2.0 * fd_pairwise_sum(even, n / 2 - 1));
+}
+
+/* Fraction of the JONSWAP variance between lo and hi (waves.jonswap_variance_fraction:
+ * the whole variance over 0.2 to 20 times the peak frequency). */
+static double jonswap_variance_fraction(double lo, double hi, double tp, double gamma)
+{
+    const double wp = 2.0 * M_PI / tp;
+    const double a = lo > 0.2 * wp ? lo : 0.2 * wp, b = hi < 20.0 * wp ? hi : 20.0 * wp;
+    if (b <= a) {
+        return 0.0;
+    }
+    return simpson_jonswap(a, b, tp, gamma) / simpson_jonswap(0.2 * wp, 20.0 * wp, tp, gamma);
+}
+
+/* Variance inside the data with the BAND cut, less the part it must hold (> 0: accepted). */
+static double jonswap_excess(double tp, double gamma)
+{
+    const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1], wp = 2.0 * M_PI / tp;
+    const double a = WAVE_BAND_LO * wp > lo ? WAVE_BAND_LO * wp : lo;
+    const double b = WAVE_BAND_HI * wp < hi ? WAVE_BAND_HI * wp : hi;
+    const double inside = b > a ? jonswap_variance_fraction(a, b, tp, gamma) : 0.0;
+    return inside - (1.0 - WAVE_MAX_VARIANCE_OUTSIDE);
+}
+
+static double excess_of_period(double tp, const void *gamma)
+{
+    return jonswap_excess(tp, *(const double *)gamma);
+}
+
+/* (shortest, longest) Tp (s) of an accepted JONSWAP sea: Sea.jonswap_period_range. The
+ * excess changes sign inside both brackets (no variance inside at either end). */
+static void jonswap_period_range(double gamma, double *t_min, double *t_max)
+{
+    const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1];
+    const double t_mid = 2.0 * M_PI / sqrt(lo * hi);
+    if (jonswap_excess(t_mid, gamma) > 0) {
+        *t_min = fd_brentq(excess_of_period, &gamma, 2.0 * M_PI / hi * 0.2, t_mid);
+        *t_max = fd_brentq(excess_of_period, &gamma, t_mid, 2.0 * M_PI / lo * 5.0);
+    } else {
+        *t_min = *t_max = t_mid;
+    }
+}
+
+#if HYD_HAS_EXCITATION
+/* np.interp(x, HYD_OMEGA, sign * table[:, col]). */
+static double interp_excitation(const double (*table)[3], int col, double sign, double x)
+{
+    int lo = 0, hi = HYD_NW - 1, j;
+    double slope, r;
+    if (x <= HYD_OMEGA[0]) {
+        return sign * table[0][col];
+    }
+    if (x >= HYD_OMEGA[HYD_NW - 1]) {
+        return sign * table[HYD_NW - 1][col];
+    }
+    while (hi - lo > 1) { /* HYD_OMEGA[lo] <= x < HYD_OMEGA[hi] */
+        int mid = (lo + hi) / 2;
+        if (HYD_OMEGA[mid] <= x) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    j = lo;
+    if (HYD_OMEGA[j] == x) {
+        return sign * table[j][col];
+    }
+    slope = (sign * table[j + 1][col] - sign * table[j][col]) / (HYD_OMEGA[j + 1] - HYD_OMEGA[j]);
+    r = slope * (x - HYD_OMEGA[j]) + sign * table[j][col];
+    if (isnan(r)) {
+        r = slope * (x - HYD_OMEGA[j + 1]) + sign * table[j + 1][col];
+        if (isnan(r) && table[j][col] == table[j + 1][col]) {
+            r = sign * table[j][col];
+        }
+    }
+    return r;
+}
+#endif
+
+/* The load of every component about the CG of height zG (WaveExcitation with
+ * HydroTable.excitation): F_j = a_j e^{i phi_j} (conj(X(omega_j)) @ T). */
+static void sea_excitation(Sea *sea, double zG)
+{
+#if HYD_HAS_EXCITATION
+    double T[9];
+    int j, i, m;
+    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
+    for (j = 0; j < sea->n; j++) {
+        double xr[3], xi[3], cr = sea->amp[j] * cos(sea->phase[j]);
+        double ci = sea->amp[j] * sin(sea->phase[j]);
+        for (m = 0; m < 3; m++) {
+            xr[m] = interp_excitation(HYD_XRE, m, 1.0, sea->omega[j]);
+            xi[m] = interp_excitation(HYD_XIM, m, -1.0, sea->omega[j]);
+        }
+        for (i = 0; i < 3; i++) {
+            double gr = 0.0, gi = 0.0;
+            for (m = 0; m < 3; m++) {
+                gr += xr[m] * T[m * 3 + i];
+                gi += xi[m] * T[m * 3 + i];
+            }
+            sea->Fr[j][i] = cr * gr - ci * gi;
+            sea->Fi[j][i] = cr * gi + ci * gr;
+        }
+    }
+#else
+    (void)sea;
+    (void)zG;
+#endif
+}
+
+/* WaveKinematics at the drag points' still-water positions DRAG_P0, the points with equal
+ * (x, min(z, 0)) sharing one row: U = a w cosh(k(z + h))/sinh(kh) e^{-ikx},
+ * W = i a w sinh(k(z + h))/sinh(kh) e^{-ikx}; u = Re(U e^{i(wt + phi)}), w likewise. */
+static int sea_kinematics(Sea *sea)
+{
+    const int n = sea->n;
+    const double h = WAVE_DEPTH;
+    double xs[DRAG_NP], zs[DRAG_NP];
+    size_t need;
+    int i, r, j;
+    sea->n_kin = 0;
+    for (i = 0; i < DRAG_NP; i++) {
+        double x = DRAG_P0[0][i], z = DRAG_P0[1][i] < 0.0 ? DRAG_P0[1][i] : 0.0;
+        for (r = 0; r < sea->n_kin && !(xs[r] == x && zs[r] == z); r++) {
+        }
+        if (r == sea->n_kin) {
+            xs[r] = x;
+            zs[r] = z;
+            sea->n_kin++;
+        }
+        sea->kin_of[i] = r;
+    }
+    need = (size_t)sea->n_kin * 4 * (size_t)n;
+    if (need > sea->kin_cap) {
+        double *kin = (double *)realloc(sea->kin, need * sizeof(double));
+        if (kin == NULL) {
+            return -1;
+        }
+        sea->kin = kin;
+        sea->kin_cap = need;
+    }
+    for (r = 0; r < sea->n_kin; r++) {
+        double *Ur = sea->kin + (size_t)r * 4 * (size_t)n, *Ui = Ur + n, *Wr = Ur + 2 * n;
+        double *Wi = Ur + 3 * n;
+        for (j = 0; j < n; j++) {
+            const double k = sea->k[j], amp = sea->amp[j] * sea->omega[j], z = zs[r];
+            double ch, sh, pr = cos(xs[r] * k), pi = sin(-(xs[r] * k));
+            if (isfinite(h)) { /* without overflow, as waves.WaveKinematics */
+                const double e2 = exp(-2.0 * k * h), ez = exp(k * z);
+                const double ezh = exp(-k * (z + 2.0 * h));
+                ch = (ez + ezh) / (1.0 - e2);
+                sh = (ez - ezh) / (1.0 - e2);
+            } else {
+                ch = sh = exp(k * z);
+            }
+            Ur[j] = amp * ch * pr;
+            Ui[j] = amp * ch * pi;
+            Wr[j] = -(amp * sh * pi);
+            Wi[j] = amp * sh * pr;
+        }
+    }
+    return 0;
+}
+
+static void sea_key(const Core *k, double *key)
+{
+    key[0] = k->val[VR_WAVE_MODEL];
+    key[1] = k->val[VR_WAVE_HEIGHT];
+    key[2] = k->val[VR_WAVE_PERIOD];
+    key[3] = k->val[VR_WAVE_GAMMA];
+    key[4] = k->val[VR_WAVE_SEED];
+    key[5] = VR_ZG >= 0 ? k->val[VR_ZG] : DEF_ZG;
+    key[6] = k->val[VR_VISCOUS_DRAG] != 0.0;
+}
+
+/* 1 if sea holds the sea of the values of k. */
+int sea_matches(const Sea *sea, const Core *k)
+{
+    double key[SEA_KEYS];
+    sea_key(k, key);
+    return sea->built && memcmp(key, sea->key, sizeof key) == 0;
+}
+
+/* The sea of the wave parameters of s (its model built: zG and drag known): Sea,
+ * WaveExcitation and WaveKinematics as PlatformStepper._make_sea. 0, or -1 with the
+ * reason in why (the parameter and its allowed range, as FloatdampInputError). */
+int sea_build(Sea *sea, const State *s, char *why, size_t len)
+{
+    const double *v = s->k.val;
+    const int model = (int)v[VR_WAVE_MODEL];
+    const double H = v[VR_WAVE_HEIGHT], T = v[VR_WAVE_PERIOD], gamma = v[VR_WAVE_GAMMA];
+    const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1];
+    int j;
+    sea->built = 0;
+    sea->n = 0;
+    sea->n_kin = 0;
+    sea->d_omega = 0.0;
+    if (!(gamma >= WAVE_GAMMA_LO && gamma <= WAVE_GAMMA_HI)) {
+        snprintf(why, len, "wave_gamma = %.17g is not allowed: expected [%g, %g]", gamma,
+                 WAVE_GAMMA_LO, WAVE_GAMMA_HI);
+        return -1;
+    }
+    if (model == 1 && H > 0.0) {
+        const double w0 = 2.0 * M_PI / T;
+        double k0, lam;
+        if (!(lo <= w0 && w0 <= hi)) {
+            snprintf(why, len, "wave_period = %.17g is not allowed: expected [%.4g, %.4g] s for "
+                     "regular waves (2 pi / T inside the hydrodynamic data, %g-%g rad/s)", T,
+                     2 * M_PI / hi, 2 * M_PI / lo, lo, hi);
+            return -1;
+        }
+        fd_wavenumbers(&w0, 1, WAVE_G, WAVE_DEPTH, &k0);
+        lam = 2.0 * M_PI / k0;
+        if (H / lam >= WAVE_MAX_STEEPNESS_REGULAR) {
+            snprintf(why, len, "wave_height = %.17g is not allowed: expected below %.3g m for "
+                     "T = %g s (H / wavelength < 1/7: the wave breaks)", H,
+                     WAVE_MAX_STEEPNESS_REGULAR * lam, T);
+            return -1;
+        }
+        sea->n = 1;
+        sea->omega[0] = w0;
+        sea->amp[0] = 0.5 * H;
+        sea->phase[0] = 0.0;
+    } else if (model == 2 && H > 0.0) {
+        const double steep = 2.0 * M_PI * H / (WAVE_G * pow(T, 2.0)), wp = 2.0 * M_PI / T;
+        const double w_lo = WAVE_BAND_LO * wp > lo ? WAVE_BAND_LO * wp : lo;
+        const double w_hi = WAVE_BAND_HI * wp < hi ? WAVE_BAND_HI * wp : hi;
+        double inside, dw, u[2 * NWC];
+        if (steep > WAVE_MAX_STEEPNESS_JONSWAP) {
+            snprintf(why, len, "wave_height = %.17g is not allowed: expected at most %.3g m for "
+                     "Tp = %g s (steepness 2 pi Hs / (g Tp^2) <= 1/15, DNV-RP-C205)", H,
+                     WAVE_MAX_STEEPNESS_JONSWAP * WAVE_G * pow(T, 2.0) / (2 * M_PI), T);
+            return -1;
+        }
+        inside = w_hi > w_lo ? jonswap_variance_fraction(w_lo, w_hi, T, gamma) : 0.0;
+        if (inside < 1.0 - WAVE_MAX_VARIANCE_OUTSIDE) {
+            double t_min, t_max;
+            jonswap_period_range(gamma, &t_min, &t_max);
+            snprintf(why, len, "wave_period = %.17g is not allowed: expected [%.3g, %.3g] s for a "
+                     "JONSWAP sea with gamma = %g (at most %.0f%% of its variance outside the "
+                     "hydrodynamic data, %g-%g rad/s)", T, t_min, t_max, gamma,
+                     100.0 * WAVE_MAX_VARIANCE_OUTSIDE, lo, hi);
+            return -1;
+        }
+        dw = (w_hi - w_lo) / NWC;
+        fd_splitmix64_uniform((uint64_t)v[VR_WAVE_SEED], 2 * NWC, u);
+        sea->n = NWC;
+        sea->d_omega = dw;
+        for (j = 0; j < NWC; j++) {
+            sea->omega[j] = w_lo + ((double)j + u[j]) * dw;
+            sea->phase[j] = 2.0 * M_PI * u[NWC + j];
+            sea->amp[j] = sqrt(2.0 * fd_jonswap_density(sea->omega[j], H, T, gamma) * dw);
+        }
+    }
+    if (sea->n > 0) {
+        if (!HYD_HAS_EXCITATION) {
+            snprintf(why, len, "wave_model = %d with wave_height = %g m needs hydrodynamic data "
+                     "with the wave excitation; the data this FMU was built with (%s) has none "
+                     "(python -m floatdamp.hydrodynamics.bem FILE --excitation, then rebuild)",
+                     model, H, HYD_SOURCE);
+            sea->n = 0;
+            return -1;
+        }
+        fd_wavenumbers(sea->omega, sea->n, WAVE_G, WAVE_DEPTH, sea->k);
+        sea_excitation(sea, s->zG);
+        if (s->drag && sea_kinematics(sea) != 0) {
+            snprintf(why, len, "%s", "out of memory for the wave kinematics");
+            sea->n = 0;
+            return -1;
+        }
+        for (j = 0; j < sea->n; j++) {
+            if (!isfinite(sea->k[j]) || !isfinite(sea->amp[j]) || !fd_all_finite(sea->Fr[j], 3) ||
+                !fd_all_finite(sea->Fi[j], 3)) {
+                snprintf(why, len, "%s", "the wave components are not finite for these wave "
+                         "parameters");
+                sea->n = 0;
+                return -1;
+            }
+        }
+    }
+    sea_key(&s->k, sea->key);
+    sea->built = 1;
+    return 0;
+}
+
+/* Wave load about the CG at time t (N, N, N m): WaveExcitation.load. */
+void wave_load(const Sea *sea, double t, double *F)
+{
+    int j;
+    F[0] = F[1] = F[2] = 0.0;
+    if (sea == NULL) {
+        return;
+    }
+    for (j = 0; j < sea->n; j++) {
+        const double c = cos(sea->omega[j] * t), sn = sin(sea->omega[j] * t);
+        F[0] += c * sea->Fr[j][0] - sn * sea->Fi[j][0];
+        F[1] += c * sea->Fr[j][1] - sn * sea->Fi[j][1];
+        F[2] += c * sea->Fr[j][2] - sn * sea->Fi[j][2];
+    }
+}
+
+/* Elevation at the origin at time t (m): Sea.elevation. */
+double wave_elevation(const Sea *sea, double t)
+{
+    double eta = 0.0;
+    int j;
+    if (sea == NULL) {
+        return 0.0;
+    }
+    for (j = 0; j < sea->n; j++) {
+        eta += cos(sea->omega[j] * t + sea->phase[j]) * sea->amp[j];
+    }
+    return eta;
+}
+
+/* The number of equal sub-steps of a communication step dt with waves (PlatformStepper.
+ * _substeps): 1 in still water or for dt <= WAVE_SUBSTEP; 0 if more than MAX_SUBSTEPS. */
+long wave_substeps(const Sea *sea, double dt)
+{
+    double r;
+    if (sea == NULL || sea->n == 0 || dt <= WAVE_SUBSTEP) {
+        return 1;
+    }
+    r = ceil(dt / WAVE_SUBSTEP - 1e-9);
+    return r <= MAX_SUBSTEPS ? (long)r : 0;
+}
+
+/* Water velocity (u, w) in m/s of row r of the kinematics at the phases (pc, ps) = (cos,
+ * sin) of omega t + phase: WaveKinematics.velocity. */
+#if defined(__GNUC__)
+/* two doubles in one SSE2 register (GCC and Clang vector extension) */
+typedef double Pair __attribute__((vector_size(16)));
+
+static Pair pair_at(const double *p)
+{
+    Pair v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+#endif
+
+void water_velocity(const Sea *sea, int r, const double *pc, const double *ps,
+                    double *uw)
+{
+    const int n = sea->n;
+    const double *Ur = sea->kin + (size_t)r * 4 * (size_t)n, *Ui = Ur + n, *Wr = Ur + 2 * n;
+    const double *Wi = Ur + 3 * n;
+    double u0 = 0.0, u1 = 0.0, u2 = 0.0, u3 = 0.0, w0 = 0.0, w1 = 0.0, w2 = 0.0, w3 = 0.0;
+    int j = 0;
+    /* four partial sums (a summation order like a BLAS product's): the hot loop of a drag
+     * step in waves. With GCC or Clang two of them share a vector register, lane by lane the
+     * same operations: the same numbers in half the time. */
+#if defined(__GNUC__)
+    Pair ua = {0.0, 0.0}, ub = {0.0, 0.0}, wa = {0.0, 0.0}, wb = {0.0, 0.0};
+    for (; j + 4 <= n; j += 4) {
+        const Pair c0 = pair_at(pc + j), c1 = pair_at(pc + j + 2);
+        const Pair s0 = pair_at(ps + j), s1 = pair_at(ps + j + 2);
+        ua += pair_at(Ur + j) * c0 - pair_at(Ui + j) * s0;
+        ub += pair_at(Ur + j + 2) * c1 - pair_at(Ui + j + 2) * s1;
+        wa += pair_at(Wr + j) * c0 - pair_at(Wi + j) * s0;
+        wb += pair_at(Wr + j + 2) * c1 - pair_at(Wi + j + 2) * s1;
+    }
+    u0 = ua[0];
+    u1 = ua[1];
+    u2 = ub[0];
+    u3 = ub[1];
+    w0 = wa[0];
+    w1 = wa[1];
+    w2 = wb[0];
+    w3 = wb[1];
+#else
+    for (; j + 4 <= n; j += 4) {
+        u0 += Ur[j] * pc[j] - Ui[j] * ps[j];
+        u1 += Ur[j + 1] * pc[j + 1] - Ui[j + 1] * ps[j + 1];
+        u2 += Ur[j + 2] * pc[j + 2] - Ui[j + 2] * ps[j + 2];
+        u3 += Ur[j + 3] * pc[j + 3] - Ui[j + 3] * ps[j + 3];
+        w0 += Wr[j] * pc[j] - Wi[j] * ps[j];
+        w1 += Wr[j + 1] * pc[j + 1] - Wi[j + 1] * ps[j + 1];
+        w2 += Wr[j + 2] * pc[j + 2] - Wi[j + 2] * ps[j + 2];
+        w3 += Wr[j + 3] * pc[j + 3] - Wi[j + 3] * ps[j + 3];
+    }
+#endif
+    for (; j < n; j++) {
+        u0 += Ur[j] * pc[j] - Ui[j] * ps[j];
+        w0 += Wr[j] * pc[j] - Wi[j] * ps[j];
+    }
+    uw[0] = (u0 + u1) + (u2 + u3);
+    uw[1] = (w0 + w1) + (w2 + w3);
+}
+
+void sea_free(Sea *sea)
+{
+    if (sea != NULL) {
+        free(sea->kin);
+        free(sea);
+    }
+}
