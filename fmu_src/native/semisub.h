@@ -165,4 +165,16 @@ int md_step(Component *c, const State *s, double t, double dt, double *mo,
             double *tension, char *why, size_t len);
 void undo_mooring(Component *c, int moved, long n_sub);
 
+/* semisub_model.c */
+int build_model(State *s, char *why, size_t len);
+int compute_outputs(const State *s, double time, const double *wave, double *out);
+const char *bad_output(const double *out);
+void commit_outputs(State *s, const double *out);
+int prepare_stepping(State *s, Sea *sea, double time, char *why, size_t len);
+
+/* semisub_values.c */
+const char *check_value(int vr, double v, char *buf, size_t len);
+fmi2Status set_value(Frame *f, fmi2ValueReference vr, double v);
+int first_refused(const State *s);
+void set_defaults(State *s);
 #endif

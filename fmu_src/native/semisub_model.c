@@ -11,7 +11,8 @@
  * core, so that no number exists twice. What every configuration shares is here and in one
  * module per physics beside it (semisub.h declares what they give each other):
  * semisub_hydro.c (coefficients, radiation memory), semisub_waves.c (the sea),
- * semisub_drag.c (Morison drag) and semisub_mooring.c (catenaries, MoorDyn):
+ * semisub_drag.c (Morison drag), semisub_mooring.c (catenaries, MoorDyn), with
+ * semisub_values.c (the value checks) and semisub_states.c (FMU states):
  *
  *   - the values: their ranges (VAR_MIN/VAR_MAX of model.h), fixed parameters kept after
  *     initialisation, tunable parameters and inputs checked against the model they make
@@ -79,7 +80,6 @@ static double value_or(const State *s, int vr, double fallback)
     return vr >= 0 ? s->k.val[vr] : fallback;
 }
 
-
 /* Derive the model from the values; 0 on success, else -1 with the reason in why.
  *
  * Mechanics parameters as SemisubModel._parameter_vector (floatdamp/dynamics/model.py): each
@@ -88,7 +88,7 @@ static double value_or(const State *s, int vr, double fallback)
  * ballast of its own mass at its rest position (z_r = Lz - L_mass0 above the CG, columns at
  * x = Lx, -2 Lx, Lx): the body keeps m1' = m1 - 3 m_d, its CG sits zP = -3 m_d z_r / m1'
  * from the system CG and J1' = J1 - m_d sum(x_i^2 + z_r^2) - 3 J_damper - m1' zP^2. */
-static int build_model(State *s, char *why, size_t len)
+int build_model(State *s, char *why, size_t len)
 {
     double m1 = value_or(s, VR_M1, DEF_M1);
     double mu = value_or(s, VR_MASS_RATIO, 0.0);
@@ -421,7 +421,7 @@ static void load(const State *s, double theta1, double *u)
  * or when NULL the sea's at time (PlatformStepper._update_outputs; its linear hot path
  * gives the one held over the last sub-step, which doStep passes); the elevation output is
  * the sea's at the origin at time. */
-static int compute_outputs(const State *s, double time, const double *wave, double *out)
+int compute_outputs(const State *s, double time, const double *wave, double *out)
 {
     double u[NU], qdd[N], stroke[3], force[3], wl[3], zh = hub_lever(s);
     double zb = TWR_BASE_HEIGHT - value_or(s, VR_ZG, DEF_ZG), lh = DEF_HUB_HEIGHT - TWR_BASE_HEIGHT;
@@ -510,7 +510,7 @@ static int compute_outputs(const State *s, double time, const double *wave, doub
 }
 
 /* Name of the first non-finite output, for messages. */
-static const char *bad_output(const double *out)
+const char *bad_output(const double *out)
 {
     int i;
     for (i = 0; i < N_OUT; i++) {
@@ -521,14 +521,14 @@ static const char *bad_output(const double *out)
     return "an acceleration";
 }
 
-static void commit_outputs(State *s, const double *out)
+void commit_outputs(State *s, const double *out)
 {
     memcpy(&s->k.val[VR_OUT0], out, sizeof(double) * N_OUT);
 }
 
 /* Build the model of an initialised state at `time` and its sea (into sea, unless it holds
  * it already) and check its outputs; 0 or -1 with why. */
-static int prepare_stepping(State *s, Sea *sea, double time, char *why, size_t len)
+int prepare_stepping(State *s, Sea *sea, double time, char *why, size_t len)
 {
     double out[N_OUT];
     if (build_model(s, why, len) != 0) {
@@ -595,290 +595,6 @@ static int steady_wave_state(const State *s, const Sea *sea, double t, double *y
     }
     free(M);
     return ok;
-}
-
-
-/* ------------------------------------------------------------------ variables */
-/* ------------------------------------------------------------------ variables */
-static const char *check_value(int vr, double v, char *buf, size_t len)
-{
-    double lo = VAR_MIN[vr], hi = VAR_MAX[vr];
-    int lo_open = VAR_LO_OPEN[vr];
-    const char *allowed = VAR_ALLOWED[vr];
-    char omega_allowed[96];
-    if (VAR_TYPE[vr] == TYPE_BOOLEAN) {
-        if (v != 0.0 && v != 1.0) {
-            snprintf(buf, len, "%s = %.17g is not allowed: expected true or false", VAR_NAME[vr],
-                     v);
-            return buf;
-        }
-        return NULL;
-    }
-    if (VAR_TYPE[vr] == TYPE_INTEGER) {
-        if (!(v >= lo && v <= hi) || v != floor(v)) {
-            snprintf(buf, len, "%s = %.17g is not allowed: expected %s", VAR_NAME[vr], v, allowed);
-            return buf;
-        }
-        return NULL;
-    }
-    if (vr == VR_HYDRO_OMEGA) {
-        lo = HYD_OMEGA[0];
-        hi = HYD_OMEGA[HYD_NW - 1];
-        lo_open = 0;
-        snprintf(omega_allowed, sizeof omega_allowed, "[%g, %g] (the hydrodynamic data)", lo, hi);
-        allowed = omega_allowed;
-    }
-    if (isnan(v) || isinf(v) || v < lo || v > hi || (lo_open && v == lo)) {
-        snprintf(buf, len, "%s = %.17g is not allowed: expected %s %s", VAR_NAME[vr], v,
-                 allowed, VAR_UNIT[vr]);
-        return buf;
-    }
-    return NULL;
-}
-
-/* One value of a settable variable (the frame has checked its type, causality and phase). */
-static fmi2Status set_value(Frame *f, fmi2ValueReference vr, double v)
-{
-    Component *c = (Component *)f->model;
-    char buf[320], why[400];
-    double out[N_OUT];
-    const char *msg;
-    State *s = &c->s;
-    int caus = VAR_CAUSALITY[vr];
-    if (f->phase == PHASE_STEPPING && caus == CAUSALITY_FIXED) {
-        if (v == s->k.val[vr]) {
-            return fmi2OK; /* re-setting the current value changes nothing */
-        }
-        return frame_fail(f, "%s is a fixed parameter: set it before fmi2ExitInitializationMode "
-                          "(the value %.17g is kept)", VAR_NAME[vr], s->k.val[vr]);
-    }
-    msg = check_value((int)vr, v, buf, sizeof buf);
-    if (msg != NULL) {
-        s->k.refused[vr] = 1;
-        return frame_fail(f, "%s", msg);
-    }
-    if (f->phase == PHASE_STEPPING && caus == CAUSALITY_TUNABLE) {
-        State *trial = (State *)malloc(sizeof(State));
-        int bad;
-        if (trial == NULL) {
-            return frame_fail(f, "%s: out of memory", VAR_NAME[vr]);
-        }
-        *trial = *s;
-        trial->k.val[vr] = v;
-        bad = build_model(trial, why, sizeof why) != 0;
-        if (!bad && compute_outputs(trial, f->time, NULL, out) != 0) {
-            snprintf(why, sizeof why, "%s would not be finite", bad_output(out));
-            bad = 1;
-        }
-        if (bad) {
-            free(trial);
-            s->k.refused[vr] = 1;
-            return frame_fail(f, "%s = %.17g is refused: %s; the value %.17g is kept",
-                              VAR_NAME[vr], v, why, s->k.val[vr]);
-        }
-        commit_outputs(trial, out);
-        trial->k.refused[vr] = 0;
-        *s = *trial; /* keeps the physical state */
-        free(trial);
-        return fmi2OK;
-    }
-    if (f->phase == PHASE_STEPPING && caus == CAUSALITY_INPUT) {
-        double old = s->k.val[vr];
-        s->k.val[vr] = v;
-        if (compute_outputs(s, f->time, NULL, out) != 0) {
-            s->k.val[vr] = old;
-            s->k.refused[vr] = 1;
-            return frame_fail(f, "%s = %.17g is refused: %s would not be finite; the value "
-                              "%.17g is kept", VAR_NAME[vr], v, bad_output(out), old);
-        }
-        commit_outputs(s, out);
-        s->k.refused[vr] = 0;
-        return fmi2OK;
-    }
-    s->k.val[vr] = v;
-    s->k.refused[vr] = 0;
-    return fmi2OK;
-}
-
-static int first_refused(const State *s)
-{
-    int i;
-    for (i = 0; i < N_VARS; i++) {
-        if (s->k.refused[i]) {
-            return i;
-        }
-    }
-    return -1;
-}
-
-static void set_defaults(State *s)
-{
-    int i;
-    memset(s, 0, sizeof *s);
-    for (i = 0; i < N_VARS; i++) {
-        s->k.val[i] = VAR_START[i];
-    }
-    s->k.h = 0.01;
-}
-
-/* ------------------------------------------------------------------ FMU states */
-/* The payload of a serialised state (native byte order; frame.c frames it with the
- * phase and time): int32 n_vars, int32 ny, int32 md_words (MD_STATE_WORDS or 0), int32 0,
- * double h, double held[3], double val[N_VARS], double y[NY], uint8 refused[N_VARS], then
- * md_words uint64 words of MoorDyn's own state (only for a stepping state with
- * mooring_model = 2). */
-#define SER_OFF_DBL (4 * sizeof(int32_t))
-#define SER_N_DBL (4 + N_VARS + NY)
-#define SER_OFF_REF (SER_OFF_DBL + SER_N_DBL * sizeof(double))
-#define SER_OFF_MD (SER_OFF_REF + N_VARS)
-#define SER_SIZE_MD (SER_OFF_MD + MD_STATE_WORDS * sizeof(uint64_t))
-
-/* A state carries MoorDyn's lines exactly when it is stepping with mooring_model = 2. */
-static int needs_md(const Core *k, int phase)
-{
-    return phase == PHASE_STEPPING && k->val[VR_MOORING_MODEL] == 2.0;
-}
-
-/* Every field of a primary state in range; 0 or -1 with why. */
-static int validate_core(const Core *k, char *why, size_t len)
-{
-    char buf[320];
-    int i, memory, held_possible;
-    if (!(k->h > 0.0) || !isfinite(k->h)) {
-        snprintf(why, len, "sub-step %g s is not valid", k->h);
-        return -1;
-    }
-    if (!fd_all_finite(k->y, NY)) {
-        snprintf(why, len, "%s", "the mechanical state is not finite");
-        return -1;
-    }
-    if (!fd_all_finite(k->held, 3)) {
-        snprintf(why, len, "%s", "the held drag and mooring load is not finite");
-        return -1;
-    }
-    for (i = 0; i < N_VARS; i++) {
-        if (k->refused[i] > 1 || (k->refused[i] && VAR_CAUSALITY[i] == CAUSALITY_OUTPUT)) {
-            snprintf(why, len, "the refusal flag of %s is not valid", VAR_NAME[i]);
-            return -1;
-        }
-        if (VAR_CAUSALITY[i] == CAUSALITY_OUTPUT) {
-            if (!isfinite(k->val[i])) {
-                snprintf(why, len, "output %s is not finite", VAR_NAME[i]);
-                return -1;
-            }
-        } else if (check_value(i, k->val[i], buf, sizeof buf) != NULL) {
-            snprintf(why, len, "%s", buf);
-            return -1;
-        }
-    }
-    /* parts a model does not have are empty */
-    memory = k->val[VR_RADIATION_MODEL] == 1.0;
-    held_possible = k->val[VR_VISCOUS_DRAG] != 0.0 || k->val[VR_MOORING_MODEL] == 2.0 ||
-                    k->val[VR_MOORING_MODEL] == 3.0;
-    for (i = NS; i < NY; i++) {
-        if (!memory && k->y[i] != 0.0) {
-            snprintf(why, len, "%s", "radiation memory states without radiation_model = 1");
-            return -1;
-        }
-    }
-    if (!held_possible && (k->held[0] != 0.0 || k->held[1] != 0.0 || k->held[2] != 0.0)) {
-        snprintf(why, len, "%s", "a held load without viscous drag or a MoorDyn or catenary "
-                 "mooring");
-        return -1;
-    }
-    return 0;
-}
-
-/* Make a validated primary state of `phase` at `time` (and MoorDyn words md, NULL without
- * MoorDyn) the instance's state, rebuilding the model. The MoorDyn words go into the lines
- * last, when nothing else can fail. */
-static fmi2Status restore_core(Frame *f, const Core *k, int phase, double time,
-                               const uint64_t *md)
-{
-    const char *what = "fmi2SetFMUstate";
-    Component *c = (Component *)f->model;
-    char why[400];
-    State *trial;
-    Sea *sea = c->sea;
-    if (validate_core(k, why, sizeof why) != 0) {
-        return frame_fail(f, "%s: the FMU state is not valid (%s); the instance is unchanged",
-                          what, why);
-    }
-    if ((md != NULL) != needs_md(k, phase) ||
-        (md != NULL && md_validate(md, why, sizeof why) != 0)) {
-        return frame_fail(f, "%s: the FMU state is not valid (%s); the instance is unchanged",
-                          what, md != NULL || !needs_md(k, phase)
-                                    ? why : "MoorDyn's line state is missing");
-    }
-    trial = (State *)malloc(sizeof(State));
-    if (trial == NULL) {
-        return frame_fail(f, "%s: out of memory", what);
-    }
-    set_defaults(trial);
-    trial->k = *k;
-    trial->sea = c->sea;
-    memcpy(trial->md_tension, &k->val[VR_FAIRLEAD_TENSION_1], sizeof trial->md_tension);
-    /* another sea is built aside: the instance keeps its own until the restore succeeds */
-    if (phase >= PHASE_STEPPING && !sea_matches(c->sea, k) &&
-        (sea = (Sea *)calloc(1, sizeof(Sea))) == NULL) {
-        free(trial);
-        return frame_fail(f, "%s: out of memory", what);
-    }
-    if (phase >= PHASE_STEPPING && prepare_stepping(trial, sea, time, why, sizeof why) != 0) {
-        free(trial);
-        if (sea != c->sea) {
-            sea_free(sea);
-        }
-        return frame_fail(f, "%s: the FMU state cannot be simulated (%s); the instance is "
-                          "unchanged", what, why);
-    }
-    if (md != NULL) {
-        unsigned long gen = fdmd_generation(c->md.rt);
-        int had = c->md.rt != NULL;
-        if (md_static(c, trial, why, sizeof why) != 0 ||
-            fdmd_load(c->md.rt, md, why, sizeof why) != 0) {
-            free(trial);
-            if (sea != c->sea) {
-                sea_free(sea);
-            }
-            if (needs_md(&c->s.k, f->phase) && (!had || fdmd_generation(c->md.rt) != gen)) {
-                c->md.broken = 1; /* the instance's own lines were replaced on the way */
-                return frame_fail(f, "%s: MoorDyn's lines cannot be restored (%s); the "
-                                  "instance keeps its state but must be restored or reset "
-                                  "before it steps", what, why);
-            }
-            return frame_fail(f, "%s: MoorDyn's lines cannot be restored (%s); the instance "
-                              "is unchanged", what, why);
-        }
-    }
-    if (md != NULL) {
-        c->md.broken = 0;
-    }
-    if (sea != c->sea) {
-        sea_free(c->sea);
-        c->sea = sea;
-    }
-    c->s = *trial;
-    c->s.sea = c->sea;
-    free(trial);
-    return fmi2OK;
-}
-
-static Snapshot *new_snapshot(Frame *f)
-{
-    Snapshot *snap = (Snapshot *)calloc(1, sizeof(Snapshot));
-    if (snap == NULL) {
-        frame_fail(f, "%s", "FMU state: out of memory");
-    }
-    return snap;
-}
-
-static void free_snapshot(Snapshot *snap)
-{
-    if (snap != NULL) {
-        free(snap->md);
-        free(snap);
-    }
 }
 
 /* ------------------------------------------------------------------ the model contract */
@@ -1179,150 +895,5 @@ fmi2Status model_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_sta
                           bad == 1 ? "the state" : bad_output(out), t, dt);
     }
     commit_outputs(s, out);
-    return fmi2OK;
-}
-
-/* The instance's state into a snapshot (MoorDyn's lines serialised when needed). */
-fmi2Status model_get_state(Frame *f, void **data)
-{
-    Component *c = (Component *)f->model;
-    Snapshot *snap = (Snapshot *)*data;
-    uint64_t *md;
-    char why[400] = "";
-    if (snap == NULL && (snap = new_snapshot(f)) == NULL) {
-        return fmi2Error;
-    }
-    md = snap->md;
-    if (needs_md(&c->s.k, f->phase)) {
-        if (c->md.broken || !fdmd_ready(c->md.rt)) {
-            snprintf(why, sizeof why, "%s", "the MoorDyn lines were lost after a failed step");
-        } else if (md == NULL &&
-                   (md = (uint64_t *)malloc(sizeof(uint64_t) * MD_STATE_WORDS)) == NULL) {
-            snprintf(why, sizeof why, "%s", "out of memory");
-        } else if (fdmd_save(c->md.rt, md, why, sizeof why) == 0) {
-            why[0] = '\0';
-        } else if (why[0] == '\0') {
-            snprintf(why, sizeof why, "%s", "MoorDyn's lines could not be saved");
-        }
-        if (why[0] != '\0') {
-            if (md != snap->md) {
-                free(md);
-            }
-            if (snap != *data) {
-                free_snapshot(snap);
-            }
-            return frame_fail(f, "fmi2GetFMUstate: %s", why);
-        }
-    } else {
-        free(md);
-        md = NULL;
-    }
-    snap->md = md;
-    snap->k = c->s.k;
-    *data = snap;
-    return fmi2OK;
-}
-
-fmi2Status model_set_state(Frame *f, void *data, int phase, double time)
-{
-    const Snapshot *snap = (const Snapshot *)data;
-    return restore_core(f, &snap->k, phase, time, snap->md);
-}
-
-void model_free_state(Frame *f, void *data)
-{
-    (void)f;
-    free_snapshot((Snapshot *)data);
-}
-
-fmi2Status model_state_size(Frame *f, void *data, int phase, size_t *size)
-{
-    (void)f;
-    *size = needs_md(&((const Snapshot *)data)->k, phase) ? SER_SIZE_MD : SER_OFF_MD;
-    return fmi2OK;
-}
-
-fmi2Status model_serialize(Frame *f, void *data, int phase, unsigned char *out, size_t size)
-{
-    const Snapshot *snap = (const Snapshot *)data;
-    const Core *k = &snap->k;
-    int32_t ints[4];
-    double dbl[SER_N_DBL];
-    (void)f;
-    (void)size; /* model_state_size's */
-    ints[0] = N_VARS;
-    ints[1] = NY;
-    ints[2] = needs_md(k, phase) ? MD_STATE_WORDS : 0;
-    ints[3] = 0;
-    dbl[0] = k->h;
-    memcpy(dbl + 1, k->held, sizeof k->held);
-    memcpy(dbl + 4, k->val, sizeof k->val);
-    memcpy(dbl + 4 + N_VARS, k->y, sizeof k->y);
-    memcpy(out, ints, sizeof ints);
-    memcpy(out + SER_OFF_DBL, dbl, sizeof dbl);
-    memcpy(out + SER_OFF_REF, k->refused, N_VARS);
-    if (ints[2] != 0) {
-        memcpy(out + SER_OFF_MD, snap->md, MD_STATE_WORDS * sizeof(uint64_t));
-    }
-    return fmi2OK;
-}
-
-fmi2Status model_deserialize(Frame *f, const unsigned char *in, size_t size, int phase,
-                             double time, void **data)
-{
-    Snapshot *snap;
-    Core k;
-    int32_t ints[4];
-    double dbl[SER_N_DBL];
-    char why[400];
-    uint64_t *md = NULL;
-    (void)time;
-    if (size != SER_OFF_MD && size != SER_SIZE_MD) {
-        return frame_fail(f, "fmi2DeSerializeFMUstate: a payload of %u bytes is not a state of "
-                          "%s (expected %u bytes, or %u with MoorDyn's lines)", (unsigned)size,
-                          MODEL_IDENTIFIER, (unsigned)SER_OFF_MD, (unsigned)SER_SIZE_MD);
-    }
-    memcpy(ints, in, sizeof ints);
-    if (ints[0] != N_VARS || ints[1] != NY || ints[3] != 0 ||
-        ints[2] != (size == SER_SIZE_MD ? MD_STATE_WORDS : 0)) {
-        return frame_fail(f, "fmi2DeSerializeFMUstate: layout %d variables, %d states, %d "
-                          "MoorDyn words does not match %s (%d, %d, %d)", (int)ints[0],
-                          (int)ints[1], (int)ints[2], MODEL_IDENTIFIER, N_VARS, NY,
-                          size == SER_SIZE_MD ? MD_STATE_WORDS : 0);
-    }
-    memset(&k, 0, sizeof k);
-    memcpy(dbl, in + SER_OFF_DBL, sizeof dbl);
-    k.h = dbl[0];
-    memcpy(k.held, dbl + 1, sizeof k.held);
-    memcpy(k.val, dbl + 4, sizeof k.val);
-    memcpy(k.y, dbl + 4 + N_VARS, sizeof k.y);
-    memcpy(k.refused, in + SER_OFF_REF, N_VARS);
-    if (validate_core(&k, why, sizeof why) != 0) {
-        return frame_fail(f, "fmi2DeSerializeFMUstate: the state is not valid: %s", why);
-    }
-    if ((size == SER_SIZE_MD) != needs_md(&k, phase)) {
-        return frame_fail(f, "fmi2DeSerializeFMUstate: the state is not valid: %s",
-                          needs_md(&k, phase) ? "MoorDyn's line state is missing"
-                                              : "it carries MoorDyn words its model does not "
-                                                "have");
-    }
-    if (size == SER_SIZE_MD) {
-        md = (uint64_t *)malloc(MD_STATE_WORDS * sizeof(uint64_t));
-        if (md == NULL) {
-            return frame_fail(f, "%s", "fmi2DeSerializeFMUstate: out of memory");
-        }
-        memcpy(md, in + SER_OFF_MD, MD_STATE_WORDS * sizeof(uint64_t));
-        if (md_validate(md, why, sizeof why) != 0) {
-            free(md);
-            return frame_fail(f, "fmi2DeSerializeFMUstate: the state is not valid: %s", why);
-        }
-    }
-    if ((snap = new_snapshot(f)) == NULL) {
-        free(md);
-        return fmi2Error;
-    }
-    snap->k = k;
-    snap->md = md;
-    *data = snap;
     return fmi2OK;
 }
