@@ -19,7 +19,7 @@ try:
 except FileNotFoundError as exc:  # pragma: no cover - ROSCO's files not unpacked
     pytest.skip(str(exc), allow_module_level=True)
 
-from harness import ssp  # noqa: E402
+from floatdamp.harness.system import ssp  # noqa: E402
 
 OC4 = dict(native=True, model="oc4", mooring="catenary")
 STEP = 0.025
