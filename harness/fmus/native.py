@@ -472,7 +472,7 @@ def table_model_description(name: str, table, guid: str, fmi: int, *, descriptio
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
 
 
-def _every_module_includes(lines: list[str]) -> list[str]:
+def included_by_every_module(lines: list[str]) -> list[str]:
     """The header as every module of the model includes it: once per translation unit, and
     each module uses only some of its tables and functions (GCC and Clang would warn of the
     rest; other compilers do not)."""
@@ -553,7 +553,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     lines += ["", *radiation_header(table), "", *drag_header(), "", *waves_header(table), "",
               *moordyn_header(), *catenary_header()]
     lines += ["", render_c(derive(config))]
-    return "\n".join(_every_module_includes(lines)) + "\n"
+    return "\n".join(included_by_every_module(lines)) + "\n"
 
 AUTHOR = "floatdamp developers"
 LICENSE = "Apache-2.0"

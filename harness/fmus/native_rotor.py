@@ -1,5 +1,5 @@
 """Build the native Rotor5MW FMU: ``fmu_src/native/rotor_model.c`` behind the shared frame,
-with ROSCO's compiled controller and its NREL 5 MW inputs in ``resources/rosco/`` (the layout
+ROSCO's DISCON per instance in ``rosco_controller.c``, with ROSCO's compiled controller and its NREL 5 MW inputs in ``resources/rosco/`` (the layout
 of the Python Rotor5MW FMU, :func:`floatdamp.aero.rotor.bundled_rosco_files`).
 
 Everything the model needs that Python computes is written into the generated
@@ -24,9 +24,11 @@ import floatdamp
 from floatdamp.aero import rotor, tuning
 from floatdamp.harness.fmus import win64
 from floatdamp.harness.fmus.build import fmi_headers_dir
-from floatdamp.harness.fmus.native import (BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS, NATIVE_DIR,
-                            _c_double, _c_list, _c_string, compile_and_pack, header_prologue,
-                            table_header, table_model_description)
+from floatdamp.harness.fmus.native import (BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS,
+                                           NATIVE_DIR, _c_double, _c_list, _c_string,
+                                           compile_and_pack, header_prologue,
+                                           included_by_every_module, table_header,
+                                           table_model_description)
 
 NAME = "Rotor5MW"
 #: the folder of ROSCO's files in ``resources/``, and its Windows library's name there
@@ -37,7 +39,8 @@ WINDOWS_LIBRARY = "DISCON.dll"
 
 def c_files(fmi: int = 2) -> tuple[str, ...]:
     """The files of the native Rotor5MW FMU copied into ``sources/`` (C files compiled)."""
-    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "values.c", "values.h", "rotor_model.c")
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "values.c", "values.h", "rosco_controller.c",
+            "rosco_controller.h", "rotor_model.c")
 
 
 def model_header(guid: str, files: rotor.RoscoFiles) -> str:
@@ -93,7 +96,7 @@ def model_header(guid: str, files: rotor.RoscoFiles) -> str:
     lines.append("static const double PERF_TABLE[N_TSR][N_PITCH][3] = {\n    "
                  + ",\n    ".join(rows) + "};")
     lines += table_header(table)
-    return "\n".join(lines) + "\n"
+    return "\n".join(included_by_every_module(lines)) + "\n"
 
 
 def model_description(guid: str, fmi: int = 2) -> bytes:
@@ -145,7 +148,7 @@ def _build(out_dir, fmi: int, text: str, files: rotor.RoscoFiles) -> Path:
         shutil.copyfile(files.discon, rosco / rotor.DISCON_NAME)
         shutil.copyfile(files.performance, rosco / rotor.PERF_NAME)
         windows = files.windows_library is not None
-        if windows:  # ROSCO for Windows, its Fortran runtime inside (rotor_model.c loads it)
+        if windows:  # ROSCO for Windows, its Fortran runtime inside (rosco_controller.c loads it)
             shutil.copyfile(files.windows_library, rosco / WINDOWS_LIBRARY)
         (root / "modelDescription.xml").write_bytes(model_description(guid, fmi))
         return compile_and_pack(root, NAME, c_files(fmi), fmi, out_dir, windows=windows)
