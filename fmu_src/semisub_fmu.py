@@ -36,6 +36,7 @@ CORE_PACKAGE = "floatdamp"  # floatdamp build: replaced by the FMU's private cor
 STATE_TAG = "floatdamp-dev"  # floatdamp build: replaced by "<model>-<core tag>"
 
 cosim = importlib.import_module(CORE_PACKAGE + ".engine.cosim")
+value_range = importlib.import_module(CORE_PACKAGE + ".engine.variables").value_range
 # The core imports these on demand; import them now, while the FMU's resources are where
 # this instance unpacked them: a host that frees the FMU and loads it again in the same
 # process gets a fresh folder, but Python keeps the package pointing at the first one.
@@ -53,23 +54,6 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input
               "output": Fmi2Causality.output}
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
                 "continuous": Fmi2Variability.continuous}
-
-
-def value_range(v, omega_range):
-    """FMI ``min``/``max`` of one variable from the variable table, as the native FMUs write
-    them (finite bounds only; an open lower bound is the next double above it)."""
-    if v.type == "Boolean" or v.causality != "parameter":
-        return {}
-    lo, hi = omega_range if v.name == "hydro_omega" else (v.min, v.max)
-    if v.lo_open and v.name != "hydro_omega":
-        lo = math.nextafter(lo, math.inf)
-    fmt = (lambda x: str(int(x))) if v.type == "Integer" else repr
-    out = {}
-    if math.isfinite(lo):
-        out["min"] = fmt(float(lo))
-    if math.isfinite(hi):
-        out["max"] = fmt(float(hi))
-    return out
 
 
 class _Attributed:

@@ -53,7 +53,7 @@ from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
 from floatdamp.mechanics.networks import CONFIGS, fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
-from floatdamp.engine.variables import model_name, variables_for
+from floatdamp.engine.variables import model_name, value_range, variables_for
 from floatdamp.harness import files
 from floatdamp.harness.fmus import win64
 from floatdamp.harness.fmus.build import build_each, core_tag, fmi_headers_dir  # noqa: F401 (re-export)
@@ -555,37 +555,12 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     lines += ["", render_c(derive(config))]
     return "\n".join(included_by_every_module(lines)) + "\n"
 
+
 AUTHOR = "floatdamp developers"
 LICENSE = "Apache-2.0"
 _LOG_CATEGORIES = (("logStatusError", "fmi2Error messages (always delivered)"),
                    ("logStatusDiscard", "fmi2Discard messages (always delivered)"),
                    ("logAll", "all messages"))
-
-
-def _smallest_above(x: float) -> float:
-    """The smallest double above ``x``: FMI's min is inclusive, the table's bound may not be."""
-    import math
-
-    return math.nextafter(x, math.inf)
-
-
-def value_range(v, omega_range=None) -> dict:
-    """FMI ``min``/``max`` attributes of one variable from the variable table (finite bounds
-    only; an open lower bound becomes the next double above it)."""
-    import math
-
-    if v.type == "Boolean" or v.causality != "parameter":
-        return {}
-    lo, hi = (omega_range if v.name == "hydro_omega" and omega_range else (v.min, v.max))
-    if v.lo_open and v.name != "hydro_omega":
-        lo = _smallest_above(lo)
-    fmt = (lambda x: str(int(x))) if v.type == "Integer" else repr
-    out = {}
-    if math.isfinite(lo):
-        out["min"] = fmt(float(lo))
-    if math.isfinite(hi):
-        out["max"] = fmt(float(hi))
-    return out
 
 
 def feedthrough_outputs(config: str) -> set[str]:

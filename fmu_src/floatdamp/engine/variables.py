@@ -223,6 +223,25 @@ def network_variable(net, spec) -> Variable:
                     (net.name,), lo, hi)
 
 
+def value_range(v: Variable, omega_range=None) -> dict:
+    """FMI ``min``/``max`` attributes of one variable (as strings), as every platform FMU
+    declares them, Python and native: finite bounds only, an open lower bound as the next
+    double above it (FMI's min is inclusive), and ``hydro_omega`` bounded by the frequency
+    range of the FMU's hydrodynamic data (``omega_range``)."""
+    if v.type == "Boolean" or v.causality != "parameter":
+        return {}
+    lo, hi = (omega_range if v.name == "hydro_omega" and omega_range else (v.min, v.max))
+    if v.lo_open and v.name != "hydro_omega":
+        lo = math.nextafter(lo, math.inf)
+    fmt = (lambda x: str(int(x))) if v.type == "Integer" else repr
+    out = {}
+    if math.isfinite(lo):
+        out["min"] = fmt(float(lo))
+    if math.isfinite(hi):
+        out["max"] = fmt(float(hi))
+    return out
+
+
 def model_name(config: str) -> str:
     """The FMU model name of a configuration (``Semisub<Name in CamelCase>`` for a network
     file)."""
