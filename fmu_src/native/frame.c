@@ -187,7 +187,8 @@ fmi2Status frame_enter(Frame *f, const char *function)
     if (!live_find(f, 0)) {
         return fmi2Error;
     }
-    return model_begin_call(f, function);
+    return FRAME_MODEL.hooks.begin_call != NULL ? FRAME_MODEL.hooks.begin_call(f, function)
+                                                : fmi2OK;
 }
 
 /* ------------------------------------------------------------------ life cycle */
@@ -390,8 +391,9 @@ fmi2Status frame_setup_experiment(Frame *f, fmi2Boolean toleranceDefined, double
         return frame_fail(f, "%s: stopTime = %g s is before startTime = %g s", function,
                           stopTime, startTime);
     }
-    st = model_setup_experiment(f, toleranceDefined, tolerance, startTime, stopTimeDefined,
-                                stopTime);
+    st = FRAME_MODEL.hooks.setup_experiment == NULL ? fmi2OK
+         : FRAME_MODEL.hooks.setup_experiment(f, toleranceDefined, tolerance, startTime,
+                                              stopTimeDefined, stopTime);
     if (st <= fmi2Warning) {
         f->time = startTime;
     }
@@ -405,7 +407,8 @@ fmi2Status frame_enter_initialization(Frame *f, const char *function)
         return wrong_phase(f, function, after(f, "expected once after ", N_INSTANTIATE, " or ",
                                               N_RESET));
     }
-    st = model_enter_initialization(f);
+    st = FRAME_MODEL.hooks.enter_initialization == NULL ? fmi2OK
+         : FRAME_MODEL.hooks.enter_initialization(f);
     if (st <= fmi2Warning) {
         f->phase = PHASE_INIT;
     }

@@ -94,7 +94,16 @@ typedef struct {
     void *model;
 } Frame;
 
-/* What the frame needs to know of a model: its identity and variable table. */
+/* What a model may do at the start of every call, in fmi2SetupExperiment and in
+ * fmi2EnterInitializationMode (after the frame's checks); NULL: nothing (fmi2OK). */
+typedef struct {
+    fmi2Status (*begin_call)(Frame *f, const char *function); /* fmi2OK to go on */
+    fmi2Status (*setup_experiment)(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
+                                   double start, fmi2Boolean stop_defined, double stop);
+    fmi2Status (*enter_initialization)(Frame *f);
+} FrameHooks;
+
+/* What the frame needs to know of a model: its identity, variable table and hooks. */
 typedef struct {
     const char *identifier;        /* modelIdentifier */
     const char *guid;
@@ -106,6 +115,7 @@ typedef struct {
     int can_state;                 /* canGetAndSetFMUstate */
     int n_categories;              /* the modelDescription's LogCategories, logAll included */
     const char *const *categories;
+    FrameHooks hooks;
 } FrameModel;
 
 extern const FrameModel FRAME_MODEL;
@@ -163,12 +173,6 @@ fmi2Status frame_deserialize(Frame *f, const unsigned char *bytes, size_t size, 
  * told the host why with frame_fail. */
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on);
 void model_free(Frame *f);
-/* Called first in every call on a live instance (fmi2OK to go on). */
-fmi2Status model_begin_call(Frame *f, const char *function);
-
-fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
-                                  double start, fmi2Boolean stop_defined, double stop);
-fmi2Status model_enter_initialization(Frame *f);
 fmi2Status model_exit_initialization(Frame *f);
 fmi2Status model_terminate(Frame *f);
 fmi2Status model_reset(Frame *f); /* the frame then sets the phase and time back */

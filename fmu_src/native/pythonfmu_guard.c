@@ -346,9 +346,16 @@ static fmi2Status outcome(Frame *f, fmi2Status status, const char *function)
 }
 
 /* ------------------------------------------------------------------ the model contract */
+static fmi2Status guard_begin_call(Frame *f, const char *function);
+static fmi2Status guard_setup_experiment(Frame *f, fmi2Boolean tolerance_defined,
+                                         double tolerance, double start,
+                                         fmi2Boolean stop_defined, double stop);
+static fmi2Status guard_enter_initialization(Frame *f);
+
 const FrameModel FRAME_MODEL = {
     GUARD_IDENTIFIER, GUARD_GUID, "floatdamp-pyfs1", G_N_VARS, G_TYPE, G_CAUS, G_NAME,
-    GUARD_CAN_STATE, G_N_CATEGORIES, G_CATEGORIES};
+    GUARD_CAN_STATE, G_N_CATEGORIES, G_CATEGORIES,
+    {guard_begin_call, guard_setup_experiment, guard_enter_initialization}};
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {
@@ -424,7 +431,7 @@ void model_free(Frame *f)
     f->model = NULL;
 }
 
-fmi2Status model_begin_call(Frame *f, const char *function)
+static fmi2Status guard_begin_call(Frame *f, const char *function)
 {
     Guard *g = GUARD(f);
     if (g->dead) {
@@ -434,8 +441,9 @@ fmi2Status model_begin_call(Frame *f, const char *function)
     return fmi2OK;
 }
 
-fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
-                                  double start, fmi2Boolean stop_defined, double stop)
+static fmi2Status guard_setup_experiment(Frame *f, fmi2Boolean tolerance_defined,
+                                         double tolerance, double start,
+                                         fmi2Boolean stop_defined, double stop)
 {
     if (tolerance_defined && !(tolerance > 0.0)) {
         return frame_fail(f, "fmi2SetupExperiment: tolerance = %g is not positive", tolerance);
@@ -444,7 +452,7 @@ fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, doubl
                                          stop_defined, stop), "fmi2SetupExperiment");
 }
 
-fmi2Status model_enter_initialization(Frame *f)
+static fmi2Status guard_enter_initialization(Frame *f)
 {
     return outcome(f, F.enter_initialization(GUARD(f)->inner), "fmi2EnterInitializationMode");
 }

@@ -274,7 +274,8 @@ static void close_controller(Frame *f, Rotor *r)
 /* ------------------------------------------------------------------ the model contract */
 const FrameModel FRAME_MODEL = {
     MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-rotor", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
-    0, N_LOG_CATEGORIES, LOG_CATEGORIES};
+    0, N_LOG_CATEGORIES, LOG_CATEGORIES,
+    {NULL, NULL, NULL}}; /* no hooks */
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {
@@ -293,26 +294,6 @@ void model_free(Frame *f)
     Rotor *r = (Rotor *)f->model;
     close_controller(f, r);
     free(r);
-}
-
-fmi2Status model_begin_call(Frame *f, const char *function)
-{
-    (void)f; (void)function;
-    return fmi2OK;
-}
-
-fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
-                                  double start, fmi2Boolean stop_defined, double stop)
-{
-    (void)f; (void)tolerance_defined; (void)tolerance; (void)start; (void)stop_defined;
-    (void)stop;
-    return fmi2OK;
-}
-
-fmi2Status model_enter_initialization(Frame *f)
-{
-    (void)f;
-    return fmi2OK;
 }
 
 /* RotorStepper.initialize: ROSCO loaded, the rotor at its operating point, the first call */

@@ -600,7 +600,8 @@ static int steady_wave_state(const State *s, const Sea *sea, double t, double *y
 /* ------------------------------------------------------------------ the model contract */
 const FrameModel FRAME_MODEL = {
     MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-fmus3", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
-    1, N_LOG_CATEGORIES, LOG_CATEGORIES};
+    1, N_LOG_CATEGORIES, LOG_CATEGORIES,
+    {NULL, NULL, NULL}}; /* no hooks */
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {
@@ -628,27 +629,6 @@ void model_free(Frame *f)
     free(c->md.undo);
     sea_free(c->sea);
     free(c);
-}
-
-fmi2Status model_begin_call(Frame *f, const char *function)
-{
-    (void)f;
-    (void)function;
-    return fmi2OK;
-}
-
-fmi2Status model_setup_experiment(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
-                                  double start, fmi2Boolean stop_defined, double stop)
-{
-    (void)f; (void)tolerance_defined; (void)start; (void)stop_defined; (void)stop;
-    (void)tolerance; /* the integrator's tolerance is fixed (rtol 1e-10) */
-    return fmi2OK;
-}
-
-fmi2Status model_enter_initialization(Frame *f)
-{
-    (void)f;
-    return fmi2OK;
 }
 
 fmi2Status model_exit_initialization(Frame *f)
