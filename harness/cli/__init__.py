@@ -23,7 +23,7 @@ import sys
 from . import (build, calibrate, cosim, decay, design, dlc, hydro, install_rosco, loadcase,
                modes, optimize, sea, study, system)
 
-from .options import FIELD_FLAGS, HelpFormatter, Parser, fail, resolve_network, validate
+from .options import HelpFormatter, Parser, fail, input_error, resolve_network, validate
 
 #: The commands in the order ``floatdamp --help`` lists them.
 COMMANDS = (hydro, build, modes, decay, sea, optimize, study, design, calibrate, system, cosim,
@@ -70,8 +70,7 @@ def main(argv=None) -> int:
     except NetworkFileError as exc:
         return fail(str(exc))
     except FloatdampInputError as exc:
-        flag = FIELD_FLAGS.get(exc.field, exc.field)
-        return fail(f"{flag} = {exc.value!r} is not allowed: expected {exc.allowed}")
+        return input_error(exc)
     except FMURunError as exc:
         return fail("the FMU refused the run: " + " ".join(str(exc).split())[:300])
     except OSError as exc:

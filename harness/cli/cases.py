@@ -8,11 +8,7 @@ import sys
 
 from floatdamp.errors import FloatdampInputError
 
-from .options import PROG, fail
-
-
-def bad(exc: FloatdampInputError) -> int:
-    return fail(f"{exc.field} = {exc.value!r} is not allowed: expected {exc.allowed}")
+from .options import PROG, fail, input_error
 
 
 def case_options(args) -> dict:
@@ -77,7 +73,7 @@ def run_reported(compute, interrupted, as_json=False) -> tuple[int | None, dict 
             return 0, summary
         return None, summary
     except FloatdampInputError as exc:
-        return bad(exc), None
+        return input_error(exc), None
     except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
         return fail(str(exc)), None
     except KeyboardInterrupt:

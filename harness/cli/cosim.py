@@ -7,11 +7,7 @@ import sys
 
 from floatdamp.errors import FloatdampInputError
 
-from .cases import bad
-from .options import fail
-
-
-PROG = "floatdamp"
+from .options import PROG, fail, input_error
 
 
 def add_parser(sub) -> None:
@@ -62,7 +58,7 @@ def run(args) -> int:
         result = run(args.system, args.stop_time, args.step, args.engine,
                      progress=None if args.quiet else _cosim_progress())
     except FloatdampInputError as exc:
-        return bad(exc)
+        return input_error(exc)
     except (RuntimeError, ImportError) as exc:
         return fail(" ".join(str(exc).split())[:400], 1)
     except KeyboardInterrupt:  # the engine child is gone with its files (cosim_system.run)

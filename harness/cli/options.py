@@ -73,8 +73,14 @@ def add_command(sub, name: str, help: str, parents=(), **kw) -> argparse.Argumen
 
 
 def fail(message: str, status: int = 2) -> int:
-    print(f"floatdamp: error: {message}", file=sys.stderr)
+    print(f"{PROG}: error: {message}", file=sys.stderr)
     return status
+
+
+def input_error(exc) -> int:
+    """Status 2 and one line for a FloatdampInputError, the field named as the user typed it."""
+    flag = FIELD_FLAGS.get(exc.field, exc.field)
+    return fail(f"{flag} = {exc.value!r} is not allowed: expected {exc.allowed}")
 
 
 def refuse(flag: str, value, allowed: str):

@@ -6,8 +6,8 @@ from pathlib import Path
 
 from floatdamp.errors import FloatdampInputError
 
-from .cases import add_operation_flags, bad
-from .options import add_command, fail
+from .cases import add_operation_flags
+from .options import add_command, fail, input_error
 
 
 def add_parser(sub) -> None:
@@ -91,7 +91,7 @@ def run(args) -> int:
             raise FloatdampInputError("--out", str(out), "a file name ending in .ssp")
         files = write_system(spec, out, stop_time=args.stop_time)
     except FloatdampInputError as exc:
-        return bad(exc)
+        return input_error(exc)
     except FileNotFoundError as exc:  # ROSCO not installed: the message names the command
         return fail(str(exc))
     except RuntimeError as exc:  # a failed pythonfmu/gcc build or an FMU without the coupling
