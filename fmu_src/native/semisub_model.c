@@ -123,18 +123,19 @@ int build_model(State *s, char *why, size_t len)
     }
     s->p[P_ZP] = zP;
     s->zG = value_or(s, VR_ZG, DEF_ZG);
-    s->memory = s->k.val[VR_RADIATION_MODEL] == 1.0;
+    s->memory = s->k.val[VR_RADIATION_MODEL] == RADIATION_CUMMINS;
     s->drag = s->k.val[VR_VISCOUS_DRAG] != 0.0;
-    s->moordyn = s->k.val[VR_MOORING_MODEL] == 2.0;
-    s->catenary = s->k.val[VR_MOORING_MODEL] == 3.0;
-    s->nonlinear = s->k.val[VR_NONLINEAR] != 0.0 || s->drag || s->moordyn || s->catenary;
+    s->moordyn = s->k.val[VR_MOORING_MODEL] == MOORING_MOORDYN;
+    s->catenary = s->k.val[VR_MOORING_MODEL] == MOORING_CATENARY;
+    s->nonlinear = s->k.val[VR_NONLINEAR] != 0.0 || s->drag ||
+                   NONLINEAR_MOORING(s->k.val[VR_MOORING_MODEL]);
     if (s->memory && NR == 0) {
         snprintf(why, len, "%s", "radiation_model = 1 (Cummins) needs hydrodynamic data with "
                  "the infinite-frequency added mass and a radiation fit; the data this FMU "
                  "was built with has none");
         return -1;
     }
-    hydro_coefficients(s, s->k.val[VR_HYDRO_OMEGA], s->zG, s->k.val[VR_MOORING_MODEL] == 1.0);
+    hydro_coefficients(s, s->k.val[VR_HYDRO_OMEGA], s->zG, s->k.val[VR_MOORING_MODEL] == MOORING_LINEAR);
     if (s->memory) {
         radiation_memory(s, s->zG);
     }

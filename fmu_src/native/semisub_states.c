@@ -26,7 +26,7 @@
 /* A state carries MoorDyn's lines exactly when it is stepping with mooring_model = 2. */
 static int needs_md(const Core *k, int phase)
 {
-    return phase == PHASE_STEPPING && k->val[VR_MOORING_MODEL] == 2.0;
+    return phase == PHASE_STEPPING && k->val[VR_MOORING_MODEL] == MOORING_MOORDYN;
 }
 
 /* Every field of a primary state in range; 0 or -1 with why. */
@@ -62,9 +62,8 @@ static int validate_core(const Core *k, char *why, size_t len)
         }
     }
     /* parts a model does not have are empty */
-    memory = k->val[VR_RADIATION_MODEL] == 1.0;
-    held_possible = k->val[VR_VISCOUS_DRAG] != 0.0 || k->val[VR_MOORING_MODEL] == 2.0 ||
-                    k->val[VR_MOORING_MODEL] == 3.0;
+    memory = k->val[VR_RADIATION_MODEL] == RADIATION_CUMMINS;
+    held_possible = k->val[VR_VISCOUS_DRAG] != 0.0 || NONLINEAR_MOORING(k->val[VR_MOORING_MODEL]);
     for (i = NS; i < NY; i++) {
         if (!memory && k->y[i] != 0.0) {
             snprintf(why, len, "%s", "radiation memory states without radiation_model = 1");

@@ -48,7 +48,8 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
-from floatdamp.dynamics.model import TUNABLES
+from floatdamp.dynamics.model import (MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS,
+                                      TUNABLES)
 from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
 from floatdamp.mechanics.networks import CONFIGS, fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
@@ -513,6 +514,12 @@ def model_header(config: str, guid: str, hydro=None) -> str:
             raise RuntimeError(f"semisub_model.c needs {group}_{first}..{first + 2} consecutive")
     if outputs != list(range(outputs[0], outputs[0] + len(outputs))):
         raise RuntimeError("semisub_model.c needs the outputs last and contiguous in the table")
+    # the codes of mooring_model and radiation_model (their tables' indices), and the rule of
+    # the nonlinear path (dynamics.model.needs_nonlinear_path)
+    lines += [f"#define MOORING_{m.upper()} {i}" for i, m in enumerate(MOORING_MODELS)]
+    lines += [f"#define RADIATION_{r.upper()} {i}" for i, r in enumerate(RADIATION_MODELS)]
+    lines.append("#define NONLINEAR_MOORING(m) (" + " || ".join(
+        f"(m) == MOORING_{m.upper()}" for m in NONLINEAR_MOORINGS) + ")")
     lines += [f"#define VR_OUT0 {outputs[0]}", f"#define N_OUT {len(outputs)}",
               f"#define DEF_HUB_HEIGHT {_c_double(OC4.hub_height)}",
               "/* above the tower base: floatdamp.platform.TOWER_TOP (tower_base_moment) */",
