@@ -30,9 +30,28 @@ FIELD_FLAGS = {
 DAMPER_UNITS = {p.name: p.unit for net in NETWORKS.values() for p in net.specs}
 
 
-DAMPER_HELP = {"k": "damper spring, column top to mass", "c": "damper dashpot (TMD: top to "
-               "mass; TID: top to the intermediate point)", "b": "TID inerter, top to the "
-               "intermediate point, > 0", "kd": "TID series spring, intermediate point to mass"}
+def _damper_help() -> dict:
+    """Each built-in parameter's help from its network files' descriptions (one text when the
+    networks that have it agree, else each network's, named)."""
+    texts = {}
+    for config, net in NETWORKS.items():
+        for p in net.specs:
+            texts.setdefault(p.name, {})[config] = p.description or p.name
+    out = {}
+    for name, by_config in texts.items():
+        if len(set(by_config.values())) == 1:
+            (text,) = set(by_config.values())
+            only = "" if len(by_config) == len(NETWORKS) else f"{'/'.join(by_config).upper()} "
+            out[name] = only + text
+        else:
+            out[name] = "; ".join(f"{c.upper()}: {t}" for c, t in by_config.items())
+        if any(NETWORKS[c].sole_inertance(name) for c in by_config):
+            out[name] += ", > 0"  # the only inertia of a massless node (check_damper)
+    return out
+
+
+#: The built-in parameters' help, from the network files.
+DAMPER_HELP = _damper_help()
 
 
 def param_unit(name: str) -> str:
