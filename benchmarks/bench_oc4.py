@@ -1,12 +1,15 @@
 """Time a 250 s heave free decay at 0.0125 s steps with the `oc4` model (Cummins radiation,
 Morison drag, MoorDyn mooring), and with its quasi-static catenary lines in place of MoorDyn
 (`--mooring catenary`, FMU mooring_model = 3), beside the `paper` model, measured in the
-same run: the physics core, the pythonfmu FMU and (with --native) the native FMU, both
-through fmpy.
+same run: the core backend (which steps the C engine, the native FMU's binary, in process:
+floatdamp.harness.evaluation.engine), the physics core's Python reference
+(floatdamp.dynamics.simulate), the pythonfmu FMU and (with --native) the native FMU, both
+FMUs stepped by fmpy's doStep as an FMI host steps them.
 
     python benchmarks/bench_oc4.py [--repeat 3] [--native] [--config baseline]
 
-Targets (issue 8): native FMU <= 0.5 s, pythonfmu FMU <= 10 s per oc4 decay.
+Targets: native FMU <= 0.5 s, pythonfmu FMU <= 10 s per oc4 decay (issue 8); the core
+backend within 1.3x of the native FMU (issue 16).
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from pathlib import Path
 from floatdamp.dynamics.model import SemisubModel, model_options
 from floatdamp.dynamics.simulate import free_decay
 from floatdamp.engine.variables import MODEL_NAMES
+from floatdamp.harness.evaluation.backends import CoreBackend
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
 from bench_fmu import best  # same folder: run as python benchmarks/bench_oc4.py
@@ -50,25 +54,36 @@ def main(argv=None):
 
             kinds["native"] = build_native_fmu(args.config, Path(tmp) / "native")
         print(f"{name}, 250 s heave decay, dt = {DT} s ({N} steps); seconds per decay")
-        print(f"{'model':12s} {'core':>8s} " + " ".join(f"{k + ' fmu':>11s}" for k in kinds))
+        print(f"{'model':12s} {'core':>8s} {'python ref':>11s} "
+              + " ".join(f"{k + ' fmu':>11s}" for k in kinds))
         times = {}
         for model_name, fmu_settings in FMU_SETTINGS.items():
             model = SemisubModel(args.config, **CORE_OPTIONS[model_name])
-            row = {"core": best(lambda: free_decay(model, "heave", DURATION, DT), args.repeat)}
+            core = CoreBackend(None, CORE_OPTIONS[model_name])
+            mu = None if args.config == "baseline" else model.mass_ratio
+            core.trajectory(args.config, "heave", mu, model.omega, dt=DT)  # build, warm-up
+            row = {"core": best(lambda: core.trajectory(args.config, "heave", mu,
+                                                        model.omega, dt=DT), args.repeat),
+                   "python ref": best(lambda: free_decay(model, "heave", DURATION, DT),
+                                      args.repeat)}
             start = {"z1_0": 1.0, **fmu_settings}
             if model_name != "paper" and args.config != "baseline":
                 start["ballast_compensation"] = True
             for kind, path in kinds.items():
-                with FMURunner(path) as r:
+                with FMURunner(path, run_entry=False) as r:
                     r.run(start, 10, DT)  # warm-up: imports, caches
                     row[kind] = best(lambda: r.run(start, N, DT, outputs=("heave",)),
                                      args.repeat)
             times[model_name] = row
-            print(f"{model_name:12s} {row['core']:8.3f} "
+            print(f"{model_name:12s} {row['core']:8.3f} {row['python ref']:11.3f} "
                   + " ".join(f"{row[k]:11.3f}" for k in kinds))
         for name in ("oc4", "oc4-catenary"):
             print(f"ratio {name} / paper: " + ", ".join(
                 f"{k} {times[name][k] / times['paper'][k]:.1f}x" for k in times[name]))
+        if "native" in kinds:
+            for name, row in times.items():
+                print(f"core / native fmu, {name}: {row['core'] / row['native']:.2f} "
+                      "(target <= 1.3)")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ import pytest
 
 from floatdamp.harness.fmus.build import fmi_headers_dir
 from floatdamp.harness.fmus.native import BINARY_FOLDER, WIN64_FOLDER
+from floatdamp.harness.evaluation.fmu_runner import RUN_ENTRY  # exported beside the FMI functions
 from floatdamp.harness.fmus.win64 import MACHINE_AMD64, build_win64_binary, mingw_compiler, pe_exports
 
 HOST_C = {fmi: Path(__file__).parent / "data" / f"fmi{fmi}_host.c" for fmi in (2, 3)}
@@ -176,11 +177,11 @@ def assert_imports_windows_system_dlls_only(dll):
 
 
 def test_dll_is_pe32plus_exporting_the_fmi2_cosimulation_functions(win64):
-    """x86-64 PE32+, exactly the FMI 2.0 common and co-simulation functions exported (the
-    linux64 binary's set), and only Windows system DLLs imported."""
+    """x86-64 PE32+, exactly the FMI 2.0 common and co-simulation functions and the run
+    entry exported (the linux64 binary's set), and only Windows system DLLs imported."""
     machine, names = pe_exports(win64.dll)
     assert machine == MACHINE_AMD64
-    assert names == set(FMI2_COMMON + FMI2_COSIMULATION)
+    assert names == set(FMI2_COMMON + FMI2_COSIMULATION + RUN_ENTRY)
     assert_imports_windows_system_dlls_only(win64.dll)
 
 
@@ -248,7 +249,7 @@ def test_native_rotor_under_wine_equals_linux64(win64, tmp_path):
     for dll in (rotor.dll, rotor.unzip / "resources" / "rosco" / "DISCON.dll"):
         assert pe_exports(dll)[0] == MACHINE_AMD64
         assert_imports_windows_system_dlls_only(dll)
-    assert set(pe_exports(rotor.dll)[1]) == set(FMI2_COMMON + FMI2_COSIMULATION)
+    assert set(pe_exports(rotor.dll)[1]) == set(FMI2_COMMON + FMI2_COSIMULATION + RUN_ENTRY)
     floating = {"pitch_loop_frequency": 0.232, "floating_feedback_gain": -0.07}
     for values in ({"wind_speed": 16.0, **floating}, {"wind_speed": 7.0}):
         for output in ("blade_pitch", "rotor_speed", "thrust"):
@@ -297,7 +298,7 @@ def test_fmi3_dll_is_pe32plus_exporting_every_fmi3_function(win64_fmi3):
     assert len(declared) > 60 and "fmi3InstantiateCoSimulation" in declared  # header parsed
     machine, names = pe_exports(win64_fmi3.dll)
     assert machine == MACHINE_AMD64
-    assert names == declared
+    assert names == declared | set(RUN_ENTRY)
     nm = shutil.which("nm")
     if nm is not None:
         text = subprocess.run([nm, "-D", "--defined-only", str(win64_fmi3.so)],

@@ -1,8 +1,8 @@
 /*
  * The FMI co-simulation frame shared by every FMU floatdamp compiles (frame.h says what it
  * owns and what a model provides); the FMI layers (fmi2_frame.c, fmi3_frame.c) call it. Only
- * the FMI functions are exported (the FMUs are compiled with -fvisibility=hidden; the FMI
- * headers mark those functions default).
+ * the FMI functions and the run entry (floatdamp_run, floatdamp_state_length) are exported (the FMUs are compiled with
+ * -fvisibility=hidden; the FMI headers and FRAME_EXPORT mark those default).
  */
 #include <math.h>
 #include <stdarg.h>
@@ -544,6 +544,48 @@ fmi2Status frame_do_step(Frame *f, double t, double dt, fmi2Boolean no_prior_sta
         f->time = t + dt;
     }
     return st;
+}
+
+/* ------------------------------------------------------------------ the run entry */
+long floatdamp_run(void *instance, double t, double dt, long n, const fmi2ValueReference *vr,
+                   size_t nvr, double *outputs, double *states, size_t n_state)
+{
+    Frame *f = (Frame *)instance;
+    long i;
+    if (frame_enter(f, "floatdamp_run") != fmi2OK) {
+        return -1;
+    }
+    if (n < 0 || (nvr > 0 && (vr == NULL || outputs == NULL))) {
+        frame_fail(f, "floatdamp_run: %ld steps, %lu outputs: expected n >= 0 and the output "
+                   "arrays", n, (unsigned long)nvr);
+        return -1;
+    }
+    if (states != NULL && (FRAME_MODEL.hooks.state_vector == NULL ||
+                           FRAME_MODEL.hooks.state_vector(f, NULL) != n_state)) {
+        frame_fail(f, "floatdamp_run: a state of %lu values is not what %s has",
+                   (unsigned long)n_state, FRAME_MODEL.identifier);
+        return -1;
+    }
+    for (i = 0; i < n; i++) {
+        if (frame_do_step(f, t + (double)i * dt, dt, fmi2True) > fmi2Warning ||
+            (nvr > 0 && frame_get(f, TYPE_REAL, vr, nvr, outputs + (size_t)i * nvr,
+                                  "floatdamp_run") > fmi2Warning)) {
+            return i;
+        }
+        if (states != NULL) {
+            FRAME_MODEL.hooks.state_vector(f, states + (size_t)i * n_state);
+        }
+    }
+    return n;
+}
+
+size_t floatdamp_state_length(void *instance)
+{
+    if (frame_enter((Frame *)instance, "floatdamp_state_length") != fmi2OK ||
+        FRAME_MODEL.hooks.state_vector == NULL) {
+        return 0;
+    }
+    return FRAME_MODEL.hooks.state_vector((Frame *)instance, NULL);
 }
 
 /* ------------------------------------------------------------------ FMU states */

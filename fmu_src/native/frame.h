@@ -101,6 +101,9 @@ typedef struct {
     fmi2Status (*setup_experiment)(Frame *f, fmi2Boolean tolerance_defined, double tolerance,
                                    double start, fmi2Boolean stop_defined, double stop);
     fmi2Status (*enter_initialization)(Frame *f);
+    /* The model's state vector into y (y NULL: nothing written); returns its length. For
+     * floatdamp_run's callers that record the state, not only the outputs. */
+    size_t (*state_vector)(const Frame *f, double *y);
 } FrameHooks;
 
 /* What the frame needs to know of a model: its identity, variable table and hooks. */
@@ -119,6 +122,26 @@ typedef struct {
 } FrameModel;
 
 extern const FrameModel FRAME_MODEL;
+
+/* ---------------------------------------------------------------- the run entry */
+#if defined(_WIN32)
+#define FRAME_EXPORT __declspec(dllexport)
+#else
+#define FRAME_EXPORT __attribute__((visibility("default")))
+#endif
+/* The engine's entry for in-process callers (floatdamp's core backend, through ctypes): n
+ * communication steps of dt from t, each as fmi2DoStep takes it (phase, time and value
+ * checks included), at the points t + i dt, recording after each the reals vr[0..nvr) into
+ * outputs (n x nvr) and, when states is not NULL, the model's state into states (n x
+ * n_state; hooks.state_vector, whose length must be n_state). Returns the steps taken: n, or
+ * fewer when a step failed (its message went to the host's logger); -1 when instance is
+ * not a live instance in stepping or the arguments are refused (with a message). */
+FRAME_EXPORT long floatdamp_run(void *instance, double t, double dt, long n,
+                                const fmi2ValueReference *vr, size_t nvr, double *outputs,
+                                double *states, size_t n_state);
+/* The length of the model's state that floatdamp_run records (0: it records none, or
+ * instance is not a live instance). */
+FRAME_EXPORT size_t floatdamp_state_length(void *instance);
 
 /* ---------------------------------------------------------------- the frame's services */
 void frame_log(Frame *f, fmi2Status status, const char *fmt, ...);

@@ -355,7 +355,7 @@ static fmi2Status guard_enter_initialization(Frame *f);
 const FrameModel FRAME_MODEL = {
     GUARD_IDENTIFIER, GUARD_GUID, "floatdamp-pyfs1", G_N_VARS, G_TYPE, G_CAUS, G_NAME,
     GUARD_CAN_STATE, G_N_CATEGORIES, G_CATEGORIES,
-    {guard_begin_call, guard_setup_experiment, guard_enter_initialization}};
+    {guard_begin_call, guard_setup_experiment, guard_enter_initialization, NULL}};
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {

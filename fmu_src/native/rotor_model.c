@@ -275,7 +275,7 @@ static void close_controller(Frame *f, Rotor *r)
 const FrameModel FRAME_MODEL = {
     MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-rotor", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
     0, N_LOG_CATEGORIES, LOG_CATEGORIES,
-    {NULL, NULL, NULL}}; /* no hooks */
+    {NULL, NULL, NULL, NULL}}; /* no hooks */
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {

@@ -599,10 +599,19 @@ static int steady_wave_state(const State *s, const Sea *sea, double t, double *y
 }
 
 /* ------------------------------------------------------------------ the model contract */
+/* The full state (q, q', xr) for floatdamp_run's callers: the core backend's trajectories. */
+static size_t state_vector(const Frame *f, double *y)
+{
+    if (y != NULL) {
+        memcpy(y, ((const Component *)f->model)->s.k.y, sizeof(double) * NY);
+    }
+    return NY;
+}
+
 const FrameModel FRAME_MODEL = {
     MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-fmus3", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
     1, N_LOG_CATEGORIES, LOG_CATEGORIES,
-    {NULL, NULL, NULL}}; /* no hooks */
+    {NULL, NULL, NULL, state_vector}};
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {

@@ -161,7 +161,7 @@ static double speed(const Wind *w, double t)
 const FrameModel FRAME_MODEL = {
     MODEL_IDENTIFIER, MODEL_GUID, "floatdamp-wind1", N_VARS, VAR_TYPE, VAR_CAUSALITY, VAR_NAME,
     1, N_LOG_CATEGORIES, LOG_CATEGORIES,
-    {NULL, NULL, NULL}}; /* no hooks */
+    {NULL, NULL, NULL, NULL}}; /* no hooks */
 
 void *model_instantiate(Frame *f, const char *uri, fmi2Boolean visible, fmi2Boolean logging_on)
 {

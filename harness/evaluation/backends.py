@@ -28,6 +28,8 @@ import zipfile
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
+
 from floatdamp.dynamics.exact import FreeDecayRMS
 from floatdamp.dynamics.simulate import DT, DURATION, decay_initial_offsets
 from floatdamp.engine.variables import MODEL_NAMES, model_name
@@ -195,14 +197,19 @@ def fmu_parameters(options: dict, config: str) -> dict:
 
 
 class CoreBackend:
-    """The physics core's own time simulation (linear exact or nonlinear DOPRI5 path, as
-    the model needs): the reference for models without a closed form (drag, MoorDyn)."""
+    """The physics core's time simulation (the linear exact or the nonlinear DOPRI5 path,
+    as the model needs; the reference for models without a closed form: drag, MoorDyn),
+    stepped by the one time-domain engine in C (:mod:`floatdamp.harness.evaluation.engine`:
+    the native Semisub's compiled model, in this process). Where the engine cannot run the
+    model (no C compiler, or options the FMU does not take) the Python reference
+    (:mod:`floatdamp.dynamics.simulate`) steps it, with a notice."""
 
     name = "core"
 
     def __init__(self, hydro=None, options: dict | None = None):
         self.hydro = hydro
         self.options = dict(options or {})
+        self._engines = {}
 
     def objective(self, config, test, mass_ratio, omega):
         return lambda params=None: self.rms(config, test, mass_ratio, omega, params)
@@ -213,10 +220,55 @@ class CoreBackend:
         return SemisubModel(config, mass_ratio=mass_ratio if config != "baseline" else None,
                             omega=omega, hydro=self.hydro, params=params, **self.options)
 
-    def trajectory(self, config, test, mass_ratio, omega, params=None):
-        from floatdamp.dynamics.simulate import free_decay
+    def engine(self, config):
+        """The C engine of ``config`` (None, with the notice, when it cannot run here)."""
+        from floatdamp.harness.evaluation import engine
 
-        return free_decay(self.model(config, mass_ratio, omega, params), test, DURATION, DT)
+        reason = engine.why_not(self.options)
+        if reason is not None:
+            engine.say_once(reason)
+            return None
+        if config not in self._engines:
+            self._engines[config] = engine.Engine(config, self.hydro,
+                                                  expected_tag(True, self.hydro, config))
+        return self._engines[config]
+
+    def _engine_decay(self, config, test, mass_ratio, omega, params, outputs=(), dt=DT):
+        """The decay through the engine: ``(model, outputs, full states)``, or None."""
+        from floatdamp.harness.evaluation import engine
+        from floatdamp.harness.evaluation.engine import full_state
+        from floatdamp.harness.evaluation.fmu_runner import FMURunError
+
+        model = self.model(config, mass_ratio, omega, params)  # validates the values
+        eng = self.engine(config)
+        if eng is None:
+            return None
+        start = dict(decay_initial_offsets(test), hydro_omega=omega)
+        if config != "baseline":
+            start["mass_ratio"] = model.mass_ratio
+        start.update(fmu_parameters(self.options, config))
+        start.update(model.damper)
+        try:
+            Y, S = eng.run(start, int(round(DURATION / dt)), dt, outputs)
+        except FMURunError as exc:
+            if "is not allowed" not in str(exc):
+                raise
+            # a value the core accepts beyond the FMU's range (e.g. an inerter of 1e-300 kg,
+            # the massless-node limit): the Python reference steps it
+            engine.say_once(f"the native FMU refused the values: {' '.join(str(exc).split())}")
+            return None
+        return model, Y, full_state(model, S)
+
+    def trajectory(self, config, test, mass_ratio, omega, params=None, dt=DT):
+        """The protocol's decay (``dt``: its sample step, the protocol's by default)."""
+        from floatdamp.dynamics.simulate import Trajectory, free_decay
+
+        run = self._engine_decay(config, test, mass_ratio, omega, params, (), dt)
+        if run is None:
+            return free_decay(self.model(config, mass_ratio, omega, params), test,
+                              DURATION, dt)
+        model, _, y = run
+        return Trajectory(dt * np.arange(1, len(y) + 1), y, tuple(model.coordinate_names))
 
     def rms(self, config, test, mass_ratio, omega, params=None) -> float:
         from floatdamp.dynamics.simulate import decay_rms
@@ -225,13 +277,21 @@ class CoreBackend:
         return decay_rms(self.last_trajectory, test)
 
     def damper_signals(self, config, test, mass_ratio, omega, params=None) -> dict:
-        """``strokes`` (N, 3) and ``damper_forces`` (N/10, 3) of columns 2, 3, 4 over the decay
-        (m, N). The forces need an acceleration solve per sample, so they are taken every
-        0.1 s: the 17-27 s periods put a sampled peak within 0.02 % of the true one."""
-        import numpy as np
-
+        """``strokes`` (N, 3) and ``damper_forces`` of columns 2, 3, 4 over the decay (m, N):
+        the engine's outputs after each step. The Python reference takes the forces every
+        0.1 s (an acceleration solve per sample; the 17-27 s periods put a sampled peak
+        within 0.02 % of the true one)."""
         from floatdamp.dynamics.simulate import free_decay
 
+        names = [f"{kind}_{i}" for kind in ("stroke", "damper_force") for i in (2, 3, 4)]
+        run = self._engine_decay(config, test, mass_ratio, omega, params,
+                                 names if config != "baseline" else ())
+        if run is not None and config == "baseline":  # no damper: none moves, none pulls
+            return {"strokes": np.zeros((len(run[2]), 3)),
+                    "damper_forces": np.zeros((len(run[2]), 3))}
+        if run is not None:
+            out = run[1]
+            return {"strokes": out[:, :3], "damper_forces": out[:, 3:]}
         model = self.model(config, mass_ratio, omega, params)
         traj = free_decay(model, test, DURATION, DT)
         forces = np.array([model.damper_outputs(y, np.zeros(3))[1] for y in traj.y[::10]])

@@ -3,6 +3,12 @@
 :class:`FMURunner` keeps the FMU unzipped and instantiated; each run sets the parameters in
 initialisation mode, steps with a fixed communication step, reads the requested outputs
 and resets. A failed call raises :class:`FMURunError` with the FMU's own logged message.
+
+A run without inputs steps through the binary's run entry (:data:`RUN_ENTRY`, declared in
+``fmu_src/native/frame.h``) when the binary has one (floatdamp's native FMUs): one call
+takes every step, each as ``fmi2DoStep`` would, and records the outputs (and the model's
+state, :meth:`FMURunner.run_with_state`), so the run costs the engine's time, not Python's
+per step. Other FMUs are stepped by fmpy's ``doStep`` one step at a time.
 """
 from __future__ import annotations
 
@@ -57,6 +63,27 @@ def _callbacks():
     return _CALLBACKS[0]
 
 
+#: the native FMUs' exported run entry and its state's length (fmu_src/native/frame.h)
+RUN_ENTRY = ("floatdamp_run", "floatdamp_state_length")
+
+
+def _run_entry(dll):
+    """The binary's :data:`RUN_ENTRY` functions, typed, or None when it has none."""
+    import ctypes as ct
+
+    try:
+        run, length = (getattr(dll, name) for name in RUN_ENTRY)
+    except AttributeError:
+        return None
+    run.argtypes = [ct.c_void_p, ct.c_double, ct.c_double, ct.c_long,
+                    ct.POINTER(ct.c_uint), ct.c_size_t, ct.POINTER(ct.c_double),
+                    ct.POINTER(ct.c_double), ct.c_size_t]
+    run.restype = ct.c_long
+    length.argtypes = [ct.c_void_p]
+    length.restype = ct.c_size_t
+    return run, length
+
+
 class FMURunError(RuntimeError):
     """An FMU call failed; the message carries the FMU's log."""
 
@@ -67,9 +94,11 @@ class FMURunner:
     Args:
         fmu_path: path to the ``.fmu``.
         instance_name: FMI instance name.
+        run_entry: step through the binary's :data:`RUN_ENTRY` where it has one (False:
+            fmpy's ``doStep`` every step, as an FMI host steps it).
     """
 
-    def __init__(self, fmu_path, instance_name: str = "floatdamp"):
+    def __init__(self, fmu_path, instance_name: str = "floatdamp", run_entry: bool = True):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
@@ -87,7 +116,12 @@ class FMURunner:
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=self.instance_name)
         self.slave.instantiate(callbacks=_callbacks(), loggingOn=True)
+        self._entry = _run_entry(self.slave.dll) if run_entry else None
         self._closed = False
+
+    @property
+    def has_run_entry(self) -> bool:
+        return self._entry is not None
 
     def log_message(self, status: int, text: str) -> None:
         self.messages.append(text)
@@ -127,6 +161,19 @@ class FMURunner:
             parameters: start values (parameters and initial inputs).
             inputs: optional (n_steps, 3) ``F_surge, F_heave, M_pitch`` set before each step.
         """
+        return self._run(parameters, n_steps, dt, outputs, inputs, None)[0]
+
+    def run_with_state(self, parameters: dict, n_steps: int, dt: float, outputs=("heave",)):
+        """As :meth:`run` without inputs, also returning the model's state after each step,
+        ``(n_steps, n_state)`` (the run entry's; a binary without one, or whose model keeps
+        no state vector, raises :class:`FMURunError`)."""
+        n_state = 0 if self._entry is None else self._entry[1](self.slave.component)
+        if n_state == 0:
+            raise FMURunError(f"{self.path.name} has no {RUN_ENTRY[0]} with a state: its "
+                              "state cannot be recorded")
+        return self._run(parameters, n_steps, dt, outputs, None, int(n_state))
+
+    def _run(self, parameters, n_steps, dt, outputs, inputs, n_state):
         s = self.slave
         self.messages.clear()
         try:
@@ -137,16 +184,20 @@ class FMURunner:
             if any("not allowed" in m for m in self.messages):  # refused, not fatal
                 raise FMURunError(_join(self.messages))
             out_vr = [self.vr[o] for o in outputs]
-            in_vr = [self.vr[n] for n in ("F_surge", "F_heave", "M_pitch")]
             Y = np.empty((n_steps, len(outputs)))
-            do_step, get_real, set_real = s.doStep, s.getReal, s.setReal
-            t = 0.0
-            for i in range(n_steps):
-                if inputs is not None:
-                    set_real(in_vr, list(map(float, inputs[i])))
-                do_step(t, dt)
-                t = (i + 1) * dt
-                Y[i] = get_real(out_vr)
+            S = None if n_state is None else np.empty((n_steps, n_state))
+            if inputs is None and self._entry is not None:
+                self._run_entry(n_steps, dt, out_vr, Y, S)
+            else:
+                in_vr = [self.vr[n] for n in ("F_surge", "F_heave", "M_pitch")]
+                do_step, get_real, set_real = s.doStep, s.getReal, s.setReal
+                t = 0.0
+                for i in range(n_steps):
+                    if inputs is not None:
+                        set_real(in_vr, list(map(float, inputs[i])))
+                    do_step(t, dt)
+                    t = (i + 1) * dt
+                    Y[i] = get_real(out_vr)
         except FMURunError:
             self.reset()
             raise
@@ -155,7 +206,20 @@ class FMURunner:
             self.reset()
             raise FMURunError(msg) from None
         self.reset()
-        return Y
+        return Y, S
+
+    def _run_entry(self, n_steps, dt, out_vr, Y, S) -> None:
+        import ctypes as ct
+
+        vr = (ct.c_uint * max(len(out_vr), 1))(*out_vr)
+        dbl = ct.POINTER(ct.c_double)
+        done = self._entry[0](self.slave.component, 0.0, float(dt), int(n_steps), vr,
+                           len(out_vr), Y.ctypes.data_as(dbl),
+                           None if S is None else S.ctypes.data_as(dbl),
+                           0 if S is None else S.shape[1])
+        if done != n_steps:
+            raise FMURunError(_join(self.messages) or f"{RUN_ENTRY[0]} stopped after {done} of "
+                              f"{n_steps} steps")
 
     def reset(self) -> None:
         self._call(self.slave.reset)

@@ -1,0 +1,103 @@
+"""The time-domain engine in C, in this process: the native Semisub FMU's compiled model.
+
+One engine steps every time-domain decay of the harness: the native FMUs in a build folder
+(the ``native`` backend, through fmpy as any FMI host runs them) and the ``core`` backend,
+which runs the same binary here, through its run entry
+(:data:`~floatdamp.harness.evaluation.fmu_runner.RUN_ENTRY`): one call takes the whole
+decay and records the full state ``(q, q', xr)`` after each step. The binary of a network
+and hydro dataset is built once (``fmu_src/native``, gcc) and copied from the FMU cache
+(:mod:`floatdamp.harness.fmus.fmu_cache`) after that.
+
+Only models the FMU expresses run here: the options :data:`ENGINE_OPTIONS` on the OC4
+platform. The physics core's Python time stepping (:mod:`floatdamp.dynamics.simulate`) is
+the independent reference the engine is tested against; the core backend falls back to it,
+saying so once, when there is no C compiler, or for a model with other options.
+"""
+from __future__ import annotations
+
+import atexit
+import shutil
+import sys
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+#: the model options the native FMU takes as parameters (backends.fmu_parameters)
+ENGINE_OPTIONS = frozenset({"radiation", "drag", "mooring", "ballast_compensation"})
+_SAID: set[str] = set()
+
+
+def compiler() -> str | None:
+    """The C compiler the engine is built with, or None."""
+    return shutil.which("gcc")
+
+
+def why_not(options: dict) -> str | None:
+    """Why a model with these options cannot step through the engine (None: it can)."""
+    if compiler() is None:
+        return "no C compiler (gcc) to build the engine"
+    other = sorted(set(options) - ENGINE_OPTIONS)
+    if other:
+        return f"the option(s) {', '.join(other)} are not parameters of the native FMU"
+    return None
+
+
+def say_once(reason: str) -> None:
+    """One notice per reason and process that the Python reference steps a decay."""
+    if reason not in _SAID:
+        _SAID.add(reason)
+        print(f"floatdamp: the core backend steps the physics core's Python reference "
+              f"({reason})", file=sys.stderr, flush=True)
+
+
+@lru_cache(maxsize=1)
+def _folder() -> Path:
+    folder = Path(tempfile.mkdtemp(prefix="floatdamp_engine_"))
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
+_RUNNERS: dict = {}  # (config, build tag) -> the instantiated engine
+
+
+class Engine:
+    """The engine for one network and hydro dataset (built on first use; ``tag``: what the
+    binary is built from, its key here)."""
+
+    def __init__(self, config: str, hydro, tag: str):
+        self.config = config
+        self.hydro = hydro
+        self.tag = tag  # the native FMU's build tag (backends.expected_tag)
+
+    @property
+    def runner(self):
+        key = (self.config, self.tag)
+        if key not in _RUNNERS:
+            from floatdamp.harness.evaluation.fmu_runner import FMURunner
+            from floatdamp.harness.fmus.native import build_native_fmu
+
+            path = build_native_fmu(self.config, _folder() / self.tag, hydro=self.hydro)
+            runner = FMURunner(path, instance_name=f"engine-{path.stem}")
+            atexit.register(runner.close)
+            _RUNNERS[key] = runner
+        return _RUNNERS[key]
+
+    def run(self, parameters: dict, n_steps: int, dt: float, outputs=()):
+        """``(outputs (n_steps, len(outputs)), states (n_steps, n_state))`` after each step
+        from t = 0 (FMURunError when the FMU refuses the run)."""
+        return self.runner.run_with_state(parameters, n_steps, dt, outputs=tuple(outputs))
+
+
+def full_state(model, states: np.ndarray) -> np.ndarray:
+    """The engine's states ``(q, q', xr)`` as the physics core's full state of ``model``:
+    the C state always has room for the data's radiation memory, the Python state only when
+    the model uses it."""
+    n2 = 2 * model.n
+    if states.shape[1] < model.n_state:
+        raise ValueError(f"the engine's state has {states.shape[1]} values, the model "
+                         f"{model.n_state}")
+    if model.n_memory == 0:
+        return np.ascontiguousarray(states[:, :n2])
+    return np.ascontiguousarray(states[:, :n2 + model.n_memory])
