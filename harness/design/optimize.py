@@ -288,25 +288,22 @@ def surrogate_options(test: str, options: dict, omega: float, hydro=None,
     ``Bq_i`` the diagonal quadratic coefficient about the CG
     (:meth:`~floatdamp.hydrodynamics.drag.MorisonDrag.quadratic_coefficient`) and
     ``sigma_i`` the RMS velocity of the full nonlinear baseline decay of this test, run by
-    ``backend`` when it can give the velocities (the FMU backends, which equal the core to
-    1e-12 and run it 10x faster), else by the physics core. MoorDyn enters by its
-    quasi-static catenary stiffness (``linearized=True``).
+    ``backend`` when it can give the velocities (the FMU and core backends, one C engine),
+    else by the core backend. MoorDyn enters by its quasi-static catenary stiffness
+    (``linearized=True``).
     """
     key = (test, tuple(sorted((k, str(v)) for k, v in options.items())), omega,
            None if hydro is None else str(hydro), getattr(backend, "name", None))
     if key in _SURROGATE_CACHE:
         return _SURROGATE_CACHE[key]
-    from floatdamp.dynamics.simulate import free_decay
+    from floatdamp.harness.evaluation.backends import CoreBackend
 
     out = dict(options, linearized=True)
     if options.get("drag"):
         model = SemisubModel("baseline", omega=omega, hydro=hydro, **options)
-        if hasattr(backend, "velocity_rms"):
-            sigma = backend.velocity_rms("baseline", test, None, omega)
-        else:
-            traj = free_decay(model, test)
-            n = model.n
-            sigma = np.sqrt(np.mean(traj.y[:, n:n + 3] ** 2, axis=0))
+        if not hasattr(backend, "velocity_rms"):
+            backend = CoreBackend(hydro, options)
+        sigma = backend.velocity_rms("baseline", test, None, omega)
         Bq = np.array([model.drag_model.quadratic_coefficient(i) for i in range(3)])
         out["extra_damping"] = np.diag(np.sqrt(8.0 / np.pi) * sigma * Bq)
     _SURROGATE_CACHE[key] = out

@@ -276,6 +276,12 @@ class CoreBackend:
         self.last_trajectory = self.trajectory(config, test, mass_ratio, omega, params)
         return decay_rms(self.last_trajectory, test)
 
+    def velocity_rms(self, config, test, mass_ratio, omega, params=None):
+        """(3,) RMS of the surge, heave and pitch velocities over the decay (m/s, rad/s)."""
+        traj = self.trajectory(config, test, mass_ratio, omega, params)
+        n = len(traj.names)
+        return np.sqrt(np.mean(traj.y[:, n:n + 3] ** 2, axis=0))
+
     def damper_signals(self, config, test, mass_ratio, omega, params=None) -> dict:
         """``strokes`` (N, 3) and ``damper_forces`` of columns 2, 3, 4 over the decay (m, N):
         the engine's outputs after each step. The Python reference takes the forces every

@@ -96,15 +96,12 @@ def _closest(rows, test, config, mu):
 
 
 def _trajectory(config, test, row, omega, hydro=None):
-    from floatdamp.dynamics.model import SemisubModel
-    from floatdamp.dynamics.simulate import free_decay
+    from floatdamp.harness.evaluation.backends import CoreBackend
 
     if config == "baseline":
-        model = SemisubModel("baseline", omega=omega, hydro=hydro)
-    else:
-        model = SemisubModel(config, mass_ratio=row["mass_ratio"], omega=omega, hydro=hydro,
-                             params=parameters_of(row))
-    return free_decay(model, test)
+        return CoreBackend(hydro).trajectory("baseline", test, None, omega)
+    return CoreBackend(hydro).trajectory(config, test, row["mass_ratio"], omega,
+                                         parameters_of(row))
 
 
 def _legend_outside(ax, **kw):
