@@ -5,7 +5,9 @@
   of the damper values;
 * ``fmu``: every evaluation runs the Python FMU through fmpy (250 s, 0.01 s steps, linear
   model), one cached instance per FMU and process, reset between runs;
-* ``native``: as ``fmu``, with the native C FMUs (``<build dir>/native``).
+* ``native``: as ``fmu``, with the native C FMUs (``<build dir>/native``);
+* ``core``: the physics core's time simulation, stepped by the same C engine in this
+  process (:mod:`floatdamp.harness.evaluation.engine`), with no build folder.
 
 They agree to 1e-6 relative on the same parameters (a test checks it). RMS values are SI
 (m for heave, rad for pitch).
