@@ -6,26 +6,25 @@ process share one interpreter and one ``sys.modules``. It replaces the ``CORE_PA
 ``STATE_TAG`` lines and appends the concrete class (``SemisubBaseline``, ``SemisubTMD``,
 ``SemisubTID``).
 
+The model is the one time-domain engine, in C: the core copy carries the native FMU of this
+network and hydro data, unpacked (:mod:`floatdamp.engine.compiled`), and each instance hands
+every value, step and FMU state to one instance of its binary (made at the first call, not
+when pythonfmu reads the variables at build time). The Python and the native FMUs thus give
+the same numbers; the checks, refusals and their messages are the binary's.
+
 Error handling: pythonfmu 0.7 turns any Python exception into ``fmi2Fatal`` and keeps
 dangling pointers afterwards, and it returns ``fmi2OK`` from every call that does not raise
 (``fmi2Discard`` from a ``do_step`` that returns False). So no method here lets an exception
-escape: a refusal is logged at ``fmi2Error`` level with a message naming the variable and its
-range, and the FMU's guard library (``fmu_src/native/pythonfmu_guard.c``, the FMU's binary in
-front of pythonfmu's) returns ``fmi2Error`` for every call during which the slave logged an
-error. The guard also validates value references, types, FMU-state pointers, serialised
-states, the call sequence and the communication points before Python sees them.
-
-A refused value keeps the old one and blocks ``exitInitializationMode`` and ``doStep`` until a
-valid value is set (as the native FMUs). Outputs keep their last valid values, never NaN: a
-step or tunable change that would make an output non-finite is rolled back and refused. A
-nonlinear communication step does at most :data:`MAX_EVALUATIONS` right-hand-side
-evaluations and no step is longer than ``cosim.MAX_STEP`` (refused at once), so one
-``doStep`` has bounded work. numpy's floating-point warnings go to the FMI logger (status
-warning), never to the host's standard error.
+escape: each message of the binary is logged at its status, and the FMU's guard library
+(``fmu_src/native/pythonfmu_guard.c``, the FMU's binary in front of pythonfmu's) returns
+``fmi2Error`` for every call during which the slave logged an error. The guard also
+validates value references, types, FMU-state pointers, serialised states, the call sequence
+and the communication points before Python sees them.
 """
+import base64
 import importlib
 import json
-import math
+from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave,
@@ -35,25 +34,19 @@ from pythonfmu.enums import Fmi2Status
 CORE_PACKAGE = "floatdamp"  # floatdamp build: replaced by the FMU's private core copy
 STATE_TAG = "floatdamp-dev"  # floatdamp build: replaced by "<model>-<core tag>"
 
-cosim = importlib.import_module(CORE_PACKAGE + ".engine.cosim")
-value_range = importlib.import_module(CORE_PACKAGE + ".engine.variables").value_range
-# The core imports these on demand; import them now, while the FMU's resources are where
-# this instance unpacked them: a host that frees the FMU and loads it again in the same
-# process gets a fresh folder, but Python keeps the package pointing at the first one.
-for _sub in ("hydrodynamics.drag", "hydrodynamics.mooring", "hydrodynamics.radiation"):
-    importlib.import_module(f"{CORE_PACKAGE}.{_sub}")
-StepFailure = importlib.import_module(CORE_PACKAGE + ".mechanics.integrate").StepFailure
-fp_warnings_logged = importlib.import_module(CORE_PACKAGE + ".aero").fp_warnings_logged
-core_version = importlib.import_module(CORE_PACKAGE).__version__
-
-#: right-hand-side evaluations allowed in one nonlinear communication step (7 per
-#: Dormand-Prince sub-step; 30000 take 1-3 s here). The native FMUs allow 100000 sub-steps.
-MAX_EVALUATIONS = 30000
+_core = importlib.import_module(CORE_PACKAGE)
+compiled = importlib.import_module(CORE_PACKAGE + ".engine.compiled")
+_variables = importlib.import_module(CORE_PACKAGE + ".engine.variables")
+_hydro = importlib.import_module(CORE_PACKAGE + ".hydrodynamics.hydro")
+core_version = _core.__version__
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
                 "continuous": Fmi2Variability.continuous}
+_STATUS = {compiled.OK: Fmi2Status.ok, compiled.WARNING: Fmi2Status.warning,
+           compiled.DISCARD: Fmi2Status.discard, compiled.ERROR: Fmi2Status.error,
+           compiled.FATAL: Fmi2Status.error}
 
 
 class _Attributed:
@@ -84,10 +77,6 @@ def _safe_message(msg):
     return str(msg).replace("%", "%%")
 
 
-def _finite(values) -> bool:
-    return all(math.isfinite(x) for x in values)
-
-
 class SemisubSlave(Fmi2Slave):
     """Common implementation; the concrete classes set ``config``."""
 
@@ -101,116 +90,102 @@ class SemisubSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self.description = (f"OC4 DeepCwind semisubmersible + NREL 5 MW ({self.config}), "
                             "surge/heave/pitch about the CG, floatdamp " + core_version)
-        self.engine = cosim.PlatformStepper(self.config)
-        self._start = 0.0
-        self._getters = {int: {}, float: {}, bool: {}}  # type -> {vr: getter}
-        self._setters = {int: {}, float: {}, bool: {}}
-        for var in self.engine.variables.values():
-            self._register(var)
+        self._engine = None
+        self._xml = False
+        self._names = {}  # value reference -> variable name
+        self._starts = {}
+        omega_range = _hydro.as_table(None).frequency_range
+        for var in _variables.variables_for(self.config):
+            self._register(var, omega_range)
 
-    def _register(self, var):
-        name = var.name
+    def _register(self, var, omega_range):
         kind = {"Boolean": bool, "Integer": int}.get(var.type, float)
         kwargs = dict(causality=_CAUSALITY[var.causality],
                       variability=_VARIABILITY[var.variability], description=var.description,
-                      getter=self._getter(name), setter=lambda value, n=name: self._set(n, value))
+                      getter=lambda v=var.start: v, setter=lambda value: None)
         if var.causality == "output":
             kwargs["initial"] = Fmi2Initial.calculated
-        extra = value_range(var, self.engine.hydro.frequency_range)
+            del kwargs["setter"]
+        extra = _variables.value_range(var, omega_range)
         if kind is bool:
-            sv = Boolean(name, **kwargs)
+            sv = Boolean(var.name, **kwargs)
         elif kind is int:
-            sv = _Integer(name, extra, **kwargs)
+            sv = _Integer(var.name, extra, **kwargs)
         else:
-            sv = _Real(name, {"unit": var.unit, **extra}, **kwargs)
+            sv = _Real(var.name, {"unit": var.unit, **extra}, **kwargs)
         self.register_variable(sv)
-        self._getters[kind][sv.value_reference] = sv.getter
-        if var.causality != "output":
-            self._setters[kind][sv.value_reference] = sv.setter
+        self._names[sv.value_reference] = var.name
+        self._starts[sv.value_reference] = var.start
 
-    def _getter(self, name):
-        # through self.engine at call time: setFMUstate may swap the engine object
-        if self.engine.variables[name].causality == "output":
-            i = self.engine.output_names.index(name)
-            return lambda: self.engine.outputs[i]
-        return lambda: self.engine.values[name]
+    @property
+    def engine(self):
+        """This instance's engine: one instance of the carried native binary."""
+        if self._engine is None:
+            # this instance's resources: a host that frees the FMU and loads it again gets
+            # a fresh folder, while the imported core copy keeps pointing at the first one
+            folder = compiled.engine_folder(Path(self.resources) / CORE_PACKAGE)
+            self._engine = compiled.CompiledInstance(folder, self.instance_name, self._relay)
+            self._to_c = {vr: self._engine.vr[name] for vr, name in self._names.items()}
+        return self._engine
+
+    def _relay(self, status, text):
+        self.log(_safe_message(text), _STATUS.get(status, Fmi2Status.error))
 
     def _error(self, msg):
         self.log(_safe_message(msg), Fmi2Status.error)
 
-    def _fp(self, what):
-        return fp_warnings_logged(lambda text: self.log(_safe_message(text), Fmi2Status.warning),
-                                  what)
+    def _call(self, what, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as exc:  # never let an exception reach pythonfmu (it turns fatal)
+            self._error(f"{what} failed: {exc!r}")
+            return compiled.ERROR
 
     # ---------------------------------------------------------------- values
-    def _set(self, name, value):
-        with self._fp(f"setting {name}"):
-            self._set_checked(name, value)
-
-    def _set_checked(self, name, value):
+    def _get(self, kind, fmi_type, vrs):
+        if self._xml:  # pythonfmu reading the start values at build time
+            return [kind(self._starts[vr]) for vr in vrs]
         try:
-            e = self.engine
-            var = e.variables[name]
-            running = e.model is not None
-            if running and var.causality == "parameter" and var.variability == "fixed":
-                if value == e.values[name]:
-                    return  # re-setting the current value changes nothing
-                self._error(f"{name} is a fixed parameter: set it before "
-                            f"exitInitializationMode (the value {e.values[name]!r} is kept)")
-                return
-            old = e.values[name]
-            msg = e.set(name, value)
-            if msg is None and running and var.variability == "tunable" and not _finite(
-                    e.outputs):
-                e.set(name, old)
-                msg = (f"{name} = {value!r} is refused: the outputs would not be finite; the "
-                       f"value {old!r} is kept")
-                e.errors[name] = msg
-            if msg is not None:
-                self._error(msg)
-        except Exception as exc:  # never let an exception reach pythonfmu (it turns fatal)
-            self._error(f"setting {name} failed: {exc!r}")
-
-    def _get(self, kind, vrs):
-        getters = self._getters[kind]
-        try:
-            return [kind(getters[vr]()) for vr in vrs]
+            engine = self.engine
+            status, values = engine.get(fmi_type, [self._to_c[vr] for vr in vrs])
+            if status <= compiled.WARNING:
+                return [kind(v) for v in values]
         except KeyError as exc:
             self._error(f"no {kind.__name__} variable with value reference {exc.args[0]}")
         except Exception as exc:
             self._error(f"get failed: {exc!r}")
         return [kind(0)] * len(vrs)
 
-    def _put(self, kind, vrs, values):
-        setters = self._setters[kind]
-        for vr, value in zip(vrs, values):
-            setter = setters.get(vr)
-            if setter is None:
-                self._error(f"no settable {kind.__name__} variable with value reference {vr}")
-            else:
-                setter(value)
+    def _put(self, kind, fmi_type, vrs, values):
+        try:
+            engine = self.engine
+            engine.set(fmi_type, [self._to_c[vr] for vr in vrs], [kind(v) for v in values])
+        except KeyError as exc:
+            self._error(f"no settable {fmi_type} variable with value reference {exc.args[0]}")
+        except Exception as exc:
+            self._error(f"set failed: {exc!r}")
 
     def get_real(self, vrs):
-        return self._get(float, vrs)
+        return self._get(float, "Real", vrs)
 
     def get_integer(self, vrs):
-        return self._get(int, vrs)
+        return self._get(int, "Integer", vrs)
 
     def get_boolean(self, vrs):
-        return self._get(bool, vrs)
+        return self._get(bool, "Boolean", vrs)
 
     def get_string(self, vrs):
         self._error(f"{self.modelName} has no String variables")
         return [""] * len(vrs)
 
     def set_real(self, vrs, values):
-        self._put(float, vrs, values)
+        self._put(float, "Real", vrs, values)
 
     def set_integer(self, vrs, values):
-        self._put(int, vrs, values)
+        self._put(int, "Integer", vrs, values)
 
     def set_boolean(self, vrs, values):
-        self._put(bool, vrs, values)
+        self._put(int, "Boolean", vrs, values)
 
     def set_string(self, vrs, values):
         if len(vrs):
@@ -218,171 +193,45 @@ class SemisubSlave(Fmi2Slave):
 
     # ---------------------------------------------------------------- FMI calls
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._start = float(start_time)
+        self._call("setupExperiment", lambda: self.engine.setup_experiment(start_time))
+
+    def enter_initialization_mode(self):
+        self._call("enterInitializationMode", lambda: self.engine.enter_initialization())
 
     def exit_initialization_mode(self):
-        with self._fp("exitInitializationMode"):
-            self._exit_initialization_mode()
-
-    def _exit_initialization_mode(self):
-        try:
-            msg = self.engine.initialize(self._start)
-            if msg is None and not _finite(self.engine.outputs):
-                self.engine.model = None
-                msg = "the outputs are not finite at the initial state for these parameters"
-        except Exception as exc:
-            self.engine.model = None
-            msg = f"{exc!r}"
-        if msg is not None:
-            self._error(f"initialisation failed: {msg}")
-            return
-        text = getattr(self.engine.mooring, "messages", "")
-        if text:  # MoorDyn's banner and Init's warnings (the native FMUs log them too)
-            self.log(_safe_message(f"MoorDyn: {text}"), Fmi2Status.ok)
+        self._call("exitInitializationMode", lambda: self.engine.exit_initialization())
 
     def do_step(self, current_time, step_size):
-        try:
-            e = self.engine
-            with self._fp("doStep"):
-                if e.model is None or not e.nonlinear:
-                    msg = e.step(current_time, step_size)  # the linear path checks its outputs
-                else:
-                    msg = self._bounded_nonlinear_step(current_time, step_size)
-        except Exception as exc:
-            msg = f"doStep failed: {exc!r}"
-        if msg is not None:
-            self._error(msg)
-            return False
-        return True
-
-    def _bounded_nonlinear_step(self, t, dt):
-        """One nonlinear step with at most MAX_EVALUATIONS right-hand-side evaluations; a
-        step that fails or would give non-finite outputs leaves no trace (the engine takes
-        back its own state and the mooring's, see ``MoorDynMooring.mark``)."""
-        e = self.engine
-        model = e.model
-        saved = (list(e.x), e.h, e.time, list(e.outputs))
-        budget = [MAX_EVALUATIONS]
-        rhs = type(model).state_derivative
-
-        def counted(y, u):
-            budget[0] -= 1
-            if budget[0] < 0:
-                raise StepFailure(f"more than {MAX_EVALUATIONS} right-hand-side evaluations "
-                                  "in one communication step (use a shorter step)")
-            return rhs(model, y, u)
-
-        model.state_derivative = counted  # instance attribute: shadows the method
-        try:
-            msg = e.step(t, dt)
-        finally:
-            del model.state_derivative
-        if msg is not None and e.model is model:
-            import numpy as np
-
-            e.x, e.h, e.time, e.outputs = np.array(saved[0]), saved[1], saved[2], saved[3]
-        return msg
+        status = self._call("doStep", lambda: self.engine.do_step(current_time, step_size))
+        return status <= compiled.WARNING
 
     def terminate(self):
-        try:
-            self.engine.close_mooring()
-        except Exception as exc:
-            self._error(f"terminate: {exc!r}")
+        self._call("terminate", lambda: self.engine.terminate())
 
     # ---------------------------------------------------------------- FMU state
     def _get_fmu_state(self):
-        try:
-            return {"tag": STATE_TAG, "engine": self.engine.get_state()}
-        except Exception as exc:
-            self._error(f"getFMUstate failed: {exc!r}")
-            return {"invalid": f"getFMUstate failed: {exc!r}"}
+        blob = self._call("getFMUstate", lambda: self.engine.serialized_state())
+        if not isinstance(blob, bytes):
+            return {"invalid": "getFMUstate failed: the engine refused it"}
+        return {"tag": STATE_TAG, "engine": base64.b64encode(blob).decode("ascii")}
 
     def _set_fmu_state(self, state):
-        with self._fp("setFMUstate"):
-            self._restore(state)
-
-    def _restore(self, state):
-        try:
-            msg = self._check_state(state)
-            if msg is None:
-                trial = cosim.PlatformStepper(self.config, hydro=self.engine.hydro)
-                try:
-                    trial.set_state(state["engine"])
-                    msg = self._check_restored(trial, state["engine"])
-                except Exception as exc:
-                    msg = f"it cannot be simulated ({exc!r})"
-                if msg is None:
-                    self.engine.close_mooring()
-                    self.engine = trial
-                    return
-                trial.close_mooring()
-        except Exception as exc:
-            msg = f"{exc!r}"
-        self._error(f"setFMUstate: the FMU state is not valid: {msg}; the instance is unchanged")
-
-    def _check_state(self, state):
-        """None if ``state`` is a well-formed state of this model, else why not."""
+        msg = None
         if not isinstance(state, dict) or state.get("tag") != STATE_TAG:
             why = state.get("invalid") if isinstance(state, dict) else None
-            return why or f"not a state of {self.modelName} ({STATE_TAG})"
-        eng = state.get("engine")
-        keys = {"values", "errors", "time", "h", "initialized", "y"}
-        if not isinstance(eng, dict) or not keys <= set(eng):
-            return "the engine state does not have the expected fields"
-        values, variables = eng["values"], self.engine.variables
-        if not isinstance(values, dict) or set(values) != set(variables):
-            return "the variables do not match this model"
-        for name, value in values.items():
-            var = variables[name]
-            want = {"Boolean": (bool,), "Integer": (int,)}.get(var.type, (int, float))
-            if not isinstance(value, want) or (var.type != "Boolean" and isinstance(value, bool)):
-                return f"{name} = {value!r} is not a {var.type}"
-            if var.causality == "output":
-                if not math.isfinite(value):
-                    return f"output {name} = {value!r} is not finite"
-            elif (msg := self.engine.check(name, value)) is not None:
-                return msg
-        errors = eng["errors"]
-        if not isinstance(errors, dict) or not all(
-                isinstance(k, str) and isinstance(v, str) and (k in variables or k == "parameters")
-                for k, v in errors.items()):
-            return "the refusal records are not valid"
-        for key in ("time", "h"):
-            if not isinstance(eng[key], (int, float)) or isinstance(eng[key], bool) or (
-                    not math.isfinite(eng[key])):
-                return f"{key} = {eng[key]!r} is not a finite number"
-        if not eng["h"] > 0:
-            return f"h = {eng['h']!r} is not positive"
-        if not isinstance(eng["initialized"], bool):
-            return "the initialisation flag is not a Boolean"
-        y = eng["y"]
-        if eng["initialized"]:
-            if not isinstance(y, list) or not all(
-                    isinstance(x, (int, float)) and not isinstance(x, bool) for x in y) or (
-                    not _finite(y)):
-                return "the mechanical state is not a list of finite numbers"
-        elif y is not None:
-            return "an uninitialised state carries a mechanical state"
-        if eng.get("mooring") is not None and not isinstance(eng["mooring"], str):
-            return "the MoorDyn state is not text"
-        tensions = eng.get("tensions")
-        if tensions is not None and not (
-                isinstance(tensions, list) and len(tensions) == 3 and all(
-                    isinstance(x, (int, float)) and not isinstance(x, bool) and x >= 0
-                    for x in tensions) and _finite(tensions)):
-            return "the fairlead tensions are not three finite numbers >= 0"
-        return None  # other fields: PlatformStepper.set_state on a trial engine decides
-
-    @staticmethod
-    def _check_restored(trial, eng):
-        if trial.model is None:
-            return None if not eng["initialized"] else "the model could not be built"
-        if len(trial.full_state()) != len(eng["y"]):
-            return f"the mechanical state has {len(eng['y'])} entries, the model needs " \
-                   f"{len(trial.full_state())}"
-        if not _finite(trial.outputs):
-            return "its outputs are not finite"
-        return None
+            msg = why or f"not a state of {self.modelName} ({STATE_TAG})"
+        elif not isinstance(state.get("engine"), str):
+            msg = "the engine state is not text"
+        else:
+            try:
+                blob = base64.b64decode(state["engine"], validate=True)
+            except Exception as exc:
+                msg = f"the engine state is not base64 ({exc!r})"
+        if msg is not None:
+            self._error(f"setFMUstate: the FMU state is not valid: {msg}; the instance is "
+                        "unchanged")
+            return
+        self._call("setFMUstate", lambda: self.engine.restore(blob))  # the binary checks it
 
     @staticmethod
     def _fmu_state_to_bytes(state):
@@ -400,7 +249,11 @@ class SemisubSlave(Fmi2Slave):
 
     # ---------------------------------------------------------------- model description
     def to_xml(self, model_options=dict()):
-        root = super().to_xml(model_options)
+        self._xml = True
+        try:
+            root = super().to_xml(model_options)
+        finally:
+            self._xml = False
         units = sorted({v.extra["unit"] for v in self.vars.values()
                         if isinstance(v, _Real) and v.extra.get("unit")})
         defs = Element("UnitDefinitions")

@@ -121,3 +121,109 @@ def native_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("native")
     build_native_all(out, progress=None)
     return out
+
+
+class ReferenceRunner:
+    """The Python reference of the time-domain engine (:class:`floatdamp.engine.cosim.
+    PlatformStepper`) behind the calls the tests make of an ``FMURunner``: ``vr``, ``types``,
+    ``messages``, ``set_values``, ``run``, ``close`` and a ``slave`` with fmpy's method names.
+    Every FMU, Python and native, steps the compiled engine; this is the independent
+    implementation their decays are checked against. A refusal raises FMICallException
+    (status fmi2Error) with its message in ``messages``, as fmpy's slave does."""
+
+    def __init__(self, config: str, instance_name: str = "reference"):
+        from floatdamp.engine.variables import variables_for
+
+        self.config = config
+        self.variables = variables_for(config)
+        self.vr = {v.name: i for i, v in enumerate(self.variables)}
+        self.types = {v.name: v.type for v in self.variables}
+        self.messages: list[str] = []
+        self.slave = _ReferenceSlave(self)
+
+    def set_values(self, values: dict) -> None:
+        for name, value in values.items():
+            self.slave.set(name, value)
+
+    def run(self, parameters: dict, n_steps: int, dt: float, outputs=("heave",)):
+        import numpy as np
+
+        s = self.slave
+        s.reset()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        self.set_values(parameters)
+        s.exitInitializationMode()
+        vrs = [self.vr[o] for o in outputs]
+        out = np.empty((n_steps, len(outputs)))
+        for i in range(n_steps):
+            s.doStep(i * dt, dt)
+            out[i] = s.getReal(vrs)
+        s.reset()
+        return out
+
+    def close(self) -> None:
+        self.slave.engine.close_mooring()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class _ReferenceSlave:
+    def __init__(self, runner):
+        self.runner = runner
+        self.reset()
+
+    def _check(self, msg, function):
+        if msg is not None:
+            from fmpy.fmi1 import FMICallException
+
+            self.runner.messages.append(msg)
+            raise FMICallException(function=function, status=3)
+
+    def reset(self):
+        from floatdamp.engine.cosim import PlatformStepper
+
+        old = getattr(self, "engine", None)
+        if old is not None:
+            old.close_mooring()
+        self.engine = PlatformStepper(self.runner.config)
+        self.start = 0.0
+
+    def setupExperiment(self, tolerance=None, startTime=0.0, stopTime=None):
+        self.start = float(startTime)
+
+    def enterInitializationMode(self):
+        pass
+
+    def exitInitializationMode(self):
+        self._check(self.engine.initialize(self.start), "fmi2ExitInitializationMode")
+
+    def set(self, name, value):
+        self._check(self.engine.set(name, value), "fmi2Set")
+
+    def _set_all(self, vrs, values):
+        names = [v.name for v in self.runner.variables]
+        for vr, value in zip(vrs, values):
+            self.set(names[vr], value)
+
+    setReal = setInteger = setBoolean = _set_all
+
+    def doStep(self, currentCommunicationPoint, communicationStepSize,
+               noSetFMUStatePriorToCurrentPoint=True):
+        self._check(self.engine.step(currentCommunicationPoint, communicationStepSize),
+                    "fmi2DoStep")
+
+    def getReal(self, vrs):
+        e, names = self.engine, [v.name for v in self.runner.variables]
+        out = []
+        for vr in vrs:
+            name = names[vr]
+            if name in e.output_names:
+                out.append(float(e.outputs[e.output_names.index(name)]))
+            else:
+                out.append(float(e.values[name]))
+        return out

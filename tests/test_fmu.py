@@ -1,6 +1,8 @@
 """The pythonfmu FMUs, loaded by fmpy: valid, faithful to the core, robust."""
+import json
 import math
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -351,11 +353,11 @@ def test_huge_nonlinear_step_is_refused_quickly(runners):
     s.doStep(0.0, 0.01)  # the rejected step left no trace
     assert s.getReal([r.vr["heave"]])[0] == pytest.approx(1.0, abs=1e-3)
     r.reset()
-    # within the bound, a stiff damper exhausts the evaluation budget instead
-    s = _initialised(r, {"z1_0": 1.0, "nonlinear": True, "k": 1e9})
+    # within the bound, a stiff damper exhausts the engine's sub-step cap instead
+    s = _initialised(r, {"z1_0": 1.0, "nonlinear": True, "k": 1e11})
     t0 = time.perf_counter()
-    assert "right-hand-side evaluations" in _refused(r, s.doStep, 0.0, MAX_STEP)
-    assert time.perf_counter() - t0 < 15.0
+    assert "sub-steps" in _refused(r, s.doStep, 0.0, MAX_STEP)
+    assert time.perf_counter() - t0 < 5.0
     r.reset()
 
 
@@ -417,15 +419,28 @@ def test_corrupted_extended_and_foreign_states_are_errors(runners, fmu_dir):
     r.reset()
 
 
-def test_invalid_state_content_is_refused_by_the_slave(runners):
-    """A well-framed state whose content is wrong (here: a value out of range, re-framed
-    with a valid checksum) is refused at setFMUstate and changes nothing."""
+def test_invalid_state_content_is_refused_by_the_engine(runners):
+    """A well-framed state whose content is wrong (here: a value out of range in the
+    engine's own state, both frames re-made with valid checksums) is refused at setFMUstate
+    by the binary the FMU steps through, and changes nothing."""
+    import base64
+    import struct
+    from xml.etree import ElementTree
+
     r = runners["tmd"]
     s = _initialised(r, {"z1_0": 1.0})
     blob = s.serializeFMUstate(s.getFMUstate())
     payload = state_payload(blob, r.md.guid)
-    changed = payload.replace(b'"mass_ratio": 0.05', b'"mass_ratio": 0.95')
-    assert changed != payload
+    outer = json.loads(payload)
+    inner = base64.b64decode(outer["engine"])
+    engine_md = next(Path(r._unzip, "resources").glob("*/engine/native/modelDescription.xml"))
+    guid = ElementTree.parse(engine_md).getroot().get("guid")
+    values = state_payload(inner, guid)
+    mu = struct.pack("<d", 0.05)
+    assert values.count(mu) == 1  # the mass ratio, where the engine keeps the values
+    outer["engine"] = base64.b64encode(reframe_state(inner, guid, values.replace(
+        mu, struct.pack("<d", 0.95)))).decode()
+    changed = json.dumps(outer).encode()
     st = s.deSerializeFMUstate(reframe_state(blob, r.md.guid, changed))
     before = s.getReal([r.vr["heave"]])
     assert "mass_ratio" in _refused(r, s.setFMUstate, st)
@@ -462,7 +477,8 @@ def test_fmpy_simulate_reports_a_refused_start_value(fmu_dir, tmp_path):
                            "0.9", "--output-file", str(out)], capture_output=True, text=True,
                           timeout=300)
     assert proc.returncode != 0
-    assert "mass_ratio = 0.9 is not allowed" in proc.stdout + proc.stderr
+    text = proc.stdout + proc.stderr
+    assert "mass_ratio = 0.9" in text and "is not allowed: expected [0.0001, 0.5]" in text
     assert not out.exists()
 
 

@@ -214,7 +214,7 @@ def test_native_fmu_refuses_a_freed_instance(native_dir, tmp_path, name):
 
 
 # ---------------------------------------------------------------------- item 4: warnings
-_NUMPY_WARNING = """
+_OVERFLOW = """
 import sys
 from ctypes import byref, c_double, c_uint
 from pathlib import Path
@@ -226,24 +226,27 @@ assert b.setup(c, 0, 0.0, 0.0, 0, 0.0) == 0 and b.enter(c) == 0
 vr = (c_uint * 1)(b.vr["z1_0"].valueReference)
 print("set", b.set["Real"](c, vr, 1, (c_double * 1)(1.7e308)))
 print("exit", b.exit(c))
-print("step", b.do_step(c, 0.0, 0.01, 1))  # the state overflows in this step
+print("step", b.do_step(c, 0.0, 0.01, 1))
 for status, text in b.messages:
     print("LOG", status, text)
 b.free_instance(c)
 """
 
 
-def test_numpy_warnings_go_to_the_fmi_logger_not_to_stderr(fmu_dir, tmp_path):
-    code = _NUMPY_WARNING.format(tests=str(ROOT / "tests"), fmu=str(fmu_dir / "SemisubTMD.fmu"),
+def test_an_overflowing_start_value_is_refused_by_a_message_not_on_stderr(fmu_dir, tmp_path):
+    """z1_0 = 1.7e308 overflows the outputs: the engine refuses the initialisation with
+    fmi2Error and a message naming the output, and the step after it; nothing reaches the
+    host's standard error."""
+    code = _OVERFLOW.format(tests=str(ROOT / "tests"), fmu=str(fmu_dir / "SemisubTMD.fmu"),
                                  work=str(tmp_path))
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "RuntimeWarning" not in proc.stderr and "Warning" not in proc.stderr, proc.stderr
+    assert "Warning" not in proc.stderr, proc.stderr
     logs = [ln for ln in proc.stdout.splitlines() if ln.startswith("LOG")]
-    assert any(ln.startswith(f"LOG {WARNING} numpy reported floating-point overflow")
+    assert "exit 3" in proc.stdout and "step 3" in proc.stdout
+    assert any(ln.startswith("LOG 3 initialisation failed") and "not finite" in ln
                for ln in logs), proc.stdout
-    assert "step 3" in proc.stdout  # the overflowing step is refused as before
 
 
 def test_rotor_initialises_with_ok_and_logs_rosco_banner_as_information(turbine_dir, tmp_path):

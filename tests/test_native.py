@@ -11,7 +11,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import FMU_NAMES, reframe_state, state_payload
+from conftest import FMU_NAMES, ReferenceRunner, reframe_state, state_payload
 from fmpy.fmi1 import FMICallException
 
 from floatdamp.harness.evaluation.fmu_runner import FMURunError, FMURunner, rms
@@ -157,9 +157,10 @@ def test_moordyn_library_is_loaded_only_when_used(native_dir, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def pairs(native_dir, fmu_dir):
-    rs = {c: (FMURunner(native_dir / f"{n}.fmu", f"{c}_native"),
-              FMURunner(fmu_dir / f"{n}.fmu", f"{c}_python")) for c, n in FMU_NAMES.items()}
+def pairs(native_dir):
+    """(the native FMU, the Python reference) of each configuration."""
+    rs = {c: (FMURunner(native_dir / f"{n}.fmu", f"{c}_native"), ReferenceRunner(c))
+          for c, n in FMU_NAMES.items()}
     yield rs
     for a, b in rs.values():
         a.close()
@@ -168,7 +169,7 @@ def pairs(native_dir, fmu_dir):
 
 @pytest.mark.parametrize("config", FMU_NAMES)
 @pytest.mark.parametrize("test", TESTS)
-def test_native_and_python_fmus_agree_to_1e9(pairs, config, test):
+def test_native_fmu_and_the_python_reference_agree_to_1e9(pairs, config, test):
     nat, py = pairs[config]
     a = rms(nat.run(TESTS[test], 25000, 0.01, outputs=(test,))[:, 0])
     b = rms(py.run(TESTS[test], 25000, 0.01, outputs=(test,))[:, 0])
@@ -257,7 +258,7 @@ print(json.dumps({"rms": math.sqrt(sum(y * y for y in ys) / len(ys)), "n": len(y
 
 
 @pytest.mark.parametrize("config", FMU_NAMES)
-def test_native_fmu_runs_in_libcosim_without_numpy(native_dir, fmu_dir, config, tmp_path):
+def test_native_fmu_runs_in_libcosim_without_numpy(native_dir, config, tmp_path):
     pytest.importorskip("libcosimpy")
     script = tmp_path / "osp_no_numpy.py"
     script.write_text(_NO_NUMPY_OSP)
@@ -266,7 +267,7 @@ def test_native_fmu_runs_in_libcosim_without_numpy(native_dir, fmu_dir, config, 
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = json.loads(proc.stdout.strip().splitlines()[-1])
-    with FMURunner(fmu_dir / f"{FMU_NAMES[config]}.fmu") as r:
+    with ReferenceRunner(config) as r:
         ref = rms(r.run({"z1_0": 1.0}, 25000, 0.01)[:, 0])
     assert res["n"] == 25000 and res["rms"] == pytest.approx(ref, rel=1e-9)
 
@@ -295,7 +296,7 @@ print(json.dumps({"rms": math.sqrt(acc / 25000),
 
 
 @pytest.mark.parametrize("config", ["tmd", "tid"])
-def test_native_fmu_runs_in_an_isolated_fmpy_process(native_dir, fmu_dir, config, tmp_path):
+def test_native_fmu_runs_in_an_isolated_fmpy_process(native_dir, config, tmp_path):
     """fmpy itself imports numpy (its simulation module), so its process cannot be made
     numpy-free; this isolated run (python -I) shows the native FMU loads no Python code."""
     script = tmp_path / "fmpy_isolated.py"
@@ -306,7 +307,7 @@ def test_native_fmu_runs_in_an_isolated_fmpy_process(native_dir, fmu_dir, config
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = json.loads(proc.stdout.strip().splitlines()[-1])
     assert res["python_fmu_modules"] == []
-    with FMURunner(fmu_dir / f"{FMU_NAMES[config]}.fmu") as r:
+    with ReferenceRunner(config) as r:
         ref = rms(r.run(TESTS["pitch"], 25000, 0.01, outputs=("pitch",))[:, 0])
     assert res["rms"] == pytest.approx(ref, rel=1e-9)
 

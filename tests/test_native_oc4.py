@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import FMU_NAMES, reframe_state, state_payload
+from conftest import FMU_NAMES, ReferenceRunner, reframe_state, state_payload
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from test_native import refused, simulate_with
 
@@ -58,9 +58,10 @@ def outputs_of(config):
 
 
 @pytest.fixture(scope="module")
-def pairs(native_dir, fmu_dir):
-    rs = {c: (FMURunner(native_dir / f"{n}.fmu", f"{c}_native_oc4"),
-              FMURunner(fmu_dir / f"{n}.fmu", f"{c}_python_oc4")) for c, n in FMU_NAMES.items()}
+def pairs(native_dir):
+    """(the native FMU, the Python reference) of each configuration."""
+    rs = {c: (FMURunner(native_dir / f"{n}.fmu", f"{c}_native_oc4"), ReferenceRunner(c))
+          for c, n in FMU_NAMES.items()}
     yield rs
     for a, b in rs.values():
         a.close()
@@ -298,10 +299,9 @@ def test_failed_step_after_the_lines_moved_leaves_no_trace(two_tmd):
 
 
 def test_python_fmu_failed_step_after_the_lines_moved_leaves_no_trace(fmu_dir):
-    """The same in the pythonfmu FMU, whose engine takes MoorDyn back by checkpoint and
-    replay (`MoorDynMooring.mark`/`rollback`): after 100 steps (three checkpoints of 32), a
-    step whose integration fails after MoorDyn moved is rejected, and the run continues
-    bit for bit like a twin that never tried it."""
+    """The same in the pythonfmu FMU, which hands the step to the engine it carries: after
+    100 steps, a step whose integration fails after MoorDyn moved is rejected, and the run
+    continues bit for bit like a twin that never tried it."""
     a = FMURunner(fmu_dir / "SemisubTMD.fmu", "tmd_py_a")
     b = FMURunner(fmu_dir / "SemisubTMD.fmu", "tmd_py_b")
     try:
@@ -310,7 +310,8 @@ def test_python_fmu_failed_step_after_the_lines_moved_leaves_no_trace(fmu_dir):
         k = a.vr["k"]
         for s in (sa, sb):
             s.setReal([k], [1e20])
-        assert "nonlinear model at t = 1.25 s" in refused(a, sa.doStep, 100 * DT, 9.9)
+        assert "the nonlinear integration failed at t = 1.25 s" in refused(a, sa.doStep,
+                                                                           100 * DT, 9.9)
         for s in (sa, sb):
             s.setReal([k], [2.8e4])
         assert _steps(a, 100 * DT, 60) == _steps(b, 100 * DT, 60)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from conftest import FMU_NAMES
+from conftest import FMU_NAMES, ReferenceRunner
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from floatdamp.engine.cosim import PlatformStepper
 from floatdamp.hydrodynamics.mooring import OC4_MOORING, CatenaryMooring
@@ -204,16 +204,18 @@ def test_fairlead_numbering_line_1_is_upwind(native_base):
 
 
 @pytest.mark.parametrize("mooring", [2, 3])
-def test_python_and_native_loads_agree(native_dir, fmu_dir, mooring):
-    """A pitch decay in JONSWAP waves under thrust, both FMU kinds: every structural load
-    within 1e-9 of its range (MoorDyn lines and catenary lines)."""
+def test_python_reference_and_native_loads_agree(native_dir, mooring):
+    """A pitch decay in JONSWAP waves under thrust, the native FMU and the Python reference
+    (PlatformStepper): every structural load within 1e-9 of its range (MoorDyn lines and
+    catenary lines)."""
     values = {"mooring_model": mooring, "theta1_0": 0.06, "wave_model": 2,
               "wave_height": 5.0, "wave_period": 11.0, "F_hub": 4e5}
     names = list(LOADS) + ["damper_force_2", "damper_force_3", "pitch"]
     out = {}
-    for kind, folder in (("native", native_dir), ("python", fmu_dir)):
-        with FMURunner(folder / f"{FMU_NAMES['tid']}.fmu", f"loads_{kind}") as r:
-            out[kind] = run(r, values, 150, 0.05, names)
+    with FMURunner(native_dir / f"{FMU_NAMES['tid']}.fmu", "loads_native") as r:
+        out["native"] = run(r, values, 150, 0.05, names)
+    with ReferenceRunner("tid") as r:
+        out["python"] = run(r, values, 150, 0.05, names)
     scale = np.abs(out["python"]).max(axis=0)
     assert np.all(scale > 0)
     err = np.abs(out["native"] - out["python"]).max(axis=0) / scale

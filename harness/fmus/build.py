@@ -28,53 +28,21 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-import numpy as np
 from xml.etree import ElementTree
 
-import floatdamp
 from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
 from floatdamp.engine.variables import model_name
 from floatdamp.mechanics.codegen import network_module, network_module_name
 from floatdamp.mechanics.networks import CONFIGS, NETWORKS, fingerprint, network, tag_suffix
 from floatdamp.harness import files
 from floatdamp.harness.fmus.fmu_cache import python_record
+from floatdamp.harness.fmus.sources import (  # noqa: F401 (re-exported)
+    CORE_DIR, GUARD_SOURCES, _guard_sources_bytes, _template_path, build_each, core_tag,
+    fmi_headers_dir)
 
-CORE_DIR = Path(floatdamp.__file__).resolve().parent
-TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
-#: the guard's sources: the FMI 2.0 frame every floatdamp FMU shares, and the guard's model
-GUARD_SOURCES = tuple(CORE_DIR.parent / "native" / f
-                      for f in ("frame.c", "frame.h", "fmi2_frame.c", "pythonfmu_guard.c"))
 GUARD_CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-pthread",
                 "-Wall", "-Wextra", "-Werror"]
 DEFAULT_OUT = Path("build")
-
-
-def _template_path() -> Path:
-    if not TEMPLATE.exists():
-        raise RuntimeError(f"FMU source {TEMPLATE} not found: build FMUs from a source "
-                           "checkout installed with `pip install -e .`")
-    return TEMPLATE
-
-
-def core_tag(hydro=None) -> str:
-    """Hash of the core sources, the FMU template and the hydro data (8 hex digits)."""
-    h = hashlib.sha256()
-    for path in sorted(CORE_DIR.rglob("*.py")):
-        if "__pycache__" not in path.parts:
-            h.update(path.relative_to(CORE_DIR).as_posix().encode())
-            h.update(path.read_bytes())
-    h.update(_template_path().read_bytes())
-    h.update(_guard_sources_bytes())
-    table = as_table(hydro)
-    for arr in (table.omega, table.A, table.B, table.K):
-        h.update(arr.tobytes())
-    # the parts a model may use beyond A, B, K: a build from older data is stale
-    for arr in (table.A_inf, table.X):
-        h.update(b"-" if arr is None else np.ascontiguousarray(arr).tobytes())
-    if table.radiation is not None:
-        for arr in table.radiation.to_arrays().values():
-            h.update(np.ascontiguousarray(arr).tobytes())
-    return h.hexdigest()[:8]
 
 
 def fmu_script(config: str, core_package: str) -> str:
@@ -122,6 +90,7 @@ def _build_fmu(config: str, out_dir, hydro=None) -> Path:
         shutil.copytree(CORE_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nc",
                                                                      "*.npz"))
         as_table(hydro).to_npz(pkg / "data" / SHIPPED_TABLE.name)
+        _carry_engine(config, hydro, pkg, tmp)
         if config not in NETWORKS and config != "baseline":
             # a network file's equations, generated here: the FMU needs no sympy at run time
             module = network_module(network(config))
@@ -139,8 +108,20 @@ def _build_fmu(config: str, out_dir, hydro=None) -> Path:
     return out_dir / f"{name}.fmu"
 
 
-def _guard_sources_bytes() -> bytes:
-    return b"".join(path.read_bytes() for path in GUARD_SOURCES)
+def _carry_engine(config: str, hydro, pkg: Path, tmp: Path) -> None:
+    """The native FMU of ``config`` and ``hydro``, unpacked into the core copy ``pkg``
+    (:func:`floatdamp.engine.compiled.engine_folder`): the engine the Python FMU steps
+    through. Its binaries for this system, its resources and its modelDescription only."""
+    from floatdamp.engine.compiled import binary_folder, engine_folder
+    from floatdamp.harness.fmus.native import build_native_fmu
+
+    fmu = build_native_fmu(config, tmp / "engine", hydro)
+    dest = engine_folder(pkg)
+    with zipfile.ZipFile(fmu) as z:
+        for name in z.namelist():
+            if name == "modelDescription.xml" or name.startswith(
+                    (f"binaries/{binary_folder()}/", "resources/")):
+                z.extract(name, dest)
 
 
 def build_force_source(out_dir=DEFAULT_OUT) -> Path:
@@ -170,13 +151,6 @@ def _build_force_source(out_dir) -> Path:
 
 
 # ---------------------------------------------------------------------- guard library
-def fmi_headers_dir() -> Path:
-    """fmpy's copy of the FMI 2.0 headers, which the guard and the native FMUs compile with."""
-    import fmpy
-
-    return Path(fmpy.__file__).parent / "c-code"
-
-
 _TYPES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN",
           "String": "TYPE_STRING"}  # frame.h
 #: pythonfmu's log categories, for a modelDescription that lists none
@@ -289,17 +263,6 @@ def guard_fmu(raw_fmu: Path, out_fmu: Path, extra_flags=(), python=None) -> Path
                     out.writestr(f"documentation/pythonfmu_guard/{path.name}", path.read_text())
                 out.writestr("documentation/pythonfmu_guard/guard_model.h", header)
     return out_fmu
-
-
-def build_each(builder, out_dir, configs=CONFIGS, hydro=None, progress=print) -> list[Path]:
-    """Run ``builder(config, out_dir, hydro)`` for every configuration, reporting each FMU."""
-    paths = []
-    for config in configs:
-        path = builder(config, out_dir, hydro)
-        if progress:
-            progress(f"built {path}")
-        paths.append(path)
-    return paths
 
 
 def build_all(out_dir=DEFAULT_OUT, configs=CONFIGS, hydro=None, progress=print) -> list[Path]:

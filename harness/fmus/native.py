@@ -57,10 +57,9 @@ from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import model_name, value_range, variables_for
 from floatdamp.harness import files
 from floatdamp.harness.fmus import win64
-from floatdamp.harness.fmus.build import build_each, core_tag, fmi_headers_dir  # noqa: F401 (re-export)
+from floatdamp.harness.fmus.sources import (  # noqa: F401 (re-export)
+    NATIVE_DIR, build_each, core_tag, fmi_headers_dir)
 
-CORE_DIR = Path(floatdamp.__file__).resolve().parent
-NATIVE_DIR = CORE_DIR.parent / "native"
 #: the FMI versions a native FMU is built for, and the frame's layer for each
 FMI_LAYERS = {2: "fmi2_frame.c", 3: "fmi3_frame.c"}
 #: the FMI headers (from fmpy) each version compiles with; the frame speaks FMI 2.0's types
