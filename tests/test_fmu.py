@@ -11,7 +11,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import FMU_NAMES, reframe_state, state_payload
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import decay_initial_offsets, decay_rms, free_decay, simulate
+from floatdamp.dynamics.simulate import decay_rms, free_decay, simulate
 from floatdamp.engine.variables import variables_for
 from floatdamp.harness.evaluation.fmu_runner import FMURunError, FMURunner, rms
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 

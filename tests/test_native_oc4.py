@@ -1,19 +1,18 @@
 """Native C FMUs with the oc4 model: Cummins radiation, Morison drag and MoorDyn lines
 (and the quasi-static catenary lines of mooring_model = 3).
 
-The native and the pythonfmu FMUs share no code at run time except the MoorDyn library
-(the same wheel file: the native FMU bundles a copy), so agreement of their decays tests
-the C implementation of every ingredient against the Python reference
-(:class:`floatdamp.engine.cosim.PlatformStepper`). MoorDyn is fed identical numbers by both
-kinds (same fairlead kinematics, same coupling inputs, same static load), so no extra
-tolerance is needed for it.
+The native FMUs (the compiled engine every platform FMU steps through) and the Python
+reference (:class:`floatdamp.engine.cosim.PlatformStepper`, driven by
+``conftest.ReferenceRunner``) share no code at run time except the MoorDyn library (the
+same wheel file: the native FMU bundles a copy), so agreement of their decays tests the C
+implementation of every ingredient. MoorDyn is fed identical numbers by both (same fairlead
+kinematics, same coupling inputs, same static load), so no extra tolerance is needed for it.
 
-Durations: the pythonfmu FMU needs about 1 ms per 12.5 ms step with MoorDyn (it
-serialises MoorDyn's lines before every step so that a failed step can be undone), i.e.
-about 20 s per 250 s decay, and about 0.45 ms with the catenary lines. The full 250 s heave decay is compared for the baseline; the
-other oc4 and ingredient decays are compared over their first 40 s (3200 steps, past the
-first two heave extremes and the first pitch half-period, where drag and the lines do the
-most), Cummins alone (the fast linear path) over 250 s.
+Durations: the Python reference needs about 1 ms per 12.5 ms step with MoorDyn, i.e. about
+20 s per 250 s decay, and about 0.45 ms with the catenary lines. The full 250 s heave decay
+is compared for the baseline; the other oc4 and ingredient decays are compared over their
+first 40 s (3200 steps, past the first two heave extremes and the first pitch half-period,
+where drag and the lines do the most), Cummins alone (the fast linear path) over 250 s.
 """
 import json
 import math

@@ -2,8 +2,10 @@
 
 Each FMU bundles a private copy of the physics core under a unique package name and a script
 with a unique module name (both carry a hash of the core's sources), plus the hydrodynamic
-coefficients as a small ``.npz`` so the FMU needs numpy and scipy but not xarray. pythonfmu
-imports the script while building, so the build runs in a subprocess.
+coefficients as a small ``.npz`` so the FMU needs numpy but not xarray, and the native FMU of
+its network and data, unpacked in the core copy (:func:`_carry_engine`): the compiled engine
+the FMU steps through (``fmu_src/semisub_fmu.py``). pythonfmu imports the script while
+building, so the build runs in a subprocess.
 
 The FMU's Linux binary is then replaced by a guard library compiled here with gcc
 (``fmu_src/native/pythonfmu_guard.c``, see its header) that validates every FMI call, turns

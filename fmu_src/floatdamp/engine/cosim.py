@@ -1,7 +1,11 @@
-"""Co-simulation engine behind the FMUs: parameters, inputs, state, one step at a time.
+"""The Python reference of the co-simulation engine: parameters, inputs, state, one step at
+a time.
 
-No FMI library here: the pythonfmu FMUs wrap :class:`PlatformStepper`, and tests drive it
-directly. Nothing in it raises on bad input: every setter and step returns ``None`` on
+Every platform FMU, Python and native, and the core backend step the compiled engine
+(``fmu_src/native``, :mod:`floatdamp.engine.compiled`); :class:`PlatformStepper` is the
+independent implementation the tests check it against (``tests/conftest.ReferenceRunner``
+drives it as an FMU), and the sea tests use its steady wave response. No FMI library here.
+Nothing in it raises on bad input: every setter and step returns ``None`` on
 success or a one-line message naming the variable and its allowed range, and the outputs
 keep their last valid values (never NaN).
 
