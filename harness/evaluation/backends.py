@@ -440,7 +440,7 @@ def ensure_fmus(backend, configs=None, progress=None) -> list[Path]:
     say = progress or (lambda msg: print(msg, file=sys.stderr, flush=True))
     kind = "native" if native else "Python"
     say(f"floatdamp: building the {kind} FMUs {', '.join(model_name(c) for c in todo)} "
-        f"into {folder} (first use; about {20 if native else 5} s each)")
+        f"into {folder} (first use; about {20 if native else 25} s each)")
     _runner.cache_clear()
     try:
         folder.mkdir(parents=True, exist_ok=True)
