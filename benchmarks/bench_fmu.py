@@ -1,10 +1,11 @@
-"""Time one 250 s / 0.01 s free decay through fmpy for each FMU, next to the physics core's
-own simulation of the same decay, measured in the same run.
+"""Time one 250 s / 0.01 s free decay through fmpy's doStep (as an FMI host steps it) for
+each FMU, next to the physics core's Python reference simulation of the same decay
+(floatdamp.dynamics.simulate), measured in the same run.
 
     python benchmarks/bench_fmu.py [--repeat 5] [--native]
 
-Prints seconds per decay (best of the repeats) and the ratio FMU / core. Target: <= 0.3 s per
-decay for the Python FMUs (<= 0.1 s for the native ones) on a 2-core machine.
+Prints seconds per decay (best of the repeats) and the ratio FMU / reference. Target: <= 0.3 s
+per decay for the Python FMUs (<= 0.1 s for the native ones) on a 2-core machine.
 """
 from __future__ import annotations
 
@@ -46,13 +47,13 @@ def main(argv=None):
 
             build_native_all(Path(tmp) / "native", progress=None)
             kinds["native"] = Path(tmp) / "native"
-        print(f"{'FMU':18s} {'kind':7s} {'test':6s} {'fmpy s':>8s} {'core s':>8s} {'ratio':>7s}")
+        print(f"{'FMU':18s} {'kind':7s} {'test':6s} {'fmpy s':>8s} {'ref s':>8s} {'ratio':>7s}")
         for config, name in MODEL_NAMES.items():
             model = SemisubModel(config)
             for test, start in (("heave", {"z1_0": 1.0}), ("pitch", {"theta1_0": math.radians(5)})):
                 t_core = best(lambda: free_decay(model, test), args.repeat)
                 for kind, folder in kinds.items():
-                    with FMURunner(folder / f"{name}.fmu") as r:
+                    with FMURunner(folder / f"{name}.fmu", run_entry=False) as r:
                         r.run(start, 100, DT)  # warm-up: discretisation cache, imports
                         t_fmu = best(lambda: r.run(start, N, DT, outputs=(test,)), args.repeat)
                     print(f"{name:18s} {kind:7s} {test:6s} {t_fmu:8.3f} {t_core:8.3f} "

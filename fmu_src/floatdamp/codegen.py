@@ -4,7 +4,8 @@
     python -m floatdamp.codegen --check   # exit 1 naming each stale file (run in the suite)
 
 Targets: the equations of motion ``mechanics/_generated/eom_<config>.py`` (sympy derivation of
-each damper network, :mod:`floatdamp.mechanics.codegen`) and, in a source checkout, the
+each damper network, :mod:`floatdamp.mechanics.codegen`), the ballast compensation's closed
+form ``mechanics/_generated/ballast.py`` (:mod:`floatdamp.mechanics.ballast`) and, in a source checkout, the
 README's FMU variable table (:func:`floatdamp.engine.variables.markdown_table`, between the
 ``<!-- generated: ... -->`` markers). What the FMU builds generate (the native ``model.h``,
 ``modelDescription.xml``) is made at build time from the same tables and is not committed.
@@ -69,8 +70,11 @@ def targets(readme: Path | None = README) -> list[Target]:
     from .engine.variables import markdown_table
     from .mechanics import codegen
 
+    from .mechanics import ballast
+
     out = [Target(codegen.GENERATED_DIR / f"eom_{c}.py", lambda c=c: _eom(c))
            for c in codegen.CONFIGS]
+    out.append(Target(codegen.GENERATED_DIR / "ballast.py", ballast.render_python))
     if readme is not None and readme.exists():
         out.append(Target(readme, markdown_table, "fmu-variables"))
     return out

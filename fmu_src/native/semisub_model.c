@@ -84,10 +84,9 @@ static double value_or(const State *s, int vr, double fallback)
  *
  * Mechanics parameters as SemisubModel._parameter_vector (floatdamp/dynamics/model.py): each
  * damper mass is m_d = mass_ratio m1 / 3. Without ballast compensation the dampers add to
- * the platform (body m1, J1 about the system CG, zP = 0). With it each damper replaces
- * ballast of its own mass at its rest position (z_r = Lz - L_mass0 above the CG, columns at
- * x = Lx, -2 Lx, Lx): the body keeps m1' = m1 - 3 m_d, its CG sits zP = -3 m_d z_r / m1'
- * from the system CG and J1' = J1 - m_d sum(x_i^2 + z_r^2) - 3 J_damper - m1' zP^2. */
+ * the platform (body m1, J1 about the system CG, zP = 0); with it the body keeps what the
+ * dampers do not replace: ballast_parameters of model.h, generated from the closed form of
+ * floatdamp.mechanics.ballast, with the columns at COLUMN_X_PER_LX Lx. */
 int build_model(State *s, char *why, size_t len)
 {
     double m1 = value_or(s, VR_M1, DEF_M1);
@@ -98,10 +97,13 @@ int build_model(State *s, char *why, size_t len)
     double m_d = mu * m1 / 3.0, m_body = m1, J_body = J1, zP = 0.0;
     int i;
     if (value_or(s, VR_BALLAST_COMPENSATION, 0.0) != 0.0 && mu > 0.0) {
-        double z_rest = Lz - Lm, r2 = 6.0 * Lx * Lx + 3.0 * z_rest * z_rest;
-        m_body = m1 - 3.0 * m_d;
-        zP = -3.0 * m_d * z_rest / m_body;
-        J_body = J1 - m_d * r2 - 3.0 * Jd - m_body * zP * zP;
+        const double a[9] = {m1, J1, Jd, mu, COLUMN_X_PER_LX[0] * Lx, COLUMN_X_PER_LX[1] * Lx,
+                             COLUMN_X_PER_LX[2] * Lx, Lz, Lm};
+        double body[3];
+        ballast_parameters(a, body);
+        m_body = body[0];
+        J_body = body[1];
+        zP = body[2];
         if (!(J_body > 0.0)) {
             snprintf(why, len, "with ballast_compensation, mass_ratio = %g replaces so much "
                      "ballast that the platform body's pitch inertia %g kg.m2 is not positive",

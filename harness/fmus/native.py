@@ -48,6 +48,7 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
+from floatdamp.mechanics import ballast
 from floatdamp.dynamics.model import (MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS,
                                       TUNABLES)
 from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
@@ -528,6 +529,11 @@ def model_header(config: str, guid: str, hydro=None) -> str:
               f"#define TWR_JB {_c_double(TOWER_TOP.J_B)}", ""]
     for field in ("m1", "J1", "J_damper", "Lx", "Lz", "L_mass0", "L_inter0", "zG"):
         lines.append(f"#define DEF_{field.upper()} {_c_double(getattr(OC4, field))}")
+    # the damper columns' x in units of Lx (the platform's layout), and the ballast
+    # compensation's closed form (floatdamp.mechanics.ballast)
+    lines.append("static const double COLUMN_X_PER_LX[3] = {"
+                 + ", ".join(_c_double(c.x_top / OC4.Lx) for c in OC4.columns) + "};")
+    lines += ballast.render_c().splitlines()
     caus = {("parameter", "fixed"): "CAUSALITY_FIXED", ("parameter", "tunable"): "CAUSALITY_TUNABLE",
             ("input", "continuous"): "CAUSALITY_INPUT", ("output", "continuous"): "CAUSALITY_OUTPUT"}
 

@@ -62,6 +62,7 @@ from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
+from ..mechanics._generated.ballast import ballast_parameters
 from ..mechanics.integrate import StepFailure, advance
 from ..mechanics.linear import LinearSystem
 from ..mechanics import networks as _networks
@@ -277,13 +278,10 @@ class SemisubModel:
         m_d = pf.damper_mass(self.mass_ratio)
         m1, J1, zP = pf.m1, pf.J1, 0.0
         if self.ballast_compensation and self.mass_ratio > 0:
-            # the body keeps what the dampers do not replace; its own CG moves by zP so
-            # that the system CG (the coordinate origin) stays put
-            z_rest = pf.Lz - pf.L_mass0  # damper mass at rest, above the CG
-            r2 = sum(col.x_top ** 2 + z_rest ** 2 for col in pf.columns)
-            m1 = pf.m1 - 3.0 * m_d
-            zP = -3.0 * m_d * z_rest / m1
-            J1 = pf.J1 - m_d * r2 - 3.0 * pf.J_damper - m1 * zP ** 2
+            # the body keeps what the dampers do not replace (floatdamp.mechanics.ballast)
+            m1, J1, zP = ballast_parameters(pf.m1, pf.J1, pf.J_damper, self.mass_ratio,
+                                            *(col.x_top for col in pf.columns), pf.Lz,
+                                            pf.L_mass0)
             if J1 <= 0:
                 raise FloatdampInputError("mass_ratio", self.mass_ratio,
                                           "small enough that the ballast it replaces leaves "
