@@ -147,9 +147,10 @@ class SemisubSlave(Fmi2Slave):
             return [kind(self._starts[vr]) for vr in vrs]
         try:
             engine = self.engine
-            status, values = engine.get(fmi_type, [self._to_c[vr] for vr in vrs])
+            to_c = self._to_c
+            status, values = engine.get(fmi_type, [to_c[vr] for vr in vrs])
             if status <= compiled.WARNING:
-                return [kind(v) for v in values]
+                return values if kind is float else [kind(v) for v in values]
         except KeyError as exc:
             self._error(f"no {kind.__name__} variable with value reference {exc.args[0]}")
         except Exception as exc:
@@ -202,8 +203,11 @@ class SemisubSlave(Fmi2Slave):
         self._call("exitInitializationMode", lambda: self.engine.exit_initialization())
 
     def do_step(self, current_time, step_size):
-        status = self._call("doStep", lambda: self.engine.do_step(current_time, step_size))
-        return status <= compiled.WARNING
+        try:
+            return self.engine.do_step(current_time, step_size) <= compiled.WARNING
+        except Exception as exc:  # never let an exception reach pythonfmu (it turns fatal)
+            self._error(f"doStep failed: {exc!r}")
+            return False
 
     def terminate(self):
         self._call("terminate", lambda: self.engine.terminate())

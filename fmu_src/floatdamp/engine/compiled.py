@@ -62,6 +62,7 @@ class CompiledInstance:
         self._dll = ct.CDLL(str(folder / "binaries" / binary_folder() / (self.identifier +
                                                                            suffix)))
         self._bind()
+        self._gets = {}
         libc = _libc()
         # the logger holds its receiver weakly: no reference cycle keeps an instance (and
         # its binary's memory) alive after its owner is gone
@@ -115,19 +116,22 @@ class CompiledInstance:
         return self._dll.fmi2ExitInitializationMode(self._c)
 
     def do_step(self, t: float, dt: float) -> int:
-        return self._dll.fmi2DoStep(self._c, float(t), float(dt), 1)
+        return self._dll.fmi2DoStep(self._c, t, dt, 1)
 
     def terminate(self) -> int:
         return self._dll.fmi2Terminate(self._c)
 
     def get(self, kind: str, vrs) -> tuple[int, list]:
         """(status, values) of the variables ``vrs`` of FMI type ``kind``."""
-        n = len(vrs)
-        ctype = ct.c_double if kind == "Real" else ct.c_int
-        out = (ctype * max(n, 1))()
-        st = getattr(self._dll, f"fmi2Get{kind}")(self._c, (ct.c_uint * max(n, 1))(*vrs), n,
-                                                  out)
-        return st, list(out[:n])
+        key = (kind, tuple(vrs))
+        call = self._gets.get(key)
+        if call is None:  # a host reads the same outputs every step: their arrays are kept
+            n = len(vrs)
+            ctype = ct.c_double if kind == "Real" else ct.c_int
+            call = self._gets[key] = (getattr(self._dll, f"fmi2Get{kind}"),
+                                      (ct.c_uint * max(n, 1))(*vrs), n, (ctype * max(n, 1))())
+        fn, c_vrs, n, out = call
+        return fn(self._c, c_vrs, n, out), out[:n]
 
     def set(self, kind: str, vrs, values) -> int:
         n = len(vrs)
