@@ -123,6 +123,33 @@ def native_dir(tmp_path_factory):
     return out
 
 
+def initialised(runner, values):
+    """``runner.slave`` (an ``FMURunner``'s or a :class:`ReferenceRunner`'s) reset and
+    initialised at t = 0 with ``values``."""
+    s = runner.slave
+    s.reset()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    runner.set_values(values)
+    s.exitInitializationMode()
+    return s
+
+
+def stepped_outputs(runner, values, n, dt, names):
+    """(n, len(names)) outputs after each of n steps of dt from t = 0 (:func:`initialised`),
+    reset after."""
+    import numpy as np
+
+    s = initialised(runner, values)
+    vrs = [runner.vr[o] for o in names]
+    out = np.empty((n, len(names)))
+    for i in range(n):
+        s.doStep(i * dt, dt)
+        out[i] = s.getReal(vrs)
+    s.reset()
+    return out
+
+
 class ReferenceRunner:
     """The Python reference of the time-domain engine (:class:`floatdamp.engine.cosim.
     PlatformStepper`) behind the calls the tests make of an ``FMURunner``: ``vr``, ``types``,
@@ -146,21 +173,7 @@ class ReferenceRunner:
             self.slave.set(name, value)
 
     def run(self, parameters: dict, n_steps: int, dt: float, outputs=("heave",)):
-        import numpy as np
-
-        s = self.slave
-        s.reset()
-        s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-        self.set_values(parameters)
-        s.exitInitializationMode()
-        vrs = [self.vr[o] for o in outputs]
-        out = np.empty((n_steps, len(outputs)))
-        for i in range(n_steps):
-            s.doStep(i * dt, dt)
-            out[i] = s.getReal(vrs)
-        s.reset()
-        return out
+        return stepped_outputs(self, parameters, n_steps, dt, outputs)
 
     def close(self) -> None:
         self.slave.engine.close_mooring()

@@ -23,7 +23,7 @@ import os
 import numpy as np
 import pytest
 
-from conftest import FMU_NAMES
+from conftest import FMU_NAMES, initialised
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from test_native import refused, simulate_with
 
@@ -318,12 +318,7 @@ def test_data_without_excitation_refuse_waves_only(tmp_path):
 
 # ---------------------------------------------------------------------- FMU states
 def _start(r, values, n, dt):
-    s = r.slave
-    s.reset()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    r.set_values(values)
-    s.exitInitializationMode()
+    s = initialised(r, values)
     for i in range(n):
         s.doStep(i * dt, dt)
     return s

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from conftest import FMU_NAMES, ReferenceRunner
+from conftest import FMU_NAMES, ReferenceRunner, initialised, stepped_outputs
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from floatdamp.engine.cosim import PlatformStepper
 from floatdamp.hydrodynamics.mooring import OC4_MOORING, CatenaryMooring
@@ -19,32 +19,13 @@ THRUST = 7.0e5  # N, about the NREL 5 MW's rated thrust
 
 def outputs_at_start(runner, values, names):
     """The outputs right after initialisation (t = 0, no step)."""
-    s = runner.slave
-    s.reset()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    runner.set_values(values)
-    s.exitInitializationMode()
+    s = initialised(runner, values)
     out = np.array(s.getReal([runner.vr[n] for n in names]))
     s.reset()
     return out
 
 
-def run(runner, values, n, dt, names):
-    """(n, len(names)) outputs after each of n steps of dt from t = 0."""
-    s = runner.slave
-    s.reset()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    runner.set_values(values)
-    s.exitInitializationMode()
-    vrs = [runner.vr[o] for o in names]
-    out = np.empty((n, len(names)))
-    for i in range(n):
-        s.doStep(i * dt, dt)
-        out[i] = s.getReal(vrs)
-    s.reset()
-    return out
+run = stepped_outputs  # (n, len(names)) outputs after each of n steps of dt
 
 
 @pytest.fixture(scope="module")
