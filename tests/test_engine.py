@@ -140,3 +140,27 @@ def test_core_backend_falls_back_to_the_reference_with_a_notice(capsys):
                             "heave")
     assert rms == pytest.approx(ExactBackend().rms("tid", "heave", 0.05, 0.4, {"b": 5e-5}),
                                 rel=1e-6)
+
+
+def test_core_decays_in_threads_equal_the_same_decays_in_turn():
+    """Threaded Dask workers run several cells in one process: each thread steps its own
+    instance of the engine, so concurrent decays equal the same decays run one by one."""
+    import threading
+
+    backend = CoreBackend(None, {"mooring": "catenary", "drag": True})
+    cases = [("tmd", "heave", {"k": 2.0e4}), ("tmd", "pitch", {"k": 3.5e4}),
+             ("tmd", "heave", {"c": 5.0e4}), ("tmd", "pitch", {"c": 1.0e4})]
+    alone = [backend.rms(c, t, 0.05, 0.4, p) for c, t, p in cases]
+    together = [None] * len(cases)
+
+    def run(i):
+        c, t, p = cases[i]
+        together[i] = CoreBackend(None, backend.options).rms(c, t, 0.05, 0.4, p)
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(len(cases))]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert together == alone
+    assert len(set(alone)) == len(alone)  # four different decays

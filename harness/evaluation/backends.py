@@ -25,6 +25,7 @@ import hashlib
 import json
 import math
 import sys
+import threading
 import warnings
 import zipfile
 from functools import lru_cache
@@ -99,7 +100,9 @@ class FMUBackend:
         return self.build_dir / f"{model_name(config)}.fmu"
 
     def runner(self, config):
-        return _runner(str(self.fmu_path(config).resolve()))
+        # one instance per thread: an FMU instance steps one run at a time (threaded Dask
+        # workers run several cells in one process)
+        return _runner(str(self.fmu_path(config).resolve()), threading.get_ident())
 
     def objective(self, config, test, mass_ratio, omega):
         return lambda params=None: self.rms(config, test, mass_ratio, omega, params)
@@ -149,7 +152,7 @@ class NativeBackend(FMUBackend):
 
 
 @lru_cache(maxsize=None)
-def _runner(path: str):
+def _runner(path: str, thread: int):
     from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
     return FMURunner(path, instance_name=Path(path).stem)

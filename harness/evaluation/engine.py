@@ -19,6 +19,7 @@ import atexit
 import shutil
 import sys
 import tempfile
+import threading
 from functools import lru_cache
 from pathlib import Path
 
@@ -59,7 +60,8 @@ def _folder() -> Path:
     return folder
 
 
-_RUNNERS: dict = {}  # (config, build tag) -> the instantiated engine
+_RUNNERS: dict = {}  # (config, build tag, thread) -> the instantiated engine
+_BUILD = threading.Lock()
 
 
 class Engine:
@@ -73,13 +75,16 @@ class Engine:
 
     @property
     def runner(self):
-        key = (self.config, self.tag)
+        """This thread's instance (an instance steps one run at a time; threaded Dask
+        workers run several decays in one process)."""
+        key = (self.config, self.tag, threading.get_ident())
         if key not in _RUNNERS:
             from floatdamp.harness.evaluation.fmu_runner import FMURunner
             from floatdamp.harness.fmus.native import build_native_fmu
 
-            path = build_native_fmu(self.config, _folder() / self.tag, hydro=self.hydro)
-            runner = FMURunner(path, instance_name=f"engine-{path.stem}")
+            with _BUILD:  # one build of a binary per process
+                path = build_native_fmu(self.config, _folder() / self.tag, hydro=self.hydro)
+                runner = FMURunner(path, instance_name=f"engine-{path.stem}")
             atexit.register(runner.close)
             _RUNNERS[key] = runner
         return _RUNNERS[key]
