@@ -26,7 +26,6 @@ import json
 import math
 import sys
 import threading
-import warnings
 import zipfile
 from functools import lru_cache
 from pathlib import Path
@@ -115,18 +114,8 @@ class FMUBackend:
 
     def _decay_outputs(self, config, test, mass_ratio, omega, params, names):
         """(N, len(names)) outputs after each step of the protocol's decay."""
-        start = dict(decay_initial_offsets(test), hydro_omega=omega)
-        if config != "baseline":
-            start["mass_ratio"] = mass_ratio
-        start.update(fmu_parameters(self.options, config))
-        start.update(params or {})
-        # a Python FMU runs in this interpreter: numerical warnings of its core (e.g. an
-        # ill-conditioned solve before it refuses a step) are not the host's output; the FMU
-        # reports failures by status and log, which FMURunError carries
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return self.runner(config).run(start, int(round(DURATION / DT)), DT,
-                                           outputs=names)
+        start = decay_start(config, test, mass_ratio, omega, self.options, params)
+        return self.runner(config).run(start, int(round(DURATION / DT)), DT, outputs=names)
 
     def damper_signals(self, config, test, mass_ratio, omega, params=None) -> dict:
         """``strokes`` and ``damper_forces`` (N, 3) of columns 2, 3, 4 over the decay (m, N),
@@ -182,23 +171,47 @@ def make_backend(name: str, build_dir=None, hydro=None, options=None):
     return NativeBackend(native_dir(build_dir or DEFAULT_BUILD), hydro, options)
 
 
-def fmu_parameters(options: dict, config: str) -> dict:
-    """FMU parameter values of the model options (radiation, drag, mooring, ballast)."""
-    from floatdamp.dynamics.model import MOORING_MODELS, RADIATION_MODELS
+def _mooring_code(mooring) -> int:
+    from floatdamp.dynamics.model import MOORING_MODELS
 
-    out = {}
-    if "radiation" in options:
-        out["radiation_model"] = RADIATION_MODELS.index(options["radiation"])
-    if "drag" in options:
-        out["viscous_drag"] = bool(options["drag"])
-    if "mooring" in options:
-        mooring = options["mooring"]
-        if isinstance(mooring, bool):
-            mooring = "linear" if mooring else "none"
-        out["mooring_model"] = MOORING_MODELS.index(mooring)
-    if options.get("ballast_compensation") and config != "baseline":
-        out["ballast_compensation"] = True
+    if isinstance(mooring, bool):
+        mooring = "linear" if mooring else "none"
+    return MOORING_MODELS.index(mooring)
+
+
+def _radiation_code(radiation) -> int:
+    from floatdamp.dynamics.model import RADIATION_MODELS
+
+    return RADIATION_MODELS.index(radiation)
+
+
+#: the model options the platform FMUs take as parameters: option -> (parameter, its value)
+FMU_OPTIONS = {"radiation": ("radiation_model", _radiation_code),
+               "drag": ("viscous_drag", bool),
+               "mooring": ("mooring_model", _mooring_code),
+               "ballast_compensation": ("ballast_compensation", bool)}
+
+
+def fmu_parameters(options: dict, config: str) -> dict:
+    """FMU parameter values of the model options (:data:`FMU_OPTIONS`; others are not FMU
+    parameters); ballast compensation only where there are dampers, and only when on."""
+    out = {FMU_OPTIONS[k][0]: FMU_OPTIONS[k][1](v) for k, v in options.items()
+           if k in FMU_OPTIONS}
+    if config == "baseline" or not out.get("ballast_compensation"):
+        out.pop("ballast_compensation", None)
     return out
+
+
+def decay_start(config, test, mass_ratio, omega, options, params) -> dict:
+    """The start values of an FMU for the protocol's decay: the test's offset, the
+    coefficients' frequency, the mass ratio (with dampers), the model options and the
+    damper values."""
+    start = dict(decay_initial_offsets(test), hydro_omega=omega)
+    if config != "baseline":
+        start["mass_ratio"] = mass_ratio
+    start.update(fmu_parameters(options, config))
+    start.update(params or {})
+    return start
 
 
 class CoreBackend:
@@ -229,7 +242,7 @@ class CoreBackend:
         """The C engine of ``config`` (None, with the notice, when it cannot run here)."""
         from floatdamp.harness.evaluation import engine
 
-        reason = engine.why_not(self.options)
+        reason = engine.why_not(self.options, FMU_OPTIONS)
         if reason is not None:
             engine.say_once(reason)
             return None
@@ -248,11 +261,7 @@ class CoreBackend:
         eng = self.engine(config)
         if eng is None:
             return None
-        start = dict(decay_initial_offsets(test), hydro_omega=omega)
-        if config != "baseline":
-            start["mass_ratio"] = model.mass_ratio
-        start.update(fmu_parameters(self.options, config))
-        start.update(model.damper)
+        start = decay_start(config, test, model.mass_ratio, omega, self.options, model.damper)
         try:
             Y, S = eng.run(start, int(round(DURATION / dt)), dt, outputs)
         except FMURunError as exc:

@@ -8,8 +8,8 @@ decay and records the full state ``(q, q', xr)`` after each step. The binary of 
 and hydro dataset is built once (``fmu_src/native``, gcc) and copied from the FMU cache
 (:mod:`floatdamp.harness.fmus.fmu_cache`) after that.
 
-Only models the FMU expresses run here: the options :data:`ENGINE_OPTIONS` on the OC4
-platform. The physics core's Python time stepping (:mod:`floatdamp.dynamics.simulate`) is
+Only models the FMU expresses run here: the model options it takes as parameters
+(:data:`floatdamp.harness.evaluation.backends.FMU_OPTIONS`) on the OC4 platform. The physics core's Python time stepping (:mod:`floatdamp.dynamics.simulate`) is
 the independent reference the engine is tested against; the core backend falls back to it,
 saying so once, when there is no C compiler, or for a model with other options.
 """
@@ -25,8 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-#: the model options the native FMU takes as parameters (backends.fmu_parameters)
-ENGINE_OPTIONS = frozenset({"radiation", "drag", "mooring", "ballast_compensation"})
 _SAID: set[str] = set()
 
 
@@ -35,11 +33,12 @@ def compiler() -> str | None:
     return shutil.which("gcc")
 
 
-def why_not(options: dict) -> str | None:
-    """Why a model with these options cannot step through the engine (None: it can)."""
+def why_not(options: dict, accepted) -> str | None:
+    """Why a model with these options cannot step through the engine, whose FMU takes the
+    options ``accepted`` as parameters (None: it can)."""
     if compiler() is None:
         return "no C compiler (gcc) to build the engine"
-    other = sorted(set(options) - ENGINE_OPTIONS)
+    other = sorted(set(options) - set(accepted))
     if other:
         return f"the option(s) {', '.join(other)} are not parameters of the native FMU"
     return None
@@ -99,10 +98,7 @@ def full_state(model, states: np.ndarray) -> np.ndarray:
     """The engine's states ``(q, q', xr)`` as the physics core's full state of ``model``:
     the C state always has room for the data's radiation memory, the Python state only when
     the model uses it."""
-    n2 = 2 * model.n
     if states.shape[1] < model.n_state:
         raise ValueError(f"the engine's state has {states.shape[1]} values, the model "
                          f"{model.n_state}")
-    if model.n_memory == 0:
-        return np.ascontiguousarray(states[:, :n2])
-    return np.ascontiguousarray(states[:, :n2 + model.n_memory])
+    return np.ascontiguousarray(states[:, :model.n_state])

@@ -87,7 +87,7 @@ class CompiledInstance:
                "fmi2SetupExperiment": (I_, [V, B, D, D, B, D]),
                "fmi2EnterInitializationMode": (I_, [V]),
                "fmi2ExitInitializationMode": (I_, [V]),
-               "fmi2Terminate": (I_, [V]), "fmi2Reset": (I_, [V]),
+               "fmi2Terminate": (I_, [V]),
                "fmi2DoStep": (I_, [V, D, D, B]),
                "fmi2GetReal": (I_, [V, vrs, S, ct.POINTER(ct.c_double)]),
                "fmi2GetInteger": (I_, [V, vrs, S, ct.POINTER(ct.c_int)]),
