@@ -47,3 +47,62 @@ def test_linearisation_is_the_jacobian_of_the_nonlinear_model():
         np.testing.assert_allclose(-dfdq, K0[:, j], rtol=1e-6, atol=1e-3)
         np.testing.assert_allclose(-dfdv, C0[:, j], rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(mod.mass_matrix(z, p), M0, rtol=1e-14)
+
+
+def test_generated_linear_outputs_are_the_first_order_expansion_of_the_exact_ones():
+    """hub_surge, hub_velocity and tower_base_moment of the linear model: their value at rest
+    and their slopes in every motion argument equal the exact forms' (central differences), and
+    they are linear (a doubled motion doubles the change)."""
+    from floatdamp.mechanics import outputs
+    from floatdamp.mechanics._generated.outputs import platform_outputs, platform_outputs_linear
+    from floatdamp.platform import OC4, output_arguments
+
+    data = np.array(output_arguments(OC4, (0, 0, 0), (0, 0, 0), (0, 0, 0), 0.0), float)
+    n = len(outputs.MOTION)
+    rest = np.array(platform_outputs(*data))
+    np.testing.assert_allclose(platform_outputs_linear(*data), rest, rtol=1e-15)
+    scale = np.array([1.0, 1.0, 0.1, 1.0, 1.0, 0.1, 1.0, 1.0, 0.1, 1e6])
+    for i in range(n):
+        h = 1e-5 * scale[i]
+        up, down = data.copy(), data.copy()
+        up[i] += h
+        down[i] -= h
+        slope = (np.array(platform_outputs(*up)) - np.array(platform_outputs(*down))) / (2 * h)
+        one = data.copy()
+        one[i] += scale[i]
+        two = data.copy()
+        two[i] += 2 * scale[i]
+        d1 = np.array(platform_outputs_linear(*one)) - rest
+        d2 = np.array(platform_outputs_linear(*two)) - rest
+        np.testing.assert_allclose(d1 / scale[i], slope, rtol=1e-7, atol=1e-9 * np.abs(rest).max())
+        np.testing.assert_allclose(d2, 2 * d1, rtol=1e-12, atol=1e-6)
+
+
+def test_catenary_forms_have_a_symmetric_jacobian_and_meet_at_touchdown():
+    """The elastic catenary (floatdamp.mechanics.catenary): dz/dH = dx/dV for both line
+    shapes (symbolically: the line has a strain energy); the generated slopes equal central
+    differences of the generated reach; and the two shapes give the same reach and slopes
+    where the line just touches the seabed (V = w L)."""
+    from floatdamp.mechanics import catenary
+    from floatdamp.mechanics._generated.catenary import catenary_grounded, catenary_suspended
+
+    args, shapes = catenary.reach()
+    H, V = args[:2]
+    for x, z in shapes.values():
+        assert sp.simplify(sp.diff(z, H) - sp.diff(x, V)) == 0
+    L, w, EA = 835.5, 1065.0, 7.536e8  # OC4's lines (apparent weight N/m)
+    for form, v in ((catenary_suspended, 1.3 * w * L), (catenary_grounded, 0.6 * w * L)):
+        for h in (2e5, 1.1e6, 4e6):
+            r = form(h, v, L, w, EA)
+            dh, dv = 1e-4 * h, 1e-4 * v
+            xp, zp = form(h + dh, v, L, w, EA)[:2]
+            xm, zm = form(h - dh, v, L, w, EA)[:2]
+            assert (xp - xm) / (2 * dh) == pytest.approx(r[2], rel=1e-7)
+            assert (zp - zm) / (2 * dh) == pytest.approx(r[3], rel=1e-6)  # dz/dH = dx/dV
+            xp, zp = form(h, v + dv, L, w, EA)[:2]
+            xm, zm = form(h, v - dv, L, w, EA)[:2]
+            assert (xp - xm) / (2 * dv) == pytest.approx(r[3], rel=1e-6)
+            assert (zp - zm) / (2 * dv) == pytest.approx(r[4], rel=1e-7)
+    for h in (2e5, 1.1e6):
+        np.testing.assert_allclose(catenary_suspended(h, w * L, L, w, EA),
+                                   catenary_grounded(h, w * L, L, w, EA), rtol=1e-12)

@@ -42,7 +42,7 @@ def k(tmp_path_factory):
            "fd_congruence3": (None, [DP, DP, DP]),
            "fd_transform3": (None, [c_double] * 4 + [DP]),
            "fd_symmetrise3": (None, [DP]),
-           "fd_pchip": (c_double, [DP, DP, c_int, c_double]),
+           "fd_piecewise_cubic": (c_double, [DP, c_int, DP, c_double]),
            "fd_pairwise_sum": (c_double, [DP, c_int]),
            "fd_splitmix64_uniform": (None, [c_uint64, c_int, DP]),
            "fd_brentq": (c_double, [ROOT_FN, c_void_p, c_double, c_double]),
@@ -118,16 +118,18 @@ def test_rigid_body_transform_moves_loads_like_numpy(k):
 
 
 @pytest.mark.parametrize("n", [2, 3, 7, 40])
-def test_pchip_equals_scipy_inside_and_beyond_the_ends(k, n):
+def test_piecewise_cubic_of_pchip_coefficients_equals_scipy_inside_and_beyond_the_ends(k, n):
+    """The FMUs evaluate scipy's PchipInterpolator coefficients (written into model.h at
+    build): the same values as scipy's own evaluation, at the knots, between and beyond."""
     rng = np.random.default_rng(n)
     x = np.cumsum(rng.uniform(0.05, 1.0, n))
     xs = arr(x)  # (array, pointer): the array outlives the pointer
     for y in (rng.standard_normal(n), np.cumsum(rng.uniform(0, 1, n)), np.zeros(n)):
-        ys = arr(y)
         ref = PchipInterpolator(x, y, extrapolate=True)
+        cs = arr(np.ascontiguousarray(ref.c.T))  # [interval][power]
         for w in np.concatenate([x, np.linspace(x[0] - 0.3, x[-1] + 0.3, 97)]):
-            assert k.fd_pchip(xs[1], ys[1], n, w) == pytest.approx(float(ref(w)), rel=1e-12,
-                                                                   abs=1e-12)
+            assert k.fd_piecewise_cubic(xs[1], n, cs[1], w) == pytest.approx(
+                float(ref(w)), rel=1e-14, abs=1e-14)
 
 
 def test_pairwise_sum_is_numpys_to_the_bit(k):

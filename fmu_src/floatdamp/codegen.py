@@ -5,8 +5,12 @@
 
 Targets: the equations of motion ``mechanics/_generated/eom_<config>.py`` (sympy derivation of
 each damper network, :mod:`floatdamp.mechanics.codegen`), the ballast compensation's closed
-form ``mechanics/_generated/ballast.py`` (:mod:`floatdamp.mechanics.ballast`) and, in a source checkout, the
-README's FMU variable table (:func:`floatdamp.engine.variables.markdown_table`, between the
+form ``mechanics/_generated/ballast.py`` (:mod:`floatdamp.mechanics.ballast`), the platform's
+hub and tower-base outputs and their linearisation ``mechanics/_generated/outputs.py``
+(:mod:`floatdamp.mechanics.outputs`), the elastic catenary's reach and Jacobian
+``mechanics/_generated/catenary.py`` and ``fmu_src/native/catenary_forms.h``
+(:mod:`floatdamp.mechanics.catenary`) and, in a source checkout, the README's FMU variable
+table (:func:`floatdamp.engine.variables.markdown_table`, between the
 ``<!-- generated: ... -->`` markers). What the FMU builds generate (the native ``model.h``,
 ``modelDescription.xml``) is made at build time from the same tables and is not committed.
 """
@@ -18,6 +22,7 @@ from pathlib import Path
 from typing import Callable
 
 README = Path(__file__).resolve().parents[2] / "README.md"
+NATIVE_DIR = Path(__file__).resolve().parents[1] / "native"
 
 
 @dataclass(frozen=True)
@@ -70,11 +75,15 @@ def targets(readme: Path | None = README) -> list[Target]:
     from .engine.variables import markdown_table
     from .mechanics import codegen
 
-    from .mechanics import ballast
+    from .mechanics import ballast, catenary, outputs
 
     out = [Target(codegen.GENERATED_DIR / f"eom_{c}.py", lambda c=c: _eom(c))
            for c in codegen.CONFIGS]
     out.append(Target(codegen.GENERATED_DIR / "ballast.py", ballast.render_python))
+    out.append(Target(codegen.GENERATED_DIR / "outputs.py", outputs.render_python))
+    out.append(Target(codegen.GENERATED_DIR / "catenary.py", catenary.render_python))
+    if NATIVE_DIR.is_dir():  # a source checkout
+        out.append(Target(NATIVE_DIR / catenary.C_HEADER, catenary.render_c))
     if readme is not None and readme.exists():
         out.append(Target(readme, markdown_table, "fmu-variables"))
     return out

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import check_positive
+from .mechanics._generated.outputs import platform_outputs, platform_outputs_linear
 
 #: The platform file of the OC4 DeepCwind semisubmersible with the NREL 5 MW turbine.
 PLATFORM_FILE = Path(__file__).resolve().parent / "data" / "platforms" / "oc4_nrel5mw.toml"
@@ -127,9 +128,11 @@ class Platform:
         return (F_hub, 0.0, self.hub_lever * math.cos(theta1) * F_hub)
 
     def hub_motion(self, x1, theta1, x1_d, theta1_d):
-        """Fore-aft position (m) and velocity (m/s) of the hub on the exact pose."""
-        Zh = self.hub_lever
-        return x1 + Zh * math.sin(theta1), x1_d + Zh * math.cos(theta1) * theta1_d
+        """Fore-aft position (m) and velocity (m/s) of the hub on the exact pose
+        (:mod:`floatdamp.mechanics.outputs`)."""
+        out = platform_outputs(x1, 0.0, theta1, x1_d, 0.0, theta1_d, 0.0, 0.0, 0.0, 0.0,
+                               self.hub_lever, 0.0, self.g, 0.0, 0.0, 0.0)
+        return out[0], out[1]
 
     def damper_mass(self, mass_ratio: float) -> float:
         """One column's damper mass ``mu m1 / 3`` (kg): the three dampers share the total
@@ -224,31 +227,22 @@ TOWER_TOP = tower_top()
 """Tower plus rotor-nacelle assembly above the tower base (:func:`tower_top`)."""
 
 
+def output_arguments(platform: Platform, q, qd, qdd, F_hub: float) -> tuple:
+    """The arguments of :mod:`floatdamp.mechanics.outputs`' closed forms."""
+    tt = TOWER_TOP
+    return (*q[:3], *qd[:3], *qdd[:3], F_hub, platform.hub_lever,
+            TOWER_BASE_HEIGHT - platform.zG, platform.g, tt.Sx, tt.Sz, tt.J_B)
+
+
 def tower_base_moment(platform: Platform, q, qd, qdd, F_hub: float) -> float:
     """Tower-base fore-aft bending moment (N m) on the exact pose, positive tilting the tower
-    downwind (the sense of pitch): the moment about the tower base B of the loads on the
-    rigid structure above it, hub thrust, weight and d'Alembert forces (-m a, -J theta1'')::
-
-        M = (Zh - Z_B) cos(th) F_hub + (Sx cos(th) + Sz sin(th)) (g + z1'')
-            - (Sz cos(th) - Sx sin(th)) x1'' - (J_B + Z_B Sz) th'' - Z_B Sx th'^2
-
-    ``Z_B = TOWER_BASE_HEIGHT - zG`` is B's height above the CG (body frame), ``Zh - Z_B``
-    the hub above B, ``m_u, Sx, Sz, J_B`` :data:`TOWER_TOP`; ``q, qd, qdd`` the CG's surge,
-    heave, pitch and their rates and accelerations (first three entries used). At rest
-    M = g Sx (the rotor hangs upwind: -1.42e6 N m)."""
-    th, thd = q[2], qd[2]
-    c, s = math.cos(th), math.sin(th)
-    tt, zb = TOWER_TOP, TOWER_BASE_HEIGHT - platform.zG
-    return ((platform.hub_height - TOWER_BASE_HEIGHT) * c * F_hub
-            + (tt.Sx * c + tt.Sz * s) * (platform.g + qdd[1])
-            - (tt.Sz * c - tt.Sx * s) * qdd[0]
-            - (tt.J_B + zb * tt.Sz) * qdd[2] - zb * tt.Sx * thd * thd)
+    downwind: the closed form of :mod:`floatdamp.mechanics.outputs` with the data of
+    :data:`TOWER_TOP`; ``q, qd, qdd`` the CG's surge, heave, pitch and their rates and
+    accelerations (first three entries used). At rest M = g Sx (-1.42e6 N m)."""
+    return platform_outputs(*output_arguments(platform, q, qd, qdd, F_hub))[2]
 
 
 def tower_base_moment_linear(platform: Platform, q, qdd, F_hub: float) -> float:
-    """:func:`tower_base_moment` linearised about rest (the linear model's output):
-    ``g Sx + (Zh - Z_B) F_hub + g Sz th + Sx z1'' - Sz x1'' - (J_B + Z_B Sz) th''``."""
-    tt, zb = TOWER_TOP, TOWER_BASE_HEIGHT - platform.zG
-    return (platform.g * tt.Sx + (platform.hub_height - TOWER_BASE_HEIGHT) * F_hub
-            + platform.g * tt.Sz * q[2] + tt.Sx * qdd[1] - tt.Sz * qdd[0]
-            - (tt.J_B + zb * tt.Sz) * qdd[2])
+    """:func:`tower_base_moment` linearised about rest (the linear model's output)."""
+    return platform_outputs_linear(*output_arguments(platform, q, (0.0, 0.0, 0.0), qdd,
+                                                      F_hub))[2]

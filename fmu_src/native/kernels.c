@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "kernels.h"
+#include "catenary_forms.h"
 
 #ifndef M_PI /* not in strict C99's math.h */
 #define M_PI 3.14159265358979323846
@@ -168,68 +169,28 @@ int fd_expm(int n, const double *A, double *E)
     return rc;
 }
 
-static int sign(double v)
+double fd_piecewise_cubic(const double *x, int n, const double (*c)[4], double w)
 {
-    return (v > 0.0) - (v < 0.0);
-}
-
-static double pchip_slope(double h0, double h1, double m0, double m1)
-{
-    /* three-point end slope, shape preserving (scipy's PchipInterpolator._edge_case) */
-    double d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
-    if (sign(d) != sign(m0)) {
-        return 0.0;
+    /* scipy's PPoly: the interval with x[k] <= w < x[k+1] (the end ones extended), the
+     * local power series summed from its constant term up */
+    int lo = 0, hi = n - 1;
+    double s, z, r;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (x[mid] <= w) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
     }
-    if (sign(m0) != sign(m1) && fabs(d) > 3.0 * fabs(m0)) {
-        return 3.0 * m0;
-    }
-    return d;
-}
-
-double fd_pchip_derivative(const double *x, const double *y, int nw, int k)
-{
-    double h0, h1, m0, m1, w1, w2;
-    if (nw == 2) {
-        return (y[1] - y[0]) / (x[1] - x[0]);
-    }
-    if (k == 0) {
-        h0 = x[1] - x[0];
-        h1 = x[2] - x[1];
-        return pchip_slope(h0, h1, (y[1] - y[0]) / h0, (y[2] - y[1]) / h1);
-    }
-    if (k == nw - 1) {
-        h0 = x[nw - 1] - x[nw - 2];
-        h1 = x[nw - 2] - x[nw - 3];
-        return pchip_slope(h0, h1, (y[nw - 1] - y[nw - 2]) / h0, (y[nw - 2] - y[nw - 3]) / h1);
-    }
-    h0 = x[k] - x[k - 1];
-    h1 = x[k + 1] - x[k];
-    m0 = (y[k] - y[k - 1]) / h0;
-    m1 = (y[k + 1] - y[k]) / h1;
-    if (sign(m0) != sign(m1) || m0 == 0.0 || m1 == 0.0) {
-        return 0.0;
-    }
-    w1 = 2.0 * h1 + h0;
-    w2 = h1 + 2.0 * h0;
-    return (w1 + w2) / (w1 / m0 + w2 / m1);
-}
-
-double fd_pchip(const double *x, const double *y, int n, double w)
-{
-    int k = 0;
-    double h, t, d0, d1, h00, h10, h01, h11;
-    while (k < n - 2 && w > x[k + 1]) {
-        k++;
-    }
-    h = x[k + 1] - x[k];
-    t = (w - x[k]) / h;
-    d0 = fd_pchip_derivative(x, y, n, k);
-    d1 = fd_pchip_derivative(x, y, n, k + 1);
-    h00 = (1 + 2 * t) * (1 - t) * (1 - t);
-    h10 = t * (1 - t) * (1 - t);
-    h01 = t * t * (3 - 2 * t);
-    h11 = t * t * (t - 1);
-    return h00 * y[k] + h10 * h * d0 + h01 * y[k + 1] + h11 * h * d1;
+    s = w - x[lo];
+    r = c[lo][3];
+    z = s;
+    r += c[lo][2] * z;
+    z *= s;
+    r += c[lo][1] * z;
+    z *= s;
+    return r + c[lo][0] * z;
 }
 
 void fd_congruence3(const double *T, const double *X, double *out)
@@ -430,29 +391,19 @@ void fd_wavenumbers(const double *w, int n, double g, double depth, double *k)
     }
 }
 
-/* mooring.fd_catenary_residual: r = (x - xF, z - zF, dx/dH, dx/dV, dz/dV) at (H, V). */
+/* r = (x - xF, z - zF, dx/dH, dx/dV, dz/dV) at (H, V): the generated closed forms of
+ * floatdamp.mechanics.catenary (catenary_forms.h). */
 void fd_catenary_residual(const FdCatenaryLine *line, double H, double V, double xf, double zf,
                           double *r)
 {
-    const double L = line->L, w = line->w, EA = line->EA;
-    const double a = V / H, sa = sqrt(1.0 + a * a);
-    double x, z;
-    if (V > w * L) {
-        const double b = (V - w * L) / H, sb = sqrt(1.0 + b * b);
-        x = H / w * (asinh(a) - asinh(b)) + H * L / EA;
-        z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA;
-        r[2] = (asinh(a) - asinh(b) - a / sa + b / sb) / w + L / EA;
-        r[3] = (1.0 / sa - 1.0 / sb) / w;
-        r[4] = (a / sa - b / sb) / w + L / EA;
+    const double a[5] = {H, V, line->L, line->w, line->EA};
+    if (V > line->w * line->L) {
+        catenary_suspended(a, r);
     } else {
-        x = L - V / w + H / w * asinh(a) + H * L / EA;
-        z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w);
-        r[2] = (asinh(a) - a / sa) / w + L / EA;
-        r[3] = (1.0 / sa - 1.0) / w;
-        r[4] = (a / sa) / w + V / (EA * w);
+        catenary_grounded(a, r);
     }
-    r[0] = x - xf;
-    r[1] = z - zf;
+    r[0] -= xf;
+    r[1] -= zf;
 }
 
 /* mooring.catenary_initial_guess (Peyrot and Goulois). */

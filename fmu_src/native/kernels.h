@@ -30,10 +30,10 @@ void fd_transform3(double fx, double fz, double tx, double tz, double *T);
 void fd_symmetrise3(double *X);
 
 /* ---------------------------------------------------------------- interpolation */
-/* Slope at x[k] of the monotone cubic through (x, y) (scipy's PchipInterpolator, n >= 2). */
-double fd_pchip_derivative(const double *x, const double *y, int n, int k);
-/* Value at w of the monotone cubic through (x, y), extrapolated from the end intervals. */
-double fd_pchip(const double *x, const double *y, int n, double w);
+/* Value at w of the piecewise cubic on the n knots x with coefficients c[k] (highest power
+ * first, in w - x[k]; scipy's PPoly.c[:, k]), extrapolated from the end intervals. The
+ * native FMUs' tables carry scipy's PchipInterpolator coefficients, computed at build. */
+double fd_piecewise_cubic(const double *x, int n, const double (*c)[4], double w);
 
 /* ---------------------------------------------------------------- sums, draws, roots */
 /* numpy's pairwise summation of n doubles (DOUBLE_pairwise_sum, PW_BLOCKSIZE 128). */

@@ -1,5 +1,6 @@
 /*
- * The hydrodynamic coefficients at hydro_omega (PCHIP of the table, moved to the CG) and the
+ * The hydrodynamic coefficients at hydro_omega (the table's PCHIP, its coefficients from scipy
+ * at build; moved to the CG) and the
  * Cummins radiation memory of the native Semisub FMUs (floatdamp/hydrodynamics/hydro.py,
  * radiation.py).
  */
@@ -11,24 +12,13 @@
 
 #include "semisub.h"
 
-/* PCHIP value at w of column e of a table stored [omega][9]. */
-static double pchip(const double (*table)[9], int e, double w)
-{
-    double y[HYD_NW];
-    int i;
-    for (i = 0; i < HYD_NW; i++) {
-        y[i] = table[i][e];
-    }
-    return fd_pchip(HYD_OMEGA, y, HYD_NW, w);
-}
-
 void hydro_coefficients(State *s, double omega, double zG, int mooring)
 {
     double A[9], B[9], T[9], Tsw[9], Km[9];
     int e;
     for (e = 0; e < 9; e++) {
-        A[e] = pchip(HYD_A, e, omega);
-        B[e] = pchip(HYD_B, e, omega);
+        A[e] = fd_piecewise_cubic(HYD_OMEGA, HYD_NW, HYD_A_PCHIP[e], omega);
+        B[e] = fd_piecewise_cubic(HYD_OMEGA, HYD_NW, HYD_B_PCHIP[e], omega);
     }
     fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
     fd_congruence3(T, A, s->Ah);

@@ -426,9 +426,7 @@ static void load(const State *s, double theta1, double *u)
  * the sea's at the origin at time. */
 int compute_outputs(const State *s, double time, const double *wave, double *out)
 {
-    double u[NU], qdd[N], stroke[3], force[3], wl[3], zh = hub_lever(s);
-    double zb = TWR_BASE_HEIGHT - value_or(s, VR_ZG, DEF_ZG), lh = DEF_HUB_HEIGHT - TWR_BASE_HEIGHT;
-    double f_hub = s->k.val[VR_F_HUB];
+    double u[NU], qdd[N], stroke[3], force[3], wl[3];
     const double *q = s->k.y, *qd = s->k.y + N;
     int i, j;
     load(s, s->nonlinear ? q[2] : 0.0, u);
@@ -477,21 +475,20 @@ int compute_outputs(const State *s, double time, const double *wave, double *out
             out[VR_DAMPER_FORCE_2 - VR_OUT0 + i] = force[i];
         }
     }
-    /* floatdamp.platform.tower_base_moment (exact pose) and tower_base_moment_linear */
-    if (s->nonlinear) {
-        const double c = cos(q[2]), sn = sin(q[2]);
-        out[VR_HUB_SURGE - VR_OUT0] = q[0] + zh * sn;
-        out[VR_HUB_VELOCITY - VR_OUT0] = qd[0] + zh * c * qd[2];
-        out[VR_TOWER_BASE_MOMENT - VR_OUT0] =
-            lh * c * f_hub + (TWR_SX * c + TWR_SZ * sn) * (HYD_G + qdd[1])
-            - (TWR_SZ * c - TWR_SX * sn) * qdd[0] - (TWR_JB + zb * TWR_SZ) * qdd[2]
-            - zb * TWR_SX * qd[2] * qd[2];
-    } else {
-        out[VR_HUB_SURGE - VR_OUT0] = q[0] + zh * q[2];
-        out[VR_HUB_VELOCITY - VR_OUT0] = qd[0] + zh * qd[2];
-        out[VR_TOWER_BASE_MOMENT - VR_OUT0] =
-            HYD_G * TWR_SX + lh * f_hub + HYD_G * TWR_SZ * q[2] + TWR_SX * qdd[1]
-            - TWR_SZ * qdd[0] - (TWR_JB + zb * TWR_SZ) * qdd[2];
+    { /* hub motion and tower-base moment: floatdamp.mechanics.outputs, generated */
+        const double a[16] = {q[0], q[1], q[2], qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2],
+                              s->k.val[VR_F_HUB], hub_lever(s),
+                              TWR_BASE_HEIGHT - value_or(s, VR_ZG, DEF_ZG), HYD_G, TWR_SX,
+                              TWR_SZ, TWR_JB};
+        double o[3];
+        if (s->nonlinear) {
+            platform_outputs(a, o);
+        } else {
+            platform_outputs_linear(a, o);
+        }
+        out[VR_HUB_SURGE - VR_OUT0] = o[0];
+        out[VR_HUB_VELOCITY - VR_OUT0] = o[1];
+        out[VR_TOWER_BASE_MOMENT - VR_OUT0] = o[2];
     }
     out[VR_WAVE_ELEVATION - VR_OUT0] = wave_elevation(s->sea, time);
     /* fairlead tensions: MoorDyn's of its last step, the catenary's at this pose, else 0 */

@@ -46,9 +46,11 @@ import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
+from scipy.interpolate import PchipInterpolator
+
 import floatdamp
 from floatdamp.mechanics.codegen_c import render_c
-from floatdamp.mechanics import ballast
+from floatdamp.mechanics import ballast, outputs as output_forms
 from floatdamp.dynamics.model import (MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS,
                                       TUNABLES)
 from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
@@ -61,6 +63,9 @@ from floatdamp.harness.fmus import win64
 from floatdamp.harness.fmus.sources import (  # noqa: F401 (re-export)
     NATIVE_DIR, build_each, core_tag, fmi_headers_dir)
 
+#: the numerical kernels every model that steps physics compiles (kernels.c includes the
+#: generated catenary_forms.h)
+KERNEL_FILES = ("kernels.c", "kernels.h", "catenary_forms.h")
 #: the FMI versions a native FMU is built for, and the frame's layer for each
 FMI_LAYERS = {2: "fmi2_frame.c", 3: "fmi3_frame.c"}
 #: the FMI headers (from fmpy) each version compiles with; the frame speaks FMI 2.0's types
@@ -84,7 +89,7 @@ def c_files(fmi: int = 2) -> tuple[str, ...]:
     """Every file of the native implementation copied into ``sources/`` (C files compiled):
     the frame and its FMI layer, the numerical kernels, the Semisub model and the MoorDyn
     run-time module."""
-    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "kernels.c", "kernels.h", *SEMISUB_FILES,
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], *KERNEL_FILES, *SEMISUB_FILES,
             "moordyn_runtime.c", "moordyn_runtime.h")
 
 
@@ -534,6 +539,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     lines.append("static const double COLUMN_X_PER_LX[3] = {"
                  + ", ".join(_c_double(c.x_top / OC4.Lx) for c in OC4.columns) + "};")
     lines += ballast.render_c().splitlines()
+    lines += output_forms.render_c().splitlines()
     caus = {("parameter", "fixed"): "CAUSALITY_FIXED", ("parameter", "tunable"): "CAUSALITY_TUNABLE",
             ("input", "continuous"): "CAUSALITY_INPUT", ("output", "continuous"): "CAUSALITY_OUTPUT"}
 
@@ -552,9 +558,14 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     nw = len(table.omega)
     lines.append(f"#define HYD_NW {nw}")
     lines.append(f"static const double HYD_OMEGA[HYD_NW] = {{{', '.join(map(_c_double, table.omega))}}};")
-    for name, data in (("HYD_A", table.A), ("HYD_B", table.B)):
-        rows = ["{" + ", ".join(_c_double(x) for x in m.ravel()) + "}" for m in data]
-        lines.append(f"static const double {name}[HYD_NW][9] = {{\n    " + ",\n    ".join(rows) + "};")
+    # A(omega), B(omega) as HydroTable.interpolate takes them: scipy's PCHIP, its piecewise
+    # coefficients [entry][interval][power] computed here (the C evaluates them)
+    for name, data in (("HYD_A_PCHIP", table.A), ("HYD_B_PCHIP", table.B)):
+        coef = PchipInterpolator(table.omega, data.reshape(nw, 9), axis=0).c  # (4, nw-1, 9)
+        rows = ["{" + ", ".join("{" + ", ".join(_c_double(x) for x in coef[:, k, e]) + "}"
+                                for k in range(nw - 1)) + "}" for e in range(9)]
+        lines.append(f"static const double {name}[9][HYD_NW - 1][4] = {{\n    "
+                     + ",\n    ".join(rows) + "};")
     lines.append("static const double HYD_K[9] = {" + ", ".join(map(_c_double, table.K.ravel())) + "};")
     lines.append("static const double HYD_REF[3] = {" + ", ".join(map(_c_double, table.reference_point)) + "};")
     lines.append(f"#define HYD_VOL {_c_double(displaced_volume(table.attrs, OC4.displaced_volume))}")

@@ -19,17 +19,18 @@ import floatdamp
 from floatdamp.aero import wind
 from floatdamp.harness.fmus import win64
 from floatdamp.harness.fmus.build import fmi_headers_dir
-from floatdamp.harness.fmus.native import (BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS, LDLIBS, NATIVE_DIR,
-                            _c_double, compile_and_pack, header_prologue, table_header,
-                            table_model_description)
+from floatdamp.harness.fmus.native import (BINARY_FOLDER, CFLAGS, FMI_HEADERS, FMI_LAYERS,
+                                           KERNEL_FILES, LDLIBS, NATIVE_DIR, _c_double,
+                                           compile_and_pack, header_prologue, table_header,
+                                           table_model_description)
 
 NAME = "Wind"
 
 
 def c_files(fmi: int = 2) -> tuple[str, ...]:
     """The files of the native Wind FMU copied into ``sources/`` (C files compiled)."""
-    return ("frame.c", "frame.h", FMI_LAYERS[fmi], "kernels.c", "kernels.h", "values.c",
-            "values.h", "wind_model.c")
+    return ("frame.c", "frame.h", FMI_LAYERS[fmi], *KERNEL_FILES, "values.c", "values.h",
+            "wind_model.c")
 
 
 def model_header(guid: str) -> str:

@@ -46,7 +46,8 @@ from ..hydrodynamics.hydro import as_table
 from ..mechanics.integrate import StepFailure
 from ..dynamics.model import TUNABLES, SemisubModel, active_state, full_state
 from ..hydrodynamics.waves import Sea, WaveExcitation, WaveKinematics
-from ..platform import Platform, tower_base_moment, tower_base_moment_linear
+from ..mechanics._generated.outputs import platform_outputs_linear
+from ..platform import Platform, output_arguments, tower_base_moment, tower_base_moment_linear
 from .variables import INPUTS, model_name, variables_for
 from ..dynamics.model import MOORING_MODELS, RADIATION_MODELS, needs_nonlinear_path
 
@@ -498,12 +499,13 @@ class PlatformStepper:
             if model.config != "baseline":
                 out += list(model.eom.strokes(q))
                 out += list(model.eom.top_forces(q, qd, qdd, model.p))
-            Zh = model.platform.hub_lever  # hub motion, linearised
-            out += [q[0] + Zh * q[2], qd[0] + Zh * qd[2]]
-            # the tower-base moment linearised, less its rest value and its F_hub term (below)
+            # hub motion and tower-base moment linearised; the moment less its rest value
+            # and its F_hub term (below)
             pf = model.platform
-            out.append(tower_base_moment_linear(pf, q, qdd, 0.0)
-                       - tower_base_moment_linear(pf, np.zeros(3), np.zeros(3), 0.0))
+            hub_surge, hub_velocity, moment = platform_outputs_linear(
+                *output_arguments(pf, q, qd, qdd, 0.0))
+            out += [hub_surge, hub_velocity,
+                    moment - tower_base_moment_linear(pf, np.zeros(3), np.zeros(3), 0.0)]
             return np.array(out, float)
 
         ns = A.shape[0]  # 2 na + radiation memory

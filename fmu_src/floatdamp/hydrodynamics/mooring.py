@@ -81,6 +81,7 @@ import numpy as np
 
 from ..console import console_lock
 from ..errors import FloatdampInputError, check_positive, check_range
+from ..mechanics._generated.catenary import catenary_grounded, catenary_suspended
 from ..platform import OC4, Platform, platform_data
 
 __all__ = ["MooringLines", "OC4_MOORING", "R14_TABLE_LENGTH", "QuasiStaticCatenary",
@@ -281,26 +282,11 @@ def _wet_weight(lines: MooringLines, platform: Platform) -> float:
 
 
 def catenary_residual(H, V, xf, zf, L, w, EA):
-    """Elastic catenary with seabed contact (equations at :class:`QuasiStaticCatenary`):
+    """Elastic catenary with seabed contact (:mod:`floatdamp.mechanics.catenary`):
     ``(x - xF, z - zF, dx/dH, dx/dV, dz/dV)`` at the fairlead tensions ``H, V`` (N); the
-    Jacobian is symmetric (``dz/dH = dx/dV``: the line has a strain energy). Pure Python,
-    operation by operation as ``catenary_residual`` in the native FMU."""
-    a = V / H
-    sa = math.sqrt(1.0 + a * a)
-    if V > w * L:
-        b = (V - w * L) / H
-        sb = math.sqrt(1.0 + b * b)
-        x = H / w * (math.asinh(a) - math.asinh(b)) + H * L / EA
-        z = H / w * (sa - sb) + (V * L - 0.5 * w * L * L) / EA
-        dxdH = (math.asinh(a) - math.asinh(b) - a / sa + b / sb) / w + L / EA
-        dxdV = (1.0 / sa - 1.0 / sb) / w
-        dzdV = (a / sa - b / sb) / w + L / EA
-    else:
-        x = L - V / w + H / w * math.asinh(a) + H * L / EA
-        z = H / w * (sa - 1.0) + V * V / (2.0 * EA * w)
-        dxdH = (math.asinh(a) - a / sa) / w + L / EA
-        dxdV = (1.0 / sa - 1.0) / w
-        dzdV = (a / sa) / w + V / (EA * w)
+    Jacobian is symmetric (``dz/dH = dx/dV``: the line has a strain energy)."""
+    form = catenary_suspended if V > w * L else catenary_grounded
+    x, z, dxdH, dxdV, dzdV = form(H, V, L, w, EA)
     return x - xf, z - zf, dxdH, dxdV, dzdV
 
 
@@ -359,21 +345,9 @@ class QuasiStaticCatenary:
 
     Jonkman, *Dynamics Modeling and Loads Analysis of an Offshore Floating Wind Turbine*,
     NREL/TP-500-41958 (2007), quasi-static mooring-line model; the same equations as MAP++
-    with ``CB = 0``. For a
-    line of unstretched length L, apparent weight w per length and stiffness EA, with the
-    fairlead a horizontal distance ``xF`` and a height ``zF`` from the anchor, the horizontal
-    and vertical fairlead tensions ``H, V`` solve (``a = V/H``)
-
-    * line off the seabed (``V > w L``), ``b = (V - w L)/H``::
-
-        xF = H/w [asinh a - asinh b] + H L / EA
-        zF = H/w [sqrt(1+a^2) - sqrt(1+b^2)] + (V L - w L^2 / 2) / EA
-
-    * part of the line ``L_B = L - V/w`` resting on the seabed (no friction)::
-
-        xF = L_B + H/w asinh a + H L / EA
-        zF = H/w [sqrt(1+a^2) - 1] + V^2 / (2 EA w)
-
+    with ``CB = 0``, stated once in :mod:`floatdamp.mechanics.catenary`: the fairlead's
+    reach ``(xF, zF)`` from the anchor as a function of its horizontal and vertical tensions
+    ``H, V``, off the seabed or partly resting on it,
     solved by Newton's method with the analytic Jacobian (:func:`catenary_solve`)
     warm-started from the last solution, first from Peyrot & Goulois' guess. A line pulls
     its fairlead towards the anchor with H and down with V.
