@@ -2,7 +2,8 @@
  * What the native Semisub FMU's modules share: the sizes of its state, the sea, the
  * instance's state and its model, and the functions one module gives another (one module
  * per physics: semisub_hydro.c, semisub_waves.c, semisub_drag.c, semisub_mooring.c; the
- * model, its stepping and the contract with the frame in semisub_model.c).
+ * time integration in semisub_dynamics.c; the model's build, outputs and the contract with
+ * the frame in semisub_model.c).
  */
 #ifndef FLOATDAMP_SEMISUB_H
 #define FLOATDAMP_SEMISUB_H
@@ -164,6 +165,18 @@ int md_start(Component *c, const State *s, double *tension, char *why, size_t le
 int md_step(Component *c, const State *s, double t, double dt, double *mo,
             double *tension, char *why, size_t len);
 void undo_mooring(Component *c, int moved, long n_sub);
+
+/* semisub_dynamics.c */
+double hub_lever(const State *s);
+void platform_load(const State *s, double theta1, double *u);
+int linear_state_space(const State *s, double *A, double *B);
+void linear_from_full(const State *s, const double *y, double *x);
+void full_from_linear(const State *s, const double *x, double *y);
+int accelerations(const State *s, const double *y, const double *u, double *qdd);
+int steady_wave_state(const State *s, const Sea *sea, double t, double *y);
+int linear_advance(State *s, double t, double dt, long n_sub, double *wl);
+int nonlinear_advance(Component *c, double t, double dt, long n_sub, int *moved, char *why,
+                      size_t len);
 
 /* semisub_model.c */
 int build_model(State *s, char *why, size_t len);

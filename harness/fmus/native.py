@@ -82,7 +82,8 @@ WIN64_FOLDER = {2: "win64", 3: "x86_64-windows"}
 
 #: the Semisub model: one module per physics behind its shared header, and the model itself
 SEMISUB_FILES = ("semisub.h", "semisub_hydro.c", "semisub_waves.c", "semisub_drag.c",
-                 "semisub_mooring.c", "semisub_values.c", "semisub_states.c", "semisub_model.c")
+                 "semisub_mooring.c", "semisub_values.c", "semisub_states.c", "semisub_dynamics.c",
+                 "semisub_model.c")
 
 
 def c_files(fmi: int = 2) -> tuple[str, ...]:
