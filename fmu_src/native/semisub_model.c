@@ -12,6 +12,7 @@
  * module per physics beside it (semisub.h declares what they give each other):
  * semisub_hydro.c (coefficients, radiation memory), semisub_waves.c (the sea),
  * semisub_drag.c (Morison drag), semisub_mooring.c (catenaries, MoorDyn), with
+ * semisub_dynamics.c (the time integration, one communication step of each path),
  * semisub_values.c (the value checks) and semisub_states.c (FMU states):
  *
  *   - the values: their ranges (VAR_MIN/VAR_MAX of model.h), fixed parameters kept after
@@ -20,8 +21,8 @@
  *   - FMU states that hold only the primary state (values, pose, radiation memory, held
  *     load, and MoorDyn's own serialised line state), validated field by field before use;
  *     the derived model is rebuilt from the values on restore;
- *   - the hydrodynamic coefficients at hydro_omega: monotone cubic (PCHIP, as scipy's
- *     PchipInterpolator) interpolation, moved to the CG with the rigid-body transformation
+ *   - the hydrodynamic coefficients at hydro_omega: monotone cubic (PCHIP: scipy's
+ *     PchipInterpolator's coefficients, computed at build), moved to the CG with the rigid-body transformation
  *     and the buoyancy stiffness' geometric term (see floatdamp/hydrodynamics/hydro.py);
  *   - the platform model of floatdamp/dynamics/model.py (SemisubModel) and the step of
  *     floatdamp/engine/cosim.py (PlatformStepper), in the same order of operations:
