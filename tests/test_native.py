@@ -74,6 +74,37 @@ def test_sources_compile_with_all_warnings_as_errors(native_dir, tmp_path, confi
     assert proc.returncode == 0, proc.stderr
 
 
+def test_the_avx_water_velocity_gives_the_numbers_of_the_plain_one(native_dir, tmp_path):
+    """The drag's water velocity sums the wave components in four lanes; where the CPU has
+    AVX they sit in one register. A TMD decay in a JONSWAP sea with drag and the catenary
+    lines from the FMU as built equals, bit for bit, the same FMU rebuilt without the AVX
+    path (-DFLOATDAMP_NO_AVX)."""
+    path = native_dir / f"{FMU_NAMES['tmd']}.fmu"
+    root = tmp_path / "plain"
+    with zipfile.ZipFile(path) as z:
+        z.extractall(root)
+    src = root / "sources"
+    so = root / "binaries" / "linux64" / f"{FMU_NAMES['tmd']}.so"
+    proc = subprocess.run(["gcc", *CFLAGS, "-DFLOATDAMP_NO_AVX", f"-I{src}",
+                           f"-I{fmi_headers_dir()}", *map(str, sorted(src.glob("*.c"))), "-o",
+                           str(so), *LDLIBS], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    plain = tmp_path / "plain.fmu"
+    with zipfile.ZipFile(plain, "w") as z:
+        for f in sorted(root.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(root).as_posix())
+    values = {"wave_model": 2, "wave_height": 3.0, "wave_period": 10.0, "viscous_drag": True,
+              "mooring_model": 3, "radiation_model": 1, "z1_0": 0.5}
+    runs = []
+    for fmu in (path, plain):
+        with FMURunner(fmu) as r:
+            runs.append(r.run(values, 400, 0.025, outputs=["surge", "heave", "pitch",
+                                                            "stroke_2", "fairlead_tension_1"]))
+    assert np.array_equal(runs[0], runs[1])
+    assert np.ptp(runs[0][:, 0]) > 0.01  # the sea moves the platform
+
+
 @pytest.mark.parametrize("config", FMU_NAMES)
 def test_native_fmu_validates_and_matches_python_interface(native_dir, fmu_dir, config):
     path = native_dir / f"{FMU_NAMES[config]}.fmu"

@@ -368,16 +368,57 @@ long wave_substeps(const Sea *sea, double dt)
 }
 
 /* Water velocity (u, w) in m/s of row r of the kinematics at the phases (pc, ps) = (cos,
- * sin) of omega t + phase: WaveKinematics.velocity. */
-#if defined(__GNUC__)
-/* two doubles in one SSE2 register (GCC and Clang vector extension) */
-typedef double Pair __attribute__((vector_size(16)));
-
-static Pair pair_at(const double *p)
+ * sin) of omega t + phase: WaveKinematics.velocity. Four partial sums, component j in sum
+ * j mod 4 (a summation order like a BLAS product's): the hot loop of a drag step in waves.
+ * With GCC or Clang the four sit in vector lanes, lane by lane the same operations (no
+ * fused multiply-add): the same numbers, in one AVX register where the CPU has AVX (not on
+ * Windows, whose 64-bit ABI does not align the stack for it), else in two SSE2 ones. */
+static void velocity_sums(const Sea *sea, int r, const double *pc, const double *ps,
+                          double *sums, int *done)
 {
-    Pair v;
-    memcpy(&v, p, sizeof v);
-    return v;
+    const int n = sea->n;
+    const double *Ur = sea->kin + (size_t)r * 4 * (size_t)n, *Ui = Ur + n, *Wr = Ur + 2 * n;
+    const double *Wi = Ur + 3 * n;
+    int j = 0;
+    memset(sums, 0, 8 * sizeof(double));
+    for (; j + 4 <= n; j += 4) {
+        int l;
+        for (l = 0; l < 4; l++) {
+            sums[l] += Ur[j + l] * pc[j + l] - Ui[j + l] * ps[j + l];
+            sums[4 + l] += Wr[j + l] * pc[j + l] - Wi[j + l] * ps[j + l];
+        }
+    }
+    *done = j;
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__)) && !defined(_WIN32) && \
+    !defined(FLOATDAMP_NO_AVX) /* (a test builds without it) */
+#define VELOCITY_AVX 1
+/* velocity_sums with the four lanes in one 32-byte register */
+__attribute__((target("avx"))) static void velocity_sums_avx(const Sea *sea, int r,
+                                                             const double *pc,
+                                                             const double *ps, double *sums,
+                                                             int *done)
+{
+    typedef double Quad __attribute__((vector_size(32)));
+    const int n = sea->n;
+    const double *Ur = sea->kin + (size_t)r * 4 * (size_t)n, *Ui = Ur + n, *Wr = Ur + 2 * n;
+    const double *Wi = Ur + 3 * n;
+    Quad u = {0.0, 0.0, 0.0, 0.0}, w = {0.0, 0.0, 0.0, 0.0}, c, s, a, b;
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {
+        memcpy(&c, pc + j, sizeof c);
+        memcpy(&s, ps + j, sizeof s);
+        memcpy(&a, Ur + j, sizeof a);
+        memcpy(&b, Ui + j, sizeof b);
+        u += a * c - b * s;
+        memcpy(&a, Wr + j, sizeof a);
+        memcpy(&b, Wi + j, sizeof b);
+        w += a * c - b * s;
+    }
+    memcpy(sums, &u, sizeof u);
+    memcpy(sums + 4, &w, sizeof w);
+    *done = j;
 }
 #endif
 
@@ -387,47 +428,23 @@ void water_velocity(const Sea *sea, int r, const double *pc, const double *ps,
     const int n = sea->n;
     const double *Ur = sea->kin + (size_t)r * 4 * (size_t)n, *Ui = Ur + n, *Wr = Ur + 2 * n;
     const double *Wi = Ur + 3 * n;
-    double u0 = 0.0, u1 = 0.0, u2 = 0.0, u3 = 0.0, w0 = 0.0, w1 = 0.0, w2 = 0.0, w3 = 0.0;
-    int j = 0;
-    /* four partial sums (a summation order like a BLAS product's): the hot loop of a drag
-     * step in waves. With GCC or Clang two of them share a vector register, lane by lane the
-     * same operations: the same numbers in half the time. */
-#if defined(__GNUC__)
-    Pair ua = {0.0, 0.0}, ub = {0.0, 0.0}, wa = {0.0, 0.0}, wb = {0.0, 0.0};
-    for (; j + 4 <= n; j += 4) {
-        const Pair c0 = pair_at(pc + j), c1 = pair_at(pc + j + 2);
-        const Pair s0 = pair_at(ps + j), s1 = pair_at(ps + j + 2);
-        ua += pair_at(Ur + j) * c0 - pair_at(Ui + j) * s0;
-        ub += pair_at(Ur + j + 2) * c1 - pair_at(Ui + j + 2) * s1;
-        wa += pair_at(Wr + j) * c0 - pair_at(Wi + j) * s0;
-        wb += pair_at(Wr + j + 2) * c1 - pair_at(Wi + j + 2) * s1;
+    double m[8];
+    int j;
+#ifdef VELOCITY_AVX
+    if (__builtin_cpu_supports("avx")) { /* libgcc's record of the CPU, read only */
+        velocity_sums_avx(sea, r, pc, ps, m, &j);
+    } else {
+        velocity_sums(sea, r, pc, ps, m, &j);
     }
-    u0 = ua[0];
-    u1 = ua[1];
-    u2 = ub[0];
-    u3 = ub[1];
-    w0 = wa[0];
-    w1 = wa[1];
-    w2 = wb[0];
-    w3 = wb[1];
 #else
-    for (; j + 4 <= n; j += 4) {
-        u0 += Ur[j] * pc[j] - Ui[j] * ps[j];
-        u1 += Ur[j + 1] * pc[j + 1] - Ui[j + 1] * ps[j + 1];
-        u2 += Ur[j + 2] * pc[j + 2] - Ui[j + 2] * ps[j + 2];
-        u3 += Ur[j + 3] * pc[j + 3] - Ui[j + 3] * ps[j + 3];
-        w0 += Wr[j] * pc[j] - Wi[j] * ps[j];
-        w1 += Wr[j + 1] * pc[j + 1] - Wi[j + 1] * ps[j + 1];
-        w2 += Wr[j + 2] * pc[j + 2] - Wi[j + 2] * ps[j + 2];
-        w3 += Wr[j + 3] * pc[j + 3] - Wi[j + 3] * ps[j + 3];
-    }
+    velocity_sums(sea, r, pc, ps, m, &j);
 #endif
     for (; j < n; j++) {
-        u0 += Ur[j] * pc[j] - Ui[j] * ps[j];
-        w0 += Wr[j] * pc[j] - Wi[j] * ps[j];
+        m[0] += Ur[j] * pc[j] - Ui[j] * ps[j];
+        m[4] += Wr[j] * pc[j] - Wi[j] * ps[j];
     }
-    uw[0] = (u0 + u1) + (u2 + u3);
-    uw[1] = (w0 + w1) + (w2 + w3);
+    uw[0] = (m[0] + m[1]) + (m[2] + m[3]);
+    uw[1] = (m[4] + m[5]) + (m[6] + m[7]);
 }
 
 void sea_free(Sea *sea)
