@@ -55,6 +55,12 @@ typedef struct {
     double d_omega;                /* JONSWAP bin width (rad/s), 0 otherwise */
     double omega[NWC], amp[NWC], phase[NWC], k[NWC];
     double Fr[NWC][3], Fi[NWC][3]; /* complex load per component about the CG (N, N, N m) */
+    double cos_phase[NWC], sin_phase[NWC];
+    /* e^{i omega_j t} at the last time asked for (sea_rotation): the wave load, the elevation
+     * and the drag's water velocity at one time share its sines and cosines. A cache, not
+     * saved in an FMU state; sea_build empties it. */
+    int have_rotation;
+    double rotation_t, rotation_c[NWC], rotation_s[NWC];
     int n_kin;                     /* distinct still-water drag points (x, min(z, 0)) */
     int kin_of[DRAG_NP];           /* drag point -> its row in kin */
     double *kin;                   /* n_kin rows of 4 n: Re U, Im U, Re W, Im W */
@@ -95,7 +101,7 @@ typedef struct {
     int n_cache;
     int next_cache;
     Discretisation cache[N_CACHE];
-    const Sea *sea;                /* the instance's sea (NULL: still water) */
+    Sea *sea;                      /* the instance's sea (NULL: still water) */
     double md_tension[MD_NLINES];  /* MoorDyn: each line's force on its fairlead (N) at the
                                     * state's time, from its last step (or build); restored
                                     * from the saved outputs (MoorDynMooring.tensions) */
@@ -144,8 +150,9 @@ void memory_rate(const State *s, const double *y, double *dxr);
 /* semisub_waves.c */
 int sea_matches(const Sea *sea, const Core *k);
 int sea_build(Sea *sea, const State *s, char *why, size_t len);
-void wave_load(const Sea *sea, double t, double *F);
-double wave_elevation(const Sea *sea, double t);
+void sea_rotation(Sea *sea, double t, const double **c, const double **s);
+void wave_load(Sea *sea, double t, double *F);
+double wave_elevation(Sea *sea, double t);
 long wave_substeps(const Sea *sea, double dt);
 void water_velocity(const Sea *sea, int r, const double *pc, const double *ps,
                     double *uw);

@@ -22,16 +22,18 @@ void drag_load(const State *s, const double *q, const double *qd, double t, doub
 {
     const double c = cos(q[2]), sn = sin(q[2]), zc = s->zG + q[1];
     const double u1 = qd[0], w1 = qd[1], om = qd[2], dz = s->drag_dz;
-    const Sea *sea = s->sea != NULL && s->sea->n > 0 && s->sea->n_kin > 0 ? s->sea : NULL;
+    Sea *sea = s->sea != NULL && s->sea->n > 0 && s->sea->n_kin > 0 ? s->sea : NULL;
     double Fx = 0.0, Fz = 0.0, mzx = 0.0, mxz = 0.0;
     double pc[NWC], ps[NWC], vel[DRAG_NP][2];
     unsigned char have[DRAG_NP];
     int i;
-    if (sea != NULL) { /* the phases once; each point's velocity when a wet strip needs it */
+    if (sea != NULL) { /* the phases once (by the angle sum, on the sea's sines and cosines
+                        * at t); each point's velocity when a wet strip needs it */
+        const double *rc, *rs;
+        sea_rotation(sea, t, &rc, &rs);
         for (i = 0; i < sea->n; i++) {
-            double th = sea->omega[i] * t + sea->phase[i];
-            pc[i] = cos(th);
-            ps[i] = sin(th);
+            pc[i] = rc[i] * sea->cos_phase[i] - rs[i] * sea->sin_phase[i];
+            ps[i] = rs[i] * sea->cos_phase[i] + rc[i] * sea->sin_phase[i];
         }
         memset(have, 0, sizeof have);
     }

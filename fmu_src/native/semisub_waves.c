@@ -294,6 +294,11 @@ int sea_build(Sea *sea, const State *s, char *why, size_t len)
             sea->amp[j] = sqrt(2.0 * fd_jonswap_density(sea->omega[j], H, T, gamma) * dw);
         }
     }
+    for (j = 0; j < sea->n; j++) {
+        sea->cos_phase[j] = cos(sea->phase[j]);
+        sea->sin_phase[j] = sin(sea->phase[j]);
+    }
+    sea->have_rotation = 0;
     if (sea->n > 0) {
         if (!HYD_HAS_EXCITATION) {
             snprintf(why, len, "wave_model = %d with wave_height = %g m needs hydrodynamic data "
@@ -325,32 +330,53 @@ int sea_build(Sea *sea, const State *s, char *why, size_t len)
     return 0;
 }
 
-/* Wave load about the CG at time t (N, N, N m): WaveExcitation.load. */
-void wave_load(const Sea *sea, double t, double *F)
+/* (cos, sin) of omega_j t for every component, computed once per time (the last time's
+ * kept). */
+void sea_rotation(Sea *sea, double t, const double **c, const double **s)
 {
     int j;
+    if (!(sea->have_rotation && sea->rotation_t == t)) {
+        for (j = 0; j < sea->n; j++) {
+            sea->rotation_c[j] = cos(sea->omega[j] * t);
+            sea->rotation_s[j] = sin(sea->omega[j] * t);
+        }
+        sea->rotation_t = t;
+        sea->have_rotation = 1;
+    }
+    *c = sea->rotation_c;
+    *s = sea->rotation_s;
+}
+
+/* Wave load about the CG at time t (N, N, N m): WaveExcitation.load. */
+void wave_load(Sea *sea, double t, double *F)
+{
+    const double *c, *sn;
+    int j;
     F[0] = F[1] = F[2] = 0.0;
-    if (sea == NULL) {
+    if (sea == NULL || sea->n == 0) {
         return;
     }
+    sea_rotation(sea, t, &c, &sn);
     for (j = 0; j < sea->n; j++) {
-        const double c = cos(sea->omega[j] * t), sn = sin(sea->omega[j] * t);
-        F[0] += c * sea->Fr[j][0] - sn * sea->Fi[j][0];
-        F[1] += c * sea->Fr[j][1] - sn * sea->Fi[j][1];
-        F[2] += c * sea->Fr[j][2] - sn * sea->Fi[j][2];
+        F[0] += c[j] * sea->Fr[j][0] - sn[j] * sea->Fi[j][0];
+        F[1] += c[j] * sea->Fr[j][1] - sn[j] * sea->Fi[j][1];
+        F[2] += c[j] * sea->Fr[j][2] - sn[j] * sea->Fi[j][2];
     }
 }
 
-/* Elevation at the origin at time t (m): Sea.elevation. */
-double wave_elevation(const Sea *sea, double t)
+/* Elevation at the origin at time t (m): Sea.elevation, a_j cos(omega_j t + phi_j) summed by
+ * the angle sum, on the load's sines and cosines. */
+double wave_elevation(Sea *sea, double t)
 {
+    const double *c, *sn;
     double eta = 0.0;
     int j;
-    if (sea == NULL) {
+    if (sea == NULL || sea->n == 0) {
         return 0.0;
     }
+    sea_rotation(sea, t, &c, &sn);
     for (j = 0; j < sea->n; j++) {
-        eta += cos(sea->omega[j] * t + sea->phase[j]) * sea->amp[j];
+        eta += (c[j] * sea->cos_phase[j] - sn[j] * sea->sin_phase[j]) * sea->amp[j];
     }
     return eta;
 }
