@@ -49,11 +49,10 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 from scipy.interpolate import PchipInterpolator
 
 import floatdamp
-from floatdamp.mechanics.codegen_c import render_c
 from floatdamp.mechanics import ballast, outputs as output_forms
 from floatdamp.dynamics.model import (MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS,
-                                      TUNABLES)
-from floatdamp.mechanics.derive import PARAMETERS, derive, parameter_names
+                                      TUNABLES, generated)
+from floatdamp.mechanics.derive import PARAMETERS, parameter_names
 from floatdamp.mechanics.networks import CONFIGS, fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
@@ -576,7 +575,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
                  + ", ".join(map(_c_double, OC4_MOORING_STIFFNESS_SWL.ravel())) + "};")
     lines += ["", *radiation_header(table), "", *drag_header(), "", *waves_header(table), "",
               *moordyn_header(), *catenary_header()]
-    lines += ["", render_c(derive(config))]
+    lines += ["", generated(config).C_SOURCE]
     return "\n".join(included_by_every_module(lines)) + "\n"
 
 
@@ -592,22 +591,7 @@ def feedthrough_outputs(config: str) -> set[str]:
     None: the damper forces, when the derived force on the column top holds the acceleration
     of a coordinate that the mass matrix couples to the platform's, on which the inputs act:
     the inputs then reach that acceleration at once)."""
-    d = derive(config)
-    n = d.n
-    group = list(range(n))  # the mass matrix's coupling, as connected coordinates
-
-    def root(i):
-        while group[i] != i:
-            i = group[i]
-        return i
-
-    for i in range(n):
-        for j in range(n):
-            if d.M[i, j] != 0:
-                group[root(i)] = root(j)
-    platform = {root(i) for i in range(3)}  # surge, heave, pitch take the inputs
-    inertial = any(f.diff(a) != 0 and root(i) in platform
-                   for f in d.top_force for i, a in enumerate(d.qdd))
+    inertial = generated(config).TOP_FORCE_FEEDTHROUGH
     return {v.name for v in variables_for(config) if v.causality == "output"
             and (v.feedthrough or (v.feedthrough is None and inertial))}
 
@@ -848,16 +832,21 @@ def compile_and_pack(root: Path, name: str, files_: tuple, fmi: int, out_dir: Pa
     """Compile ``root/sources`` (its C files among ``files_``) into ``root/binaries`` (gcc,
     warnings as errors; and, with ``windows``, the Windows DLL when mingw-w64 is installed),
     then zip ``root`` into ``out_dir/<name>.fmu``."""
+    from concurrent.futures import ThreadPoolExecutor
+
     sources = root / "sources"
     cmd = ["gcc", *CFLAGS, f"-I{sources}",
            *[str(sources / f) for f in files_ if f.endswith(".c")], "-o",
            str(root / "binaries" / BINARY_FOLDER[fmi] / f"{name}.so"), *LDLIBS]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    with ThreadPoolExecutor(1) as pool:  # the Windows DLL compiles beside the Linux binary
+        dll = pool.submit(win64.build_win64_binary, sources, name,
+                          root / "binaries" / WIN64_FOLDER[fmi] / f"{name}.dll") if (
+            windows and win64.mingw_compiler() is not None) else None
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if dll is not None:
+            dll.result()
     if proc.returncode != 0:
         raise RuntimeError(f"gcc failed for {name}:\n{proc.stderr[-4000:]}")
-    if windows and win64.mingw_compiler() is not None:
-        win64.build_win64_binary(sources, name,
-                                 root / "binaries" / WIN64_FOLDER[fmi] / f"{name}.dll")
     fmu = Path(out_dir) / f"{name}.fmu"
     # a unique temporary name, renamed into place: concurrent builds into one folder both
     # succeed, and a killed build never leaves a truncated FMU

@@ -10,7 +10,10 @@ order, ``q``/``qd``/``qdd`` sequences of length n):
 * ``mass_matrix(q, p) -> (n, n)``; ``forces(q, qd, p) -> (n,)``: ``M q'' = f + Q``;
 * ``linear_matrices(p) -> (M0, C0, K0)``: the linearisation about rest;
 * ``energies(q, qd, p) -> (T, U)``;
-* ``top_forces(q, qd, qdd, p) -> (3,)`` and ``strokes(q) -> (3,)`` per column.
+* ``top_forces(q, qd, qdd, p) -> (3,)`` and ``strokes(q) -> (3,)`` per column;
+* ``TOP_FORCE_FEEDTHROUGH`` (:func:`top_force_feedthrough`) and ``C_SOURCE``, the same
+  equations in C (:mod:`floatdamp.mechanics.codegen_c`): a native build reads them here, so it
+  runs no sympy.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.pycode import pycode
 
+from .codegen_c import render_c
 from .derive import Derivation, derive
 from .networks import CONFIGS
 
@@ -100,9 +104,39 @@ def render(d: Derivation) -> str:
     else:
         lines += ["def top_forces(q, qd, qdd, p):", "    return _np.zeros(3)", "", "",
                   "def strokes(q):", "    return _np.zeros(3)"]
+    c_source = render_c(d)
+    if '"""' in c_source or "\\" in c_source:
+        raise RuntimeError("the C text cannot be held in a triple-quoted string")
+    lines += ["", "",
+              "#: a damper force on the column top holds the acceleration of a coordinate the",
+              "#: mass matrix couples to the platform's: the inputs reach it at once",
+              f"TOP_FORCE_FEEDTHROUGH = {top_force_feedthrough(d)!r}",
+              "#: the same equations in C (floatdamp.mechanics.codegen_c), for the native FMUs",
+              f'C_SOURCE = """{c_source}"""']
     src = "\n".join(lines) + "\n"
     # Unused unpacked names are harmless; silence linters for generated code.
     return "# ruff: noqa\n# flake8: noqa\n" + src
+
+
+def top_force_feedthrough(d: Derivation) -> bool:
+    """True when a force on a column top depends on the acceleration of a coordinate that
+    the mass matrix couples (directly or through others) to surge, heave or pitch, on which
+    the inputs act: the damper-force outputs then feed through from the inputs."""
+    n = d.n
+    group = list(range(n))  # the mass matrix's coupling, as connected coordinates
+
+    def root(i):
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for i in range(n):
+        for j in range(n):
+            if d.M[i, j] != 0:
+                group[root(i)] = root(j)
+    platform = {root(i) for i in range(3)}
+    return any(f.diff(a) != 0 and root(i) in platform
+               for f in d.top_force for i, a in enumerate(d.qdd))
 
 
 def source_hash() -> str:
@@ -111,7 +145,7 @@ def source_hash() -> str:
 
     here = Path(__file__).parent
     h = hashlib.sha256()
-    for name in ("derive.py", "networks.py", "codegen.py"):
+    for name in ("derive.py", "networks.py", "codegen.py", "codegen_c.py"):
         h.update((here / name).read_bytes())
     for path in sorted(BUILTIN_DIR.glob("*.toml")):
         h.update(path.read_bytes())

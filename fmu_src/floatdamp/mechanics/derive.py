@@ -22,6 +22,7 @@ velocity.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -88,11 +89,17 @@ class Derivation:
 
 def derive(config: str | DamperNetwork) -> Derivation:
     """Derive the equations of motion of ``config``: ``"baseline"``, a name in NETWORKS, or
-    any :class:`~floatdamp.mechanics.networks.DamperNetwork` (a new topology needs nothing else)."""
+    any :class:`~floatdamp.mechanics.networks.DamperNetwork` (a new topology needs nothing else).
+
+    Derived once per network in a process (a few seconds of sympy each): the derivation is a
+    function of the network's structure alone, and the result is shared (do not modify it)."""
     if isinstance(config, DamperNetwork):
-        network, config = config, config.name
-    else:
-        network = network_of(config)
+        return _derive(config, config.name)
+    return _derive(network_of(config), config)
+
+
+@functools.lru_cache(maxsize=16)
+def _derive(network: DamperNetwork | None, config: str) -> Derivation:
     names_p = parameter_names(network)
     P = {name: sp.Symbol(name, real=True) for name in names_p}
     x1, z1, th = sp.symbols("x1 z1 theta1", real=True)
