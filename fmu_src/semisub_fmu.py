@@ -1,16 +1,19 @@
 """pythonfmu source of the Semisub FMUs (FMI 2.0 co-simulation).
 
 ``floatdamp build`` writes one script per configuration from this file, with a unique module
-name and a private, uniquely named copy of the physics core, because all Python FMUs in a
-process share one interpreter and one ``sys.modules``. It replaces the ``CORE_PACKAGE`` and
-``STATE_TAG`` lines and appends the concrete class (``SemisubBaseline``, ``SemisubTMD``,
-``SemisubTID``).
+name and a private, uniquely named package (the compiled engine and its binding), because all
+Python FMUs in a process share one interpreter and one ``sys.modules``. It replaces the
+``CORE_PACKAGE`` and ``STATE_TAG`` lines and appends the concrete class (``SemisubBaseline``,
+``SemisubTMD``, ``SemisubTID``).
 
-The model is the one time-domain engine, in C: the core copy carries the native FMU of this
-network and hydro data, unpacked (:mod:`floatdamp.engine.compiled`), and each instance hands
-every value, step and FMU state to one instance of its binary (made at the first call, not
-when pythonfmu reads the variables at build time). The Python and the native FMUs thus give
-the same numbers; the checks, refusals and their messages are the binary's.
+The model is the one time-domain engine, in C: the FMU's package carries the native FMU of
+this network and hydro data, unpacked, and :mod:`floatdamp.engine.compiled` (the standard
+library only); each instance hands every value, step and FMU state to one instance of its
+binary (made at the first call, not when pythonfmu reads the variables at build time). The
+variables are the binary's, read from its modelDescription. The Python and the native FMUs
+thus give the same numbers and declare the same interface; the checks, refusals and their
+messages are the binary's. The FMU imports nothing beyond the standard library and
+pythonfmu.
 
 Error handling: pythonfmu 0.7 turns any Python exception into ``fmi2Fatal`` and keeps
 dangling pointers afterwards, and it returns ``fmi2OK`` from every call that does not raise
@@ -31,14 +34,20 @@ from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, F
                        Fmi2Variability, Integer, Real)
 from pythonfmu.enums import Fmi2Status
 
-CORE_PACKAGE = "floatdamp"  # floatdamp build: replaced by the FMU's private core copy
+CORE_PACKAGE = "floatdamp"  # floatdamp build: replaced by the FMU's private package
 STATE_TAG = "floatdamp-dev"  # floatdamp build: replaced by "<model>-<core tag>"
 
 _core = importlib.import_module(CORE_PACKAGE)
 compiled = importlib.import_module(CORE_PACKAGE + ".engine.compiled")
-_variables = importlib.import_module(CORE_PACKAGE + ".engine.variables")
-_hydro = importlib.import_module(CORE_PACKAGE + ".hydrodynamics.hydro")
 core_version = _core.__version__
+_declared = []  # the carried engine's variables, as its modelDescription declares them
+
+
+def _variables():
+    if not _declared:
+        _declared.extend(compiled.declared_variables(
+            compiled.engine_folder(Path(_core.__file__).parent)))
+    return _declared
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
@@ -94,28 +103,28 @@ class SemisubSlave(Fmi2Slave):
         self._xml = False
         self._names = {}  # value reference -> variable name
         self._starts = {}
-        omega_range = _hydro.as_table(None).frequency_range
-        for var in _variables.variables_for(self.config):
-            self._register(var, omega_range)
+        for var in _variables():
+            self._register(var)
 
-    def _register(self, var, omega_range):
-        kind = {"Boolean": bool, "Integer": int}.get(var.type, float)
-        kwargs = dict(causality=_CAUSALITY[var.causality],
-                      variability=_VARIABILITY[var.variability], description=var.description,
-                      getter=lambda v=var.start: v, setter=lambda value: None)
-        if var.causality == "output":
+    def _register(self, var):
+        kind = {"Boolean": bool, "Integer": int}.get(var["type"], float)
+        start = kind(0) if var["start"] is None else var["start"]
+        kwargs = dict(causality=_CAUSALITY[var["causality"]],
+                      variability=_VARIABILITY[var["variability"]],
+                      description=var["description"], getter=lambda v=start: v,
+                      setter=lambda value: None)
+        if var["causality"] == "output":
             kwargs["initial"] = Fmi2Initial.calculated
             del kwargs["setter"]
-        extra = _variables.value_range(var, omega_range)
         if kind is bool:
-            sv = Boolean(var.name, **kwargs)
+            sv = Boolean(var["name"], **kwargs)
         elif kind is int:
-            sv = _Integer(var.name, extra, **kwargs)
+            sv = _Integer(var["name"], var["extra"], **kwargs)
         else:
-            sv = _Real(var.name, {"unit": var.unit, **extra}, **kwargs)
+            sv = _Real(var["name"], var["extra"], **kwargs)
         self.register_variable(sv)
-        self._names[sv.value_reference] = var.name
-        self._starts[sv.value_reference] = var.start
+        self._names[sv.value_reference] = var["name"]
+        self._starts[sv.value_reference] = start
 
     @property
     def engine(self):

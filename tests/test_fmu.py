@@ -52,7 +52,12 @@ def test_identifiers_and_modules_are_unique(fmu_dir):
             modules.add(z.read("resources/slavemodule.txt").decode().strip())
             packages |= {n.split("/")[1] for n in z.namelist()
                          if n.startswith("resources/") and "_core_" in n}
-            assert any(n.endswith("data/oc4_capytaine.npz") for n in z.namelist())
+            names = z.namelist()
+            # the compiled engine and its binding, and nothing of the Python physics core
+            assert any(n.endswith("engine/native/modelDescription.xml") for n in names)
+            assert any(n.endswith("engine/compiled.py") for n in names)
+            assert not [n for n in names if n.endswith(".py") and "_core_" in n
+                        and not n.endswith(("/__init__.py", "engine/compiled.py"))]
     assert len(ids) == len(modules) == len(packages) == 3
 
 

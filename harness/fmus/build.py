@@ -1,11 +1,12 @@
 """Build the Python FMUs (pythonfmu, FMI 2.0 co-simulation) into ``build/``.
 
-Each FMU bundles a private copy of the physics core under a unique package name and a script
-with a unique module name (both carry a hash of the core's sources), plus the hydrodynamic
-coefficients as a small ``.npz`` so the FMU needs numpy but not xarray, and the native FMU of
-its network and data, unpacked in the core copy (:func:`_carry_engine`): the compiled engine
-the FMU steps through (``fmu_src/semisub_fmu.py``). pythonfmu imports the script while
-building, so the build runs in a subprocess.
+Each FMU bundles a private package under a unique name and a script with a unique module
+name (both carry a hash of the core's sources): the native FMU of its network and data,
+unpacked (:func:`_carry_engine`), the compiled engine the FMU steps through
+(``fmu_src/semisub_fmu.py``), and the core's ctypes binding of it (:func:`_engine_package`).
+Its variables are the engine's, read from the carried modelDescription, so the FMU needs only
+the standard library and pythonfmu. pythonfmu imports the script while building, so the build
+runs in a subprocess.
 
 The FMU's Linux binary is then replaced by a guard library compiled here with gcc
 (``fmu_src/native/pythonfmu_guard.c``, see its header) that validates every FMI call, turns
@@ -32,10 +33,9 @@ from pathlib import Path
 
 from xml.etree import ElementTree
 
-from floatdamp.hydrodynamics.hydro import SHIPPED_TABLE, as_table
+import floatdamp
 from floatdamp.engine.variables import model_name
-from floatdamp.mechanics.codegen import network_module, network_module_name
-from floatdamp.mechanics.networks import CONFIGS, NETWORKS, fingerprint, network, tag_suffix
+from floatdamp.mechanics.networks import CONFIGS, fingerprint, tag_suffix
 from floatdamp.harness import files
 from floatdamp.harness.fmus.fmu_cache import python_record
 from floatdamp.harness.fmus.sources import (  # noqa: F401 (re-exported)
@@ -59,11 +59,6 @@ def fmu_script(config: str, core_package: str) -> str:
     if tag_line not in src:
         raise RuntimeError(f"{_template_path()} lost its STATE_TAG line")
     src = src.replace(tag_line, f'STATE_TAG = "{core_package}"', 1)
-    net = network(config)
-    if net is not None and config not in NETWORKS:  # a network file: registered at import
-        text = Path(net.source).read_text(encoding="utf-8")
-        src += ("\n\n_networks = importlib.import_module(CORE_PACKAGE + '.mechanics.networks')\n"
-                f"_networks.register(_networks.parse_network({text!r}, {Path(net.source).name!r}))\n")
     src += (f"\n\nclass {name}(SemisubSlave):\n"
             f'    """{name}: FMI 2.0 co-simulation unit built by floatdamp build."""\n\n'
             f'    config = "{config}"\n')
@@ -89,15 +84,8 @@ def _build_fmu(config: str, out_dir, hydro=None) -> Path:
     with tempfile.TemporaryDirectory(prefix="floatdamp_build_") as tmp:
         tmp = Path(tmp)
         pkg = tmp / core_package
-        shutil.copytree(CORE_DIR, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nc",
-                                                                     "*.npz"))
-        as_table(hydro).to_npz(pkg / "data" / SHIPPED_TABLE.name)
+        _engine_package(pkg)
         _carry_engine(config, hydro, pkg, tmp)
-        if config not in NETWORKS and config != "baseline":
-            # a network file's equations, generated here: the FMU needs no sympy at run time
-            module = network_module(network(config))
-            shutil.copy(module.__file__, pkg / "mechanics" / "_generated" /
-                        f"{network_module_name(network(config))}.py")
         script = tmp / f"{name.lower()}_fmu_{tag}.py"
         script.write_text(fmu_script(config, core_package))
         raw = tmp / "raw"
@@ -108,6 +96,16 @@ def _build_fmu(config: str, out_dir, hydro=None) -> Path:
             raise RuntimeError(f"pythonfmu build failed for {name}:\n{proc.stderr[-2000:]}")
         guard_fmu(raw / f"{name}.fmu", out_dir / f"{name}.fmu")
     return out_dir / f"{name}.fmu"
+
+
+def _engine_package(pkg: Path) -> None:
+    """The FMU's private package: the core's version and its ctypes binding of the compiled
+    engine (:mod:`floatdamp.engine.compiled`, standard library only), nothing else of it."""
+    (pkg / "engine").mkdir(parents=True)
+    version = f"__version__ = {floatdamp.__version__!r}\n"
+    (pkg / "__init__.py").write_text('"""A floatdamp Python FMU\'s compiled engine."""\n' + version)
+    (pkg / "engine" / "__init__.py").write_text("")
+    shutil.copy(CORE_DIR / "engine" / "compiled.py", pkg / "engine" / "compiled.py")
 
 
 def _carry_engine(config: str, hydro, pkg: Path, tmp: Path) -> None:

@@ -188,6 +188,26 @@ def _free_instance(dll, component, callbacks) -> None:
 
 
 def engine_folder(package_dir) -> Path:
-    """Where a core copy carries its native FMU, unpacked (``floatdamp build`` puts it
-    there)."""
+    """Where a Python FMU's package carries its native FMU, unpacked (``floatdamp build``
+    puts it there)."""
     return Path(package_dir) / "engine" / "native"
+
+
+def declared_variables(folder) -> list[dict]:
+    """The variables of the native FMU unpacked in ``folder``, in value-reference order, as
+    its ``modelDescription.xml`` declares them: ``name``, ``causality``, ``variability``,
+    ``description``, ``type`` (``Real``, ``Integer`` or ``Boolean``), ``start`` (a Python
+    value; None for a calculated output) and the type element's other attributes as text
+    (``unit``, ``min``, ``max``)."""
+    root = ElementTree.parse(Path(folder) / "modelDescription.xml").getroot()
+    parse = {"Real": float, "Integer": int, "Boolean": lambda s: s == "true"}
+    out = []
+    for v in sorted(root.iter("ScalarVariable"), key=lambda v: int(v.get("valueReference"))):
+        kind = next(iter(v))
+        attrs = dict(kind.attrib)
+        start = attrs.pop("start", None)
+        out.append({"name": v.get("name"), "causality": v.get("causality"),
+                    "variability": v.get("variability"), "description": v.get("description"),
+                    "type": kind.tag, "start": None if start is None else parse[kind.tag](start),
+                    "extra": attrs})
+    return out
