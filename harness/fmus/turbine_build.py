@@ -5,7 +5,8 @@ core under a unique package name and a script with a unique module name (both ca
 the sources and bundled files), because all Python FMUs in a process share one
 ``sys.modules``; pythonfmu imports the script while building, so the build runs in a
 subprocess. The copy holds only what these FMUs use (``floatdamp/__init__.py``,
-``errors.py`` and ``aero/``), so they are independent of the platform FMUs.
+``errors.py``, ``platform.py`` with its platform file and generated output forms, and
+``aero/``), so they are independent of the platform FMUs.
 
 ``Rotor5MW.fmu`` also carries ROSCO (``rosco`` wheel 2.10.6): ``resources/rosco/libdiscon.so``,
 the runtime libraries it links against (``runtime/libgfortran*``, ``libquadmath*``,
@@ -30,9 +31,10 @@ CORE_DIR = Path(floatdamp.__file__).resolve().parent
 FMU_SRC = CORE_DIR.parent
 DEFAULT_OUT = Path("build")
 #: The part of the core the Rotor5MW and Wind FMUs carry: the rotor reads the turbine's
-#: numbers from the platform file.
+#: numbers from the platform file (platform.py, with its generated output forms).
 _CORE_FILES = ("__init__.py", "console.py", "errors.py", "platform.py",
-               "data/platforms/oc4_nrel5mw.toml")
+               "mechanics/__init__.py", "mechanics/_generated/__init__.py",
+               "mechanics/_generated/outputs.py", "data/platforms/oc4_nrel5mw.toml")
 
 
 def _core_sources() -> list[Path]:
