@@ -396,9 +396,9 @@ long wave_substeps(const Sea *sea, double dt)
 /* Water velocity (u, w) in m/s of row r of the kinematics at the phases (pc, ps) = (cos,
  * sin) of omega t + phase: WaveKinematics.velocity. Four partial sums, component j in sum
  * j mod 4 (a summation order like a BLAS product's): the hot loop of a drag step in waves.
- * With GCC or Clang the four sit in vector lanes, lane by lane the same operations (no
- * fused multiply-add): the same numbers, in one AVX register where the CPU has AVX (not on
- * Windows, whose 64-bit ABI does not align the stack for it), else in two SSE2 ones. */
+ * Where the CPU has AVX (and GCC or Clang compiled it; not on Windows, whose 64-bit ABI does
+ * not align the stack for it) the four sit in the lanes of one register, lane by lane the
+ * same operations (no fused multiply-add): the same numbers as the plain sums. */
 static void velocity_sums(const Sea *sea, int r, const double *pc, const double *ps,
                           double *sums, int *done)
 {
