@@ -126,12 +126,19 @@ def test_core_damper_signals_are_the_engine_outputs():
 def test_core_backend_falls_back_to_the_reference_with_a_notice(capsys):
     """What the FMU cannot take (a model option it has no parameter for; a value beyond its
     range, the inerter's massless limit) is stepped by the Python reference, and said."""
-    cont = CoreBackend(None, {"drag": True, "drag_coupling": "continuous"})
-    traj = cont.trajectory("baseline", "heave", None, 0.4)
+    from floatdamp.harness.evaluation.backends import FMU_OPTIONS
+
+    # drag_coupling = "continuous" (drag in every right-hand side) is such an option; the
+    # undamped radiation one is its cheap stand-in for the run itself
+    assert "drag_coupling" in engine.why_not({"drag": True, "drag_coupling": "continuous"},
+                                             FMU_OPTIONS)
+    undamped = CoreBackend(None, {"radiation_damping": False})
+    traj = undamped.trajectory("baseline", "heave", None, 0.4)
     err = capsys.readouterr().err
-    assert "Python reference" in err and "drag_coupling" in err
-    ref = free_decay(cont.model("baseline", None, 0.4), "heave", DURATION, DT)
+    assert "Python reference" in err and "radiation_damping" in err
+    ref = free_decay(undamped.model("baseline", None, 0.4), "heave", DURATION, DT)
     np.testing.assert_array_equal(traj.y, ref.y)
+    assert np.ptp(ref.y[-2500:, 1]) > 0.5  # no radiation damping: the heave keeps swinging
     tiny = CoreBackend()  # the FMU takes b >= 1e-4 kg (a matrix-exponential step)
     rms = tiny.rms("tid", "heave", 0.05, 0.4, {"b": 5e-5})
     err = capsys.readouterr().err
