@@ -635,3 +635,25 @@ def test_oc4_model_after_the_fmu_was_freed_and_loaded_again(fmu_dir):
                          ballast_compensation=True)
     ref = simulate(model, model.initial_state(z1_0=1.0), 40, 0.0125)
     assert out[-1, 0] == pytest.approx(ref.heave[-1], rel=1e-9)
+
+
+def test_python_fmu_runs_in_libcosim_without_numpy(fmu_dir, native_dir, tmp_path):
+    """A Python FMU carries the compiled engine and its ctypes binding only: in a libcosim
+    process where numpy cannot be imported it runs the 250 s heave decay, and its RMS is the
+    native FMU's bit for bit (the same binary steps both)."""
+    import subprocess
+    import sys
+
+    pytest.importorskip("libcosimpy")
+    from test_native import _NO_NUMPY_OSP
+
+    script = tmp_path / "osp_no_numpy.py"
+    script.write_text(_NO_NUMPY_OSP)
+    res = []
+    for folder in (fmu_dir, native_dir):
+        proc = subprocess.run([sys.executable, "-I", str(script),
+                               str(folder / f"{FMU_NAMES['tmd']}.fmu")],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        res.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    assert res[0]["n"] == 25000 and res[0]["rms"] == res[1]["rms"] > 0.1
