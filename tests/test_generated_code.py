@@ -106,3 +106,23 @@ def test_catenary_forms_have_a_symmetric_jacobian_and_meet_at_touchdown():
     for h in (2e5, 1.1e6):
         np.testing.assert_allclose(catenary_suspended(h, w * L, L, w, EA),
                                    catenary_grounded(h, w * L, L, w, EA), rtol=1e-12)
+
+
+def test_moved_matrices_and_loads_are_the_rigid_transformation_of_numpy():
+    """floatdamp.mechanics.reference_point: T^T X T and T^T f with T the transformation from
+    (1, -3) to (0, -9.9), as numpy gives them; a load's moment about the new point gains the
+    lever arm of its forces; moving there and back is the identity."""
+    from floatdamp.hydrodynamics.hydro import transform_matrix
+    from floatdamp.mechanics._generated.reference_point import moved_load, moved_matrix
+
+    T = transform_matrix((1.0, 0.0, -3.0), (0.0, 0.0, -9.9))
+    assert np.array_equal(T, [[1, 0, -3 + 9.9], [0, 1, -1.0], [0, 0, 1]])
+    rng = np.random.default_rng(3)
+    X, f = rng.standard_normal((3, 3)), rng.standard_normal(3)
+    dx, dz = 1.0, -3.0 + 9.9
+    np.testing.assert_allclose(np.reshape(moved_matrix(*X.ravel(), dx, dz), (3, 3)),
+                               T.T @ X @ T, rtol=1e-14, atol=1e-14)
+    g = np.array(moved_load(*f, dx, dz))
+    np.testing.assert_allclose(g, T.T @ f, rtol=1e-14, atol=1e-14)
+    assert g[2] == pytest.approx(f[2] + dz * f[0] - dx * f[1], rel=1e-14)
+    np.testing.assert_allclose(moved_load(*g, -dx, -dz), f, rtol=1e-14, atol=1e-14)

@@ -39,8 +39,6 @@ def k(tmp_path_factory):
     sig = {"fd_all_finite": (c_int, [DP, c_int]),
            "fd_gauss_solve": (c_int, [c_int, DP, c_int, DP]),
            "fd_expm": (c_int, [c_int, DP, DP]),
-           "fd_congruence3": (None, [DP, DP, DP]),
-           "fd_transform3": (None, [c_double] * 4 + [DP]),
            "fd_symmetrise3": (None, [DP]),
            "fd_piecewise_cubic": (c_double, [DP, c_int, DP, c_double]),
            "fd_pairwise_sum": (c_double, [DP, c_int]),
@@ -101,18 +99,10 @@ def test_gauss_solve_equals_numpy_and_refuses_singular(k):
     assert k.fd_gauss_solve(2, pa, 1, pb) == -1
 
 
-def test_rigid_body_transform_moves_loads_like_numpy(k):
-    """T^T X T with the transformation from (1, -3) to (0, -9.9): numpy's product, and the
-    symmetric part of X."""
+def test_symmetrise_is_the_symmetric_part(k):
     rng = np.random.default_rng(3)
     X = rng.standard_normal((3, 3))
-    T, pt = arr(np.zeros((3, 3)))
-    k.fd_transform3(1.0, -3.0, 0.0, -9.9, pt)
-    assert np.array_equal(T, [[1, 0, -3 + 9.9], [0, 1, -1.0], [0, 0, 1]])
     x, px = arr(X)
-    out, po = arr(np.zeros((3, 3)))
-    k.fd_congruence3(pt, px, po)
-    assert np.allclose(out, T.T @ X @ T, rtol=1e-14, atol=1e-14)
     k.fd_symmetrise3(px)
     assert np.allclose(x, 0.5 * (X + X.T), rtol=0, atol=1e-15)
 

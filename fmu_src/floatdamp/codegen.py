@@ -9,7 +9,8 @@ form ``mechanics/_generated/ballast.py`` (:mod:`floatdamp.mechanics.ballast`), t
 hub and tower-base outputs and their linearisation ``mechanics/_generated/outputs.py``
 (:mod:`floatdamp.mechanics.outputs`), the elastic catenary's reach and Jacobian
 ``mechanics/_generated/catenary.py`` and ``fmu_src/native/catenary_forms.h``
-(:mod:`floatdamp.mechanics.catenary`) and, in a source checkout, the README's FMU variable
+(:mod:`floatdamp.mechanics.catenary`), the rigid-body transformation between reference points
+``mechanics/_generated/reference_point.py`` (:mod:`floatdamp.mechanics.reference_point`) and, in a source checkout, the README's FMU variable
 table (:func:`floatdamp.engine.variables.markdown_table`, between the
 ``<!-- generated: ... -->`` markers). What the FMU builds generate (the native ``model.h``,
 ``modelDescription.xml``) is made at build time from the same tables and is not committed.
@@ -75,13 +76,15 @@ def targets(readme: Path | None = README) -> list[Target]:
     from .engine.variables import markdown_table
     from .mechanics import codegen
 
-    from .mechanics import ballast, catenary, outputs
+    from .mechanics import ballast, catenary, outputs, reference_point
 
     out = [Target(codegen.GENERATED_DIR / f"eom_{c}.py", lambda c=c: _eom(c))
            for c in codegen.CONFIGS]
     out.append(Target(codegen.GENERATED_DIR / "ballast.py", ballast.render_python))
     out.append(Target(codegen.GENERATED_DIR / "outputs.py", outputs.render_python))
     out.append(Target(codegen.GENERATED_DIR / "catenary.py", catenary.render_python))
+    out.append(Target(codegen.GENERATED_DIR / "reference_point.py",
+                      reference_point.render_python))
     if NATIVE_DIR.is_dir():  # a source checkout
         out.append(Target(NATIVE_DIR / catenary.C_HEADER, catenary.render_c))
     if readme is not None and readme.exists():

@@ -193,31 +193,6 @@ double fd_piecewise_cubic(const double *x, int n, const double (*c)[4], double w
     return r + c[lo][0] * z;
 }
 
-void fd_congruence3(const double *T, const double *X, double *out)
-{
-    /* out = T^T X T (3 x 3) */
-    int i, j, k, l;
-    for (i = 0; i < 3; i++) {
-        for (j = 0; j < 3; j++) {
-            double s = 0.0;
-            for (k = 0; k < 3; k++) {
-                for (l = 0; l < 3; l++) {
-                    s += T[k * 3 + i] * X[k * 3 + l] * T[l * 3 + j];
-                }
-            }
-            out[i * 3 + j] = s;
-        }
-    }
-}
-
-void fd_transform3(double fx, double fz, double tx, double tz, double *T)
-{
-    double dx = fx - tx, dz = fz - tz;
-    T[0] = 1.0; T[1] = 0.0; T[2] = dz;
-    T[3] = 0.0; T[4] = 1.0; T[5] = -dx;
-    T[6] = 0.0; T[7] = 0.0; T[8] = 1.0;
-}
-
 void fd_symmetrise3(double *X)
 {
     int i, j;

@@ -21,11 +21,6 @@ void fd_matmul(int n, const double *A, const double *B, double *C);
 /* E = exp(A) (n x n): Pade 13 with scaling and squaring (Higham 2005, scipy.linalg.expm);
  * 0, or -1 if A is not finite, the Pade system is singular or memory runs out. */
 int fd_expm(int n, const double *A, double *E);
-/* out = T^T X T (3 x 3). */
-void fd_congruence3(const double *T, const double *X, double *out);
-/* The rigid-body transformation (3 x 3, surge-heave-pitch) of loads from point (fx, fz) to
- * point (tx, tz). */
-void fd_transform3(double fx, double fz, double tx, double tz, double *T);
 /* X = (X + X^T) / 2 (3 x 3). */
 void fd_symmetrise3(double *X);
 

@@ -12,22 +12,39 @@
 
 #include "semisub.h"
 
+/* X (3 x 3) about the point (x, z) moved to (tx, tz): T^T X T (moved_matrix, generated). */
+static void matrix_moved(const double *X, double x, double z, double tx, double tz,
+                         double *out)
+{
+    double a[11];
+    memcpy(a, X, 9 * sizeof(double));
+    a[9] = x - tx;
+    a[10] = z - tz;
+    moved_matrix(a, out);
+}
+
+/* A 3-vector about (x, z) moved to (tx, tz) as a load, T^T f (moved_load, generated); a row
+ * r of a map into the velocities about (x, z), r T, moves the same way. */
+static void load_moved(const double *f, double x, double z, double tx, double tz, double *out)
+{
+    const double a[5] = {f[0], f[1], f[2], x - tx, z - tz};
+    moved_load(a, out);
+}
+
 void hydro_coefficients(State *s, double omega, double zG, int mooring)
 {
-    double A[9], B[9], T[9], Tsw[9], Km[9];
+    double A[9], B[9], Km[9];
     int e;
     for (e = 0; e < 9; e++) {
         A[e] = fd_piecewise_cubic(HYD_OMEGA, HYD_NW, HYD_A_PCHIP[e], omega);
         B[e] = fd_piecewise_cubic(HYD_OMEGA, HYD_NW, HYD_B_PCHIP[e], omega);
     }
-    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
-    fd_congruence3(T, A, s->Ah);
-    fd_congruence3(T, B, s->Bh);
-    fd_congruence3(T, HYD_K, s->Kh);
+    matrix_moved(A, HYD_REF[0], HYD_REF[2], 0.0, zG, s->Ah);
+    matrix_moved(B, HYD_REF[0], HYD_REF[2], 0.0, zG, s->Bh);
+    matrix_moved(HYD_K, HYD_REF[0], HYD_REF[2], 0.0, zG, s->Kh);
     s->Kh[8] -= HYD_RHO * HYD_G * HYD_VOL * (zG - HYD_REF[2]);
     if (mooring) {
-        fd_transform3(0.0, 0.0, 0.0, zG, Tsw);
-        fd_congruence3(Tsw, MOORING_K, Km);
+        matrix_moved(MOORING_K, 0.0, 0.0, 0.0, zG, Km);
         for (e = 0; e < 9; e++) {
             s->Kh[e] += Km[e];
         }
@@ -43,28 +60,19 @@ void hydro_coefficients(State *s, double omega, double zG, int mooring)
  * the CG to the data's reference point. The memory's A is unchanged (RAD_A, sparse). */
 void radiation_memory(State *s, double zG)
 {
-    double T[9];
-    int i, j, k;
-    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
-    fd_congruence3(T, HYD_AINF, s->Ah);
+    int i, j;
+    matrix_moved(HYD_AINF, HYD_REF[0], HYD_REF[2], 0.0, zG, s->Ah);
     fd_symmetrise3(s->Ah);
     memset(s->Bh, 0, sizeof s->Bh);
-    for (i = 0; i < NR; i++) {
-        for (j = 0; j < 3; j++) {
-            double acc = 0.0;
-            for (k = 0; k < 3; k++) {
-                acc += RAD_B[i][k] * T[k * 3 + j];
-            }
-            s->Br[i * 3 + j] = acc;
-        }
+    for (i = 0; i < NR; i++) { /* each row of Br */
+        load_moved(RAD_B[i], HYD_REF[0], HYD_REF[2], 0.0, zG, s->Br + i * 3);
     }
-    for (i = 0; i < 3; i++) {
-        for (j = 0; j < NR; j++) {
-            double acc = 0.0;
-            for (k = 0; k < 3; k++) {
-                acc += T[k * 3 + i] * RAD_C[k][j];
-            }
-            s->Cr[i * NRX + j] = acc;
+    for (j = 0; j < NR; j++) { /* each column of Cr */
+        const double col[3] = {RAD_C[0][j], RAD_C[1][j], RAD_C[2][j]};
+        double moved[3];
+        load_moved(col, HYD_REF[0], HYD_REF[2], 0.0, zG, moved);
+        for (i = 0; i < 3; i++) {
+            s->Cr[i * NRX + j] = moved[i];
         }
     }
 }

@@ -124,24 +124,21 @@ static double interp_excitation(const double (*table)[3], int col, double sign, 
 static void sea_excitation(Sea *sea, double zG)
 {
 #if HYD_HAS_EXCITATION
-    double T[9];
     int j, i, m;
-    fd_transform3(HYD_REF[0], HYD_REF[2], 0.0, zG, T);
     for (j = 0; j < sea->n; j++) {
-        double xr[3], xi[3], cr = sea->amp[j] * cos(sea->phase[j]);
+        double xr[5], xi[5], gr[3], gi[3], cr = sea->amp[j] * cos(sea->phase[j]);
         double ci = sea->amp[j] * sin(sea->phase[j]);
         for (m = 0; m < 3; m++) {
             xr[m] = interp_excitation(HYD_XRE, m, 1.0, sea->omega[j]);
             xi[m] = interp_excitation(HYD_XIM, m, -1.0, sea->omega[j]);
         }
+        xr[3] = xi[3] = HYD_REF[0] - 0.0; /* moved from the data's point to the CG */
+        xr[4] = xi[4] = HYD_REF[2] - zG;
+        moved_load(xr, gr);
+        moved_load(xi, gi);
         for (i = 0; i < 3; i++) {
-            double gr = 0.0, gi = 0.0;
-            for (m = 0; m < 3; m++) {
-                gr += xr[m] * T[m * 3 + i];
-                gi += xi[m] * T[m * 3 + i];
-            }
-            sea->Fr[j][i] = cr * gr - ci * gi;
-            sea->Fi[j][i] = cr * gi + ci * gr;
+            sea->Fr[j][i] = cr * gr[i] - ci * gi[i];
+            sea->Fi[j][i] = cr * gi[i] + ci * gr[i];
         }
     }
 #else

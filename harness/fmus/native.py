@@ -49,7 +49,7 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 from scipy.interpolate import PchipInterpolator
 
 import floatdamp
-from floatdamp.mechanics import ballast, outputs as output_forms
+from floatdamp.mechanics import ballast, outputs as output_forms, reference_point
 from floatdamp.dynamics.model import (MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS,
                                       TUNABLES, generated)
 from floatdamp.mechanics.derive import PARAMETERS, parameter_names
@@ -540,6 +540,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
                  + ", ".join(_c_double(c.x_top / OC4.Lx) for c in OC4.columns) + "};")
     lines += ballast.render_c().splitlines()
     lines += output_forms.render_c().splitlines()
+    lines += reference_point.render_c().splitlines()
     caus = {("parameter", "fixed"): "CAUSALITY_FIXED", ("parameter", "tunable"): "CAUSALITY_TUNABLE",
             ("input", "continuous"): "CAUSALITY_INPUT", ("output", "continuous"): "CAUSALITY_OUTPUT"}
 

@@ -57,6 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FloatdampInputError, check_range
+from ..mechanics._generated.reference_point import rigid_transform
 from ..platform import OC4, Platform, platform_data
 from .radiation import INF_ADDED_MASS, RadiationStateSpace, dataset_arrays
 
@@ -128,7 +129,8 @@ def load_dataset(path=None):
 
 
 def transform_matrix(from_point, to_point) -> np.ndarray:
-    """``T`` such that DOFs about ``from_point`` equal ``T @`` DOFs about ``to_point``.
+    """``T`` such that DOFs about ``from_point`` equal ``T @`` DOFs about ``to_point``
+    (:mod:`floatdamp.mechanics.reference_point`).
 
     Points are (x, y, z) or (x, z) in metres; only x and z matter for planar motion.
     """
@@ -136,8 +138,7 @@ def transform_matrix(from_point, to_point) -> np.ndarray:
     tp = np.asarray(to_point, float)
     fx, fz = (fp[0], fp[-1])
     tx, tz = (tp[0], tp[-1])
-    dx, dz = fx - tx, fz - tz
-    return np.array([[1.0, 0.0, dz], [0.0, 1.0, -dx], [0.0, 0.0, 1.0]])
+    return np.array(rigid_transform(fx - tx, fz - tz), float).reshape(3, 3)
 
 
 def displaced_volume(attrs, default: float = OC4.displaced_volume) -> float:
