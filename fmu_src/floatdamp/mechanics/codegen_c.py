@@ -56,6 +56,14 @@ def _function(signature: str, inputs: dict, exprs, outputs: list[str]) -> list[s
     return lines
 
 
+def closed_form_c(name: str, args, exprs) -> list[str]:
+    """``static void name(const double *a, double *out)``: the ``exprs`` of the symbols
+    ``args`` (``a`` in their order) into ``out``, in order."""
+    return _function(f"{name}(const double *a, double *out)",
+                     {s.name: f"a[{i}]" for i, s in enumerate(args)}, exprs,
+                     [f"out[{i}]" for i in range(len(exprs))])
+
+
 def render_c(d: Derivation) -> str:
     """C source (a header to include once) for one derivation."""
     n = d.n
