@@ -1,6 +1,6 @@
 """Time one 250 s / 0.01 s free decay through fmpy's doStep (as an FMI host steps it) for
 each FMU, next to the physics core's Python reference simulation of the same decay
-(floatdamp.dynamics.simulate), measured in the same run.
+(tests/python_reference), measured in the same run.
 
     python benchmarks/bench_fmu.py [--repeat 5] [--native]
 
@@ -10,15 +10,18 @@ per decay for the Python FMUs (<= 0.1 s for the native ones) on a 2-core machine
 from __future__ import annotations
 
 import argparse
+import sys
 import math
 import tempfile
 import time
 from pathlib import Path
 
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import free_decay
 from floatdamp.engine.variables import MODEL_NAMES
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from python_reference.simulate import free_decay  # noqa: E402  (tests/: the Python reference)
 
 N, DT = 25000, 0.01
 

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from floatdamp.dynamics.exact import FreeDecayRMS
 from floatdamp.dynamics.model import active_state
-from floatdamp.dynamics.simulate import DT, DURATION, decay_initial_offsets
+from floatdamp.dynamics.protocol import DT, DURATION, decay_initial_offsets
 
 
 def naive_rms(objective: FreeDecayRMS, params: dict) -> float:

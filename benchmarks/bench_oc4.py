@@ -3,7 +3,7 @@ Morison drag, MoorDyn mooring), and with its quasi-static catenary lines in plac
 (`--mooring catenary`, FMU mooring_model = 3), beside the `paper` model, measured in the
 same run: the core backend (which steps the C engine, the native FMU's binary, in process:
 floatdamp.harness.evaluation.engine), the physics core's Python reference
-(floatdamp.dynamics.simulate), the pythonfmu FMU and (with --native) the native FMU, both
+(tests/python_reference), the pythonfmu FMU and (with --native) the native FMU, both
 FMUs stepped by fmpy's doStep as an FMI host steps them.
 
     python benchmarks/bench_oc4.py [--repeat 3] [--native] [--config baseline]
@@ -14,16 +14,19 @@ backend within 1.3x of the native FMU (issue 16).
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 from pathlib import Path
 
 from floatdamp.dynamics.model import SemisubModel, model_options
-from floatdamp.dynamics.simulate import free_decay
 from floatdamp.engine.variables import MODEL_NAMES
 from floatdamp.harness.evaluation.backends import CoreBackend
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 
 from bench_fmu import best  # same folder: run as python benchmarks/bench_oc4.py
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from python_reference.simulate import free_decay  # noqa: E402  (tests/: the Python reference)
 
 DURATION, DT = 250.0, 0.0125
 N = int(round(DURATION / DT))

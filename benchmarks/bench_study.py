@@ -9,14 +9,17 @@ FMU) <= 10 min.
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import free_decay
 from floatdamp.harness.fmus.build import build_all
 from floatdamp.harness.study.run import run_study
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from python_reference.simulate import free_decay  # noqa: E402  (tests/: the Python reference)
 
 
 def main(argv=None):

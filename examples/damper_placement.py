@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from floatdamp.dynamics.model import SemisubModel, model_options
-from floatdamp.dynamics.simulate import decay_rms, free_decay
+from floatdamp.dynamics.model import DEFAULT_OMEGA, model_options
+from floatdamp.harness.evaluation.backends import CoreBackend
 
 
 def main(argv=None) -> int:
@@ -29,8 +29,9 @@ def main(argv=None) -> int:
     rms = {}
     for label, replaces in (("replaces ballast (oc4)", True), ("added", False)):
         opts = model_options("oc4", mooring=args.mooring, ballast_compensation=replaces)
-        model = SemisubModel("tmd", mass_ratio=args.mass_ratio, k=args.k, c=args.c, **opts)
-        rms[label] = decay_rms(free_decay(model, args.test), args.test) * scale
+        core = CoreBackend(None, opts)  # the decay stepped by the engine in C
+        rms[label] = core.rms("tmd", args.test, args.mass_ratio, DEFAULT_OMEGA,
+                              {"k": args.k, "c": args.c}) * scale
         print(f"damper mass {label:24s} {args.test} RMS {rms[label]:.4f} {unit}")
     a, b = rms.values()
     print(f"added vs replacing ballast: {100.0 * (b - a) / a:+.2f} %")

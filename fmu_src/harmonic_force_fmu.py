@@ -29,7 +29,7 @@ class _UnitReal(Real):
 
 
 #: Longest communication step, s (refused beyond, at once): the platform FMUs' bound
-#: (floatdamp.engine.cosim.MAX_STEP; this FMU bundles no core to import it from).
+#: (floatdamp.engine.schedule.MAX_STEP; this FMU bundles no core to import it from).
 MAX_STEP = 100.0
 
 _PARAMETERS = (("amplitude", "N", 1.0e6, "load amplitude"),

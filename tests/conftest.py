@@ -151,7 +151,7 @@ def stepped_outputs(runner, values, n, dt, names):
 
 
 class ReferenceRunner:
-    """The Python reference of the time-domain engine (:class:`floatdamp.engine.cosim.
+    """The Python reference of the time-domain engine (:class:`python_reference.engine.
     PlatformStepper`) behind the calls the tests make of an ``FMURunner``: ``vr``, ``types``,
     ``messages``, ``set_values``, ``run``, ``close`` and a ``slave`` with fmpy's method names.
     Every FMU, Python and native, steps the compiled engine; this is the independent
@@ -198,7 +198,7 @@ class _ReferenceSlave:
             raise FMICallException(function=function, status=3)
 
     def reset(self):
-        from floatdamp.engine.cosim import PlatformStepper
+        from python_reference.engine import PlatformStepper
 
         old = getattr(self, "engine", None)
         if old is not None:

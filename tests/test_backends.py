@@ -79,7 +79,7 @@ from scipy.linalg import expm
 
 from floatdamp.dynamics.exact import FreeDecayRMS
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import DT, decay_initial_offsets
+from floatdamp.dynamics.protocol import DT, decay_initial_offsets
 
 OMEGA = {"heave": 0.3628, "pitch": 0.238}
 N_STEPS = 25000

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import decay_initial_offsets, simulate
+from floatdamp.dynamics.protocol import decay_initial_offsets
+from python_reference.simulate import simulate
 
 DT = 0.05  # sampling of the energy; the integrator sub-steps to its own tolerance
 

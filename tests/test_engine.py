@@ -1,7 +1,7 @@
 """The one time-domain engine in C (floatdamp.harness.evaluation.engine): the run entry of the
 native FMUs (frame.h's floatdamp_run) and the core backend that steps through it.
 
-The engine is checked against the independent Python reference (floatdamp.dynamics.simulate):
+The engine is checked against the independent Python reference (tests/python_reference):
 the two share the generated equations and the data, not a line of stepping code.
 """
 import ctypes as ct
@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from conftest import FMU_NAMES
-from floatdamp.dynamics.simulate import DT, DURATION, decay_rms, free_decay
+from floatdamp.dynamics.protocol import DT, DURATION, decay_rms
+from python_reference.simulate import free_decay
 from floatdamp.harness.evaluation import engine
 from floatdamp.harness.evaluation.backends import CoreBackend, ExactBackend
 from floatdamp.harness.evaluation.fmu_runner import RUN_ENTRY, FMURunner
@@ -123,30 +124,38 @@ def test_core_damper_signals_are_the_engine_outputs():
     assert not base["strokes"].any() and not base["damper_forces"].any()
 
 
-def test_core_backend_falls_back_to_the_reference_with_a_notice(capsys):
+def test_core_backend_refuses_what_its_engine_cannot_step_in_one_line():
     """What the FMU cannot take (a model option it has no parameter for; a value beyond its
-    range, the inerter's massless limit) is stepped by the Python reference, and said."""
+    range, the inerter's massless limit) is refused, naming the option or the value and
+    what is allowed; the exact backend takes the value, and its own linear step of the decay
+    sums to its closed form."""
+    from floatdamp.dynamics.exact import linear_decay
+    from floatdamp.errors import FloatdampInputError
     from floatdamp.harness.evaluation.backends import FMU_OPTIONS
 
-    # drag_coupling = "continuous" (drag in every right-hand side) is such an option; the
-    # undamped radiation one is its cheap stand-in for the run itself
-    assert "drag_coupling" in engine.why_not({"drag": True, "drag_coupling": "continuous"},
-                                             FMU_OPTIONS)
-    undamped = CoreBackend(None, {"radiation_damping": False})
-    traj = undamped.trajectory("baseline", "heave", None, 0.4)
-    err = capsys.readouterr().err
-    assert "Python reference" in err and "radiation_damping" in err
-    ref = free_decay(undamped.model("baseline", None, 0.4), "heave", DURATION, DT)
-    np.testing.assert_array_equal(traj.y, ref.y)
-    assert np.ptp(ref.y[-2500:, 1]) > 0.5  # no radiation damping: the heave keeps swinging
+    with pytest.raises(FloatdampInputError, match=r"^drag_coupling = 'continuous' is not "
+                       r"allowed: expected no such option: the engine's FMU takes "
+                       r"ballast_compensation, drag, mooring, radiation$"):
+        engine.check_runnable({"drag": True, "drag_coupling": "continuous"}, FMU_OPTIONS)
+    with pytest.raises(FloatdampInputError, match="radiation_damping = False"):
+        CoreBackend(None, {"radiation_damping": False}).trajectory("baseline", "heave", None,
+                                                                   0.4)
     tiny = CoreBackend()  # the FMU takes b >= 1e-4 kg (a matrix-exponential step)
-    rms = tiny.rms("tid", "heave", 0.05, 0.4, {"b": 5e-5})
-    err = capsys.readouterr().err
-    assert "refused" in err and "b = 5.0000000000000002e-05 is not allowed" in err
-    assert rms == decay_rms(free_decay(tiny.model("tid", 0.05, 0.4, {"b": 5e-5}), "heave"),
-                            "heave")
-    assert rms == pytest.approx(ExactBackend().rms("tid", "heave", 0.05, 0.4, {"b": 5e-5}),
-                                rel=1e-6)
+    with pytest.raises(engine.EngineRefusal) as refused:
+        tiny.rms("tid", "heave", 0.05, 0.4, {"b": 5e-5})
+    assert refused.value.field == "b" and str(refused.value).startswith(
+        "b = 5.0000000000000002e-05 is not allowed by the core backend's engine: expected")
+    assert "\n" not in str(refused.value)
+    exact = ExactBackend()
+    rms = exact.rms("tid", "heave", 0.05, 0.4, {"b": 5e-5})
+    traj = exact.trajectory("tid", "heave", 0.05, 0.4, {"b": 5e-5})
+    assert decay_rms(traj, "heave") == pytest.approx(rms, rel=1e-6)
+    model = tiny.model("tid", 0.05, 0.4)
+    steps = linear_decay(model, "heave")
+    ref = free_decay(model, "heave", DURATION, DT)  # the reference's linear path
+    np.testing.assert_allclose(steps.y, ref.y, rtol=0, atol=1e-12 * np.abs(ref.y).max())
+    assert decay_rms(steps, "heave") == pytest.approx(ExactBackend().rms("tid", "heave", 0.05,
+                                                                         0.4), rel=1e-10)
 
 
 def test_core_decays_in_threads_equal_the_same_decays_in_turn():

@@ -11,7 +11,8 @@ from fmpy.validation import validate_fmu
 
 from conftest import FMU_NAMES, reframe_state, state_payload
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import decay_rms, free_decay, simulate
+from floatdamp.dynamics.protocol import decay_rms
+from python_reference.simulate import free_decay, simulate
 from floatdamp.engine.variables import variables_for
 from floatdamp.harness.evaluation.fmu_runner import FMURunError, FMURunner, rms
 
@@ -348,7 +349,7 @@ def test_failed_initialisation_is_an_error(runners):
 def test_huge_nonlinear_step_is_refused_quickly(runners):
     import time
 
-    from floatdamp.engine.cosim import MAX_STEP
+    from floatdamp.engine.schedule import MAX_STEP
 
     r = runners["tmd"]
     s = _initialised(r, {"z1_0": 1.0, "nonlinear": True})

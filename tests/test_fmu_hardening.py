@@ -85,9 +85,9 @@ class Instance:
 # ---------------------------------------------------------------------- item 1: step bounds
 def _bounds():
     from floatdamp.aero import rotor, wind
-    from floatdamp.engine import cosim
+    from floatdamp.engine import schedule
 
-    return {"platform": cosim.MAX_STEP, "Rotor5MW": rotor.MAX_STEP, "Wind": wind.MAX_STEP,
+    return {"platform": schedule.MAX_STEP, "Rotor5MW": rotor.MAX_STEP, "Wind": wind.MAX_STEP,
             "HarmonicForce": 100.0}
 
 
@@ -99,10 +99,10 @@ def _fmus(fmu_dir, native_dir, turbine_dir):
 
 
 def test_harmonic_force_declares_the_platform_bound():
-    from floatdamp.engine import cosim
+    from floatdamp.engine import schedule
 
     src = (ROOT / "fmu_src" / "harmonic_force_fmu.py").read_text()
-    assert f"MAX_STEP = {cosim.MAX_STEP!r}" in src  # it bundles no core to import it from
+    assert f"MAX_STEP = {schedule.MAX_STEP!r}" in src  # it bundles no core to import it from
 
 
 def test_every_fmu_refuses_a_step_beyond_its_bound_at_once(fmu_dir, native_dir, turbine_dir,
@@ -127,7 +127,7 @@ def test_a_step_at_the_bound_in_waves_with_drag_is_taken_and_bounded(fmu_dir, na
                                                                        tmp_path, kind):
     """The issue's case: regular waves and Morison drag, where every step is split into
     0.05 s sub-steps (1e4 s: 2e5 of them on main); at the bound, 2000."""
-    from floatdamp.engine.cosim import MAX_STEP
+    from floatdamp.engine.schedule import MAX_STEP
 
     fmu = (fmu_dir if kind == "python" else native_dir) / "SemisubTMD.fmu"
     inst = Instance(fmu, tmp_path)

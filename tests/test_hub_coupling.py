@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from floatdamp.engine.cosim import PlatformStepper
+from python_reference.engine import PlatformStepper
 from floatdamp.platform import OC4
 
 F = 8e5  # N, about the NREL 5 MW rated thrust

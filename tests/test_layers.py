@@ -124,3 +124,18 @@ def test_the_harness_is_installed_inside_floatdamp():
     folders = {_module_name(p) for p in (ROOT / "harness").rglob("__init__.py")}
     assert folders == {p for p in packages if p.startswith(HARNESS)}
     assert project["project"]["scripts"]["floatdamp"].startswith(HARNESS + ".cli:")
+
+
+def test_no_product_code_imports_the_python_reference():
+    """The Python reference of the engine (tests/python_reference) is the tests' independent
+    check: neither the physics core, the harness, the FMU sources nor the examples import
+    it, so every product path steps the one engine in C."""
+    product = [*(ROOT / "fmu_src").rglob("*.py"), *(ROOT / "harness").rglob("*.py"),
+               *(ROOT / "examples").rglob("*.py")]
+    assert len(product) > 100
+    users = [str(p.relative_to(ROOT)) for p in product if _imports(p, "python_reference")]
+    assert users == []
+    # and what it implements is not in the package: no time stepping module of its own
+    core = ROOT / "fmu_src" / "floatdamp"
+    assert not (core / "engine" / "cosim.py").exists()
+    assert not (core / "dynamics" / "simulate.py").exists()

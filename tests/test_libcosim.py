@@ -13,7 +13,7 @@ import pytest
 
 from conftest import FMU_NAMES
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import simulate
+from python_reference.simulate import simulate
 
 pytest.importorskip("libcosimpy")
 

@@ -50,7 +50,7 @@ def test_python_core_gives_the_same_lines_for_a_step_one_rounding_unit_above_10_
     """Heave over 20 s with MoorDyn at 0.01 s and at the next double: 3e-5 m apart before,
     now within 1e-12 m (the platform's own step differs by one rounding unit)."""
     from floatdamp.dynamics.model import SemisubModel
-    from floatdamp.dynamics.simulate import simulate
+    from python_reference.simulate import simulate
 
     model = SemisubModel("baseline", mooring="moordyn")
     y0 = model.initial_state(z1_0=1.0)

@@ -380,7 +380,7 @@ def test_moordyn_is_not_called_outside_its_domain():
     follow: the step is refused with the reason (as in the native FMU), never a hang."""
     import math as _m
 
-    from floatdamp.engine.cosim import PlatformStepper
+    from python_reference.engine import PlatformStepper
     from floatdamp.hydrodynamics.mooring import MAX_FAIRLEAD_SPEED, check_mooring_domain
 
     anchors = [[-837.6, 0.0, -200.0]]

@@ -501,7 +501,7 @@ def test_tiny_steps_are_legal_in_the_nonlinear_path(tmd, dt):
 def test_huge_nonlinear_step_is_refused_quickly(tmd):
     import time
 
-    from floatdamp.engine.cosim import MAX_STEP
+    from floatdamp.engine.schedule import MAX_STEP
 
     s = _start(tmd, {"z1_0": 1.0, "nonlinear": True})
     t0 = time.perf_counter()

@@ -2,7 +2,7 @@
 (and the quasi-static catenary lines of mooring_model = 3).
 
 The native FMUs (the compiled engine every platform FMU steps through) and the Python
-reference (:class:`floatdamp.engine.cosim.PlatformStepper`, driven by
+reference (:class:`python_reference.engine.PlatformStepper`, driven by
 ``conftest.ReferenceRunner``) share no code at run time except the MoorDyn library (the
 same wheel file: the native FMU bundles a copy), so agreement of their decays tests the C
 implementation of every ingredient. MoorDyn is fed identical numbers by both (same fairlead

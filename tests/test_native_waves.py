@@ -3,7 +3,7 @@
 The native FMU rebuilds the sea of floatdamp.hydrodynamics.waves in C (SplitMix64 draws,
 JONSWAP amplitudes, the dispersion relation, the excitation interpolated from the data and
 moved to the CG, the Airy water velocity at the drag points) and steps it as
-:class:`floatdamp.engine.cosim.PlatformStepper` does (the wave load held at sub-step
+:class:`python_reference.engine.PlatformStepper` does (the wave load held at sub-step
 mid-points, sub-steps of at most WAVE_SUBSTEP, the water velocity in the held drag). The
 reference here is the PlatformStepper itself, fed the same parameters; nothing is shared
 at run time, so agreement tests the C sea and stepping.
@@ -27,7 +27,9 @@ from conftest import FMU_NAMES, initialised
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from test_native import refused, simulate_with
 
-from floatdamp.engine.cosim import WAVE_SUBSTEP, PlatformStepper
+from floatdamp.engine.schedule import WAVE_SUBSTEP
+
+from python_reference.engine import PlatformStepper
 from floatdamp.hydrodynamics.hydro import HydroTable, as_table
 
 HYDRO = os.environ.get("FLOATDAMP_TEST_WAVE_HYDRO") or None  # None: the shipped dataset
@@ -391,9 +393,9 @@ def test_failed_step_in_waves_leaves_no_trace(wave_dir):
 
 
 def test_a_huge_step_in_waves_is_refused(runners):
-    """A step beyond the FMU's bound (engine.cosim.MAX_STEP = 100 s, before the sub-step
+    """A step beyond the FMU's bound (engine.schedule.MAX_STEP = 100 s, before the sub-step
     cap is reached) is refused at once; the instance steps on."""
-    from floatdamp.engine.cosim import MAX_STEP
+    from floatdamp.engine.schedule import MAX_STEP
 
     r = runners["baseline"]
     s = _start(r, REGULAR, 0, 0.1)

@@ -2,7 +2,8 @@
 import pytest
 
 from floatdamp.dynamics.model import SemisubModel
-from floatdamp.dynamics.simulate import decay_rms, free_decay
+from floatdamp.dynamics.protocol import decay_rms
+from python_reference.simulate import free_decay
 
 
 @pytest.mark.parametrize("config", ["baseline", "tmd", "tid"])

@@ -8,7 +8,7 @@ import pytest
 from floatdamp.dynamics.analysis import log_decrement_damping, zero_upcrossing_period
 from floatdamp.dynamics.model import MODELS, SemisubModel, model_options
 from floatdamp.dynamics.modes import natural_modes
-from floatdamp.dynamics.simulate import free_decay, simulate
+from python_reference.simulate import free_decay, simulate
 from floatdamp.hydrodynamics.hydro import shipped_table
 from floatdamp.platform import OC4
 
@@ -162,7 +162,7 @@ def test_an_overflowing_step_is_refused_as_non_finite():
     """The generated equations take Python floats, which overflow with an exception rather
     than to inf: a step driven that far is still refused as a non-finite state (not as a
     mooring failure, there is none), and leaves no trace."""
-    from floatdamp.engine.cosim import PlatformStepper
+    from python_reference.engine import PlatformStepper
 
     e = PlatformStepper("tmd")
     for name, value in (("nonlinear", True), ("M_pitch", 1e200)):

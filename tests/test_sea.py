@@ -10,7 +10,7 @@ import pytest
 
 from floatdamp.dynamics.model import SemisubModel
 from floatdamp.dynamics.spectral import LinearResponse, sea_response
-from floatdamp.engine.cosim import PlatformStepper
+from python_reference.engine import PlatformStepper
 from floatdamp.hydrodynamics.hydro import shipped_table
 from floatdamp.platform import OC4
 

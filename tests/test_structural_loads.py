@@ -8,7 +8,7 @@ from scipy.optimize import fsolve
 
 from conftest import FMU_NAMES, ReferenceRunner, initialised, stepped_outputs
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
-from floatdamp.engine.cosim import PlatformStepper
+from python_reference.engine import PlatformStepper
 from floatdamp.hydrodynamics.mooring import OC4_MOORING, CatenaryMooring
 from floatdamp.platform import (OC4, RNA_MASSES, TOWER_BASE_HEIGHT, TOWER_DIAMETER,
                                 TOWER_MASS, TOWER_TOP_HEIGHT, TOWER_WALL)

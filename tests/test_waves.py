@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from floatdamp.engine.cosim import PlatformStepper
+from python_reference.engine import PlatformStepper
+from python_reference.waves import WaveKinematics
 from floatdamp.hydrodynamics import wamit
 from floatdamp.hydrodynamics.hydro import shipped_table
-from floatdamp.hydrodynamics.waves import (Sea, WaveKinematics, jonswap, splitmix64_uniform,
-                                           wavenumber)
+from floatdamp.hydrodynamics.waves import Sea, jonswap, splitmix64_uniform, wavenumber
 from floatdamp.errors import FloatdampInputError
 from floatdamp.platform import OC4
 

@@ -25,7 +25,7 @@
 #define NAUG (NY + NU)
 #define N_CACHE 4
 #define MAX_SUBSTEPS 100000
-#ifndef MAX_STEP /* floatdamp.engine.cosim.MAX_STEP, s: harness/fmus/native.py writes it to model.h */
+#ifndef MAX_STEP /* floatdamp.engine.schedule.MAX_STEP, s: harness/fmus/native.py writes it to model.h */
 #error "model.h must define MAX_STEP"
 #endif
 #define MD_NDOF (3 * MD_NLINES)

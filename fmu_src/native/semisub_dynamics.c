@@ -3,7 +3,7 @@
  * build): the linear state space over the active coordinates and its zero-order-hold
  * discretisation, the nonlinear accelerations and their Dormand-Prince integration, the
  * steady response to the sea, and one communication step of each path with the coupling
- * schedule of floatdamp/engine/cosim.py (PlatformStepper): wave sub-steps, loads on the pose
+ * schedule of floatdamp/engine/schedule.py: wave sub-steps, loads on the pose
  * at each sub-step's start held over it.
  */
 #include <math.h>

@@ -24,8 +24,8 @@
  *   - the hydrodynamic coefficients at hydro_omega: monotone cubic (PCHIP: scipy's
  *     PchipInterpolator's coefficients, computed at build), moved to the CG with the rigid-body transformation
  *     and the buoyancy stiffness' geometric term (see floatdamp/hydrodynamics/hydro.py);
- *   - the platform model of floatdamp/dynamics/model.py (SemisubModel) and the step of
- *     floatdamp/engine/cosim.py (PlatformStepper), in the same order of operations:
+ *   - the platform model of floatdamp/dynamics/model.py (SemisubModel) and the coupling
+ *     schedule of floatdamp/engine/schedule.py (tests/python_reference/engine.py checks it):
  *       radiation_model = 0: constant A(omega), B(omega);
  *       radiation_model = 1 (Cummins): added mass A_inf, no B, memory states xr with
  *         xr' = Ar xr + Br q_p', load -Cr xr (the fitted state space, moved to the CG);

@@ -13,8 +13,8 @@ def add_parser(sub) -> None:
                               "model", "backend", "hydro", "json", "quiet"))
     de.add_argument("--csv", metavar="FILE",
                     help="write the time series (time_s, surge_m, heave_m, pitch_deg and the "
-                         "strokes stroke_2_m..stroke_4_m with dampers) of the physics core's "
-                         "simulation of the same model")
+                         "strokes stroke_2_m..stroke_4_m with dampers) of the same model: the "
+                         "engine's time stepping, or with --backend exact its exact linear step")
     de.set_defaults(func=run)
 
 
@@ -51,13 +51,14 @@ def run(args) -> int:
                         f"(more than {AGREEMENT:g} apart; the damper is too stiff for a "
                         "matrix-exponential step); use --backend exact")
     unit = RMS_UNIT[args.test]
-    # period and damping from the time series of the physics core's simulation
+    # period and damping from the time series (the exact backend's own linear step, or
+    # the engine's)
     from floatdamp.dynamics.analysis import log_decrement_damping, zero_upcrossing_period
     from floatdamp.harness.evaluation.backends import CoreBackend
 
-    core = CoreBackend(args.hydro, options)
+    stepper = backend if backend.name == "exact" else CoreBackend(args.hydro, options)
     traj = backend.last_trajectory if getattr(backend, "last_trajectory", None) else \
-        core.trajectory(args.config, args.test, mu, omega, params)
+        stepper.trajectory(args.config, args.test, mu, omega, params)
     x = traj.heave if args.test == "heave" else traj.pitch
     period, zeta = zero_upcrossing_period(traj.t, x), log_decrement_damping(traj.t, x)
     if args.csv:

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from floatdamp.dynamics.exact import FreeDecayRMS
-from floatdamp.dynamics.simulate import DT, DURATION, decay_initial_offsets
+from floatdamp.dynamics.protocol import DT, DURATION, Trajectory, decay_initial_offsets, decay_rms
 from floatdamp.engine.variables import MODEL_NAMES, model_name
 from floatdamp.errors import FloatdampInputError, check_choice
 
@@ -76,9 +76,16 @@ class ExactBackend:
     def rms(self, config, test, mass_ratio, omega, params=None) -> float:
         return self.objective(config, test, mass_ratio, omega)(params or {})
 
+    def trajectory(self, config, test, mass_ratio, omega, params=None, dt=DT):
+        """The decay whose sum of squares the closed form is (its exact linear step)."""
+        from floatdamp.dynamics.exact import linear_decay
+
+        model = self.objective(config, test, mass_ratio, omega).model(params or {})
+        return linear_decay(model, test, DURATION, dt)
+
     def damper_signals(self, config, test, mass_ratio, omega, params=None) -> dict:
         """The decay's strokes and damper forces: the closed form has no time history, so
-        the physics core's exact (matrix-exponential) linear simulation gives them."""
+        the engine's exact (matrix-exponential) linear step gives them."""
         return CoreBackend(self.hydro, self.options).damper_signals(config, test, mass_ratio,
                                                                     omega, params)
 
@@ -218,9 +225,8 @@ class CoreBackend:
     """The physics core's time simulation (the linear exact or the nonlinear DOPRI5 path,
     as the model needs; the reference for models without a closed form: drag, MoorDyn),
     stepped by the one time-domain engine in C (:mod:`floatdamp.harness.evaluation.engine`:
-    the native Semisub's compiled model, in this process). Where the engine cannot run the
-    model (no C compiler, or options the FMU does not take) the Python reference
-    (:mod:`floatdamp.dynamics.simulate`) steps it, with a notice."""
+    the native Semisub's compiled model, in this process). A model the engine cannot step
+    (no C compiler, options or values its FMU does not take) is refused with one line."""
 
     name = "core"
 
@@ -239,54 +245,39 @@ class CoreBackend:
                             omega=omega, hydro=self.hydro, params=params, **self.options)
 
     def engine(self, config):
-        """The C engine of ``config`` (None, with the notice, when it cannot run here)."""
+        """The C engine of ``config`` (FloatdampInputError when it cannot run here)."""
         from floatdamp.harness.evaluation import engine
 
-        reason = engine.why_not(self.options, FMU_OPTIONS)
-        if reason is not None:
-            engine.say_once(reason)
-            return None
+        engine.check_runnable(self.options, FMU_OPTIONS)
         if config not in self._engines:
             self._engines[config] = engine.Engine(config, self.hydro,
                                                   expected_tag(True, self.hydro, config))
         return self._engines[config]
 
     def _engine_decay(self, config, test, mass_ratio, omega, params, outputs=(), dt=DT):
-        """The decay through the engine: ``(model, outputs, full states)``, or None."""
-        from floatdamp.harness.evaluation import engine
-        from floatdamp.harness.evaluation.engine import full_state
+        """The decay through the engine: ``(model, outputs, full states)``."""
+        from floatdamp.harness.evaluation.engine import EngineRefusal, full_state
         from floatdamp.harness.evaluation.fmu_runner import FMURunError
 
         model = self.model(config, mass_ratio, omega, params)  # validates the values
         eng = self.engine(config)
-        if eng is None:
-            return None
         start = decay_start(config, test, model.mass_ratio, omega, self.options, model.damper)
         try:
             Y, S = eng.run(start, int(round(DURATION / dt)), dt, outputs)
         except FMURunError as exc:
             if "is not allowed" not in str(exc):
                 raise
-            # a value the core accepts beyond the FMU's range (e.g. an inerter of 1e-300 kg,
-            # the massless-node limit): the Python reference steps it
-            engine.say_once(f"the native FMU refused the values: {' '.join(str(exc).split())}")
-            return None
+            # a value the core's model accepts beyond the FMU's range (e.g. an inerter of
+            # 1e-300 kg, the massless-node limit, which the exact backend takes)
+            raise EngineRefusal(str(exc)) from None
         return model, Y, full_state(model, S)
 
     def trajectory(self, config, test, mass_ratio, omega, params=None, dt=DT):
         """The protocol's decay (``dt``: its sample step, the protocol's by default)."""
-        from floatdamp.dynamics.simulate import Trajectory, free_decay
-
-        run = self._engine_decay(config, test, mass_ratio, omega, params, (), dt)
-        if run is None:
-            return free_decay(self.model(config, mass_ratio, omega, params), test,
-                              DURATION, dt)
-        model, _, y = run
+        model, _, y = self._engine_decay(config, test, mass_ratio, omega, params, (), dt)
         return Trajectory(dt * np.arange(1, len(y) + 1), y, tuple(model.coordinate_names))
 
     def rms(self, config, test, mass_ratio, omega, params=None) -> float:
-        from floatdamp.dynamics.simulate import decay_rms
-
         self.last_trajectory = self.trajectory(config, test, mass_ratio, omega, params)
         return decay_rms(self.last_trajectory, test)
 
@@ -298,24 +289,13 @@ class CoreBackend:
 
     def damper_signals(self, config, test, mass_ratio, omega, params=None) -> dict:
         """``strokes`` (N, 3) and ``damper_forces`` of columns 2, 3, 4 over the decay (m, N):
-        the engine's outputs after each step. The Python reference takes the forces every
-        0.1 s (an acceleration solve per sample; the 17-27 s periods put a sampled peak
-        within 0.02 % of the true one)."""
-        from floatdamp.dynamics.simulate import free_decay
-
+        the engine's outputs after each step."""
         names = [f"{kind}_{i}" for kind in ("stroke", "damper_force") for i in (2, 3, 4)]
-        run = self._engine_decay(config, test, mass_ratio, omega, params,
-                                 names if config != "baseline" else ())
-        if run is not None and config == "baseline":  # no damper: none moves, none pulls
-            return {"strokes": np.zeros((len(run[2]), 3)),
-                    "damper_forces": np.zeros((len(run[2]), 3))}
-        if run is not None:
-            out = run[1]
-            return {"strokes": out[:, :3], "damper_forces": out[:, 3:]}
-        model = self.model(config, mass_ratio, omega, params)
-        traj = free_decay(model, test, DURATION, DT)
-        forces = np.array([model.damper_outputs(y, np.zeros(3))[1] for y in traj.y[::10]])
-        return {"strokes": traj.strokes(), "damper_forces": forces}
+        _, out, y = self._engine_decay(config, test, mass_ratio, omega, params,
+                                       names if config != "baseline" else ())
+        if config == "baseline":  # no damper: none moves, none pulls
+            return {"strokes": np.zeros((len(y), 3)), "damper_forces": np.zeros((len(y), 3))}
+        return {"strokes": out[:, :3], "damper_forces": out[:, 3:]}
 
 
 def decay_columns(traj, dampers: bool) -> dict:

@@ -9,9 +9,11 @@ and hydro dataset is built once (``fmu_src/native``, gcc) and copied from the FM
 (:mod:`floatdamp.harness.fmus.fmu_cache`) after that.
 
 Only models the FMU expresses run here: the model options it takes as parameters
-(:data:`floatdamp.harness.evaluation.backends.FMU_OPTIONS`) on the OC4 platform. The physics core's Python time stepping (:mod:`floatdamp.dynamics.simulate`) is
-the independent reference the engine is tested against; the core backend falls back to it,
-saying so once, when there is no C compiler, or for a model with other options.
+(:data:`floatdamp.harness.evaluation.backends.FMU_OPTIONS`) on the OC4 platform, with the
+values its variables allow. Anything else is refused with one line naming the option or
+value (:func:`check_runnable`, :class:`EngineRefusal`); the closed form of the linear decays
+(the ``exact`` backend) takes what the FMU does not. The Python reference the engine is
+tested against lives in ``tests/python_reference``.
 """
 from __future__ import annotations
 
@@ -23,9 +25,11 @@ import threading
 from functools import lru_cache
 from pathlib import Path
 
+import re
+
 import numpy as np
 
-_SAID: set[str] = set()
+from floatdamp.errors import FloatdampInputError
 
 
 def compiler() -> str | None:
@@ -33,23 +37,33 @@ def compiler() -> str | None:
     return shutil.which("gcc")
 
 
-def why_not(options: dict, accepted) -> str | None:
-    """Why a model with these options cannot step through the engine, whose FMU takes the
-    options ``accepted`` as parameters (None: it can)."""
+def check_runnable(options: dict, accepted) -> None:
+    """Refuse a model the engine cannot step: no C compiler to build it, or model options
+    that are not parameters of its FMU (``accepted``)."""
     if compiler() is None:
-        return "no C compiler (gcc) to build the engine"
+        raise FloatdampInputError("backend", "core", "a machine with a C compiler (gcc) to "
+                                  "build the engine, or --backend exact (the linear decays' "
+                                  "closed form)")
     other = sorted(set(options) - set(accepted))
     if other:
-        return f"the option(s) {', '.join(other)} are not parameters of the native FMU"
-    return None
+        raise FloatdampInputError(other[0], options[other[0]],
+                                  "no such option: the engine's FMU takes "
+                                  + ", ".join(sorted(accepted)))
 
 
-def say_once(reason: str) -> None:
-    """One notice per reason and process that the Python reference steps a decay."""
-    if reason not in _SAID:
-        _SAID.add(reason)
-        print(f"floatdamp: the core backend steps the physics core's Python reference "
-              f"({reason})", file=sys.stderr, flush=True)
+class EngineRefusal(FloatdampInputError):
+    """A value the engine's FMU does not allow, with the FMU's own one-line message
+    (``NAME = VALUE is not allowed: expected RANGE``)."""
+
+    _MESSAGE = re.compile(r"(\w+) = (\S+) is not allowed: expected (.+)", re.S)
+
+    def __init__(self, message: str):
+        text = " ".join(str(message).split())
+        m = self._MESSAGE.search(text)
+        field, value, allowed = m.groups() if m else ("values", text, "what the FMU allows")
+        super().__init__(field, value, allowed)
+        self.args = (f"{field} = {value} is not allowed by the core backend's engine: "
+                     f"expected {allowed}",)
 
 
 @lru_cache(maxsize=1)

@@ -212,7 +212,7 @@ def drag_header() -> list[str]:
 
 def waves_header(table) -> list[str]:
     """The sea-state constants of :mod:`floatdamp.hydrodynamics.waves` and of the engine
-    (:data:`floatdamp.engine.cosim.WAVE_SUBSTEP`), the water depth and gravity of the
+    (:data:`floatdamp.engine.schedule.WAVE_SUBSTEP`), the water depth and gravity of the
     dispersion relation (the FMU platform's, :class:`~floatdamp.platform.Platform`), the
     wave excitation of the data about ``HYD_REF`` in its stored (Capytaine) convention,
     ``HYD_XRE``/``HYD_XIM`` [omega][Surge, Heave, Pitch] (``HYD_HAS_EXCITATION 0`` when the
@@ -221,12 +221,12 @@ def waves_header(table) -> list[str]:
     water velocity of the waves is taken (the body frame's points do not depend on zG)."""
     import inspect
 
-    from floatdamp.engine import cosim
+    from floatdamp.engine import schedule
     from floatdamp.hydrodynamics import waves
     from floatdamp.hydrodynamics.drag import MorisonDrag
 
     simpson_n = inspect.signature(waves._simpson).parameters["n"].default
-    lines = ["/* Waves: floatdamp.hydrodynamics.waves and floatdamp.engine.cosim.WAVE_SUBSTEP */",
+    lines = ["/* Waves: floatdamp.hydrodynamics.waves and floatdamp.engine.schedule.WAVE_SUBSTEP */",
              f"#define WAVE_N_COMPONENTS {int(waves.N_COMPONENTS)}",
              f"#define WAVE_BAND_LO {_c_double(waves.BAND[0])}",
              f"#define WAVE_BAND_HI {_c_double(waves.BAND[1])}",
@@ -236,8 +236,8 @@ def waves_header(table) -> list[str]:
              f"#define WAVE_GAMMA_LO {_c_double(waves.GAMMA_RANGE[0])}",
              f"#define WAVE_GAMMA_HI {_c_double(waves.GAMMA_RANGE[1])}",
              f"#define WAVE_SIMPSON_N {int(simpson_n)} /* waves._simpson's fixed rule */",
-             f"#define WAVE_SUBSTEP {_c_double(cosim.WAVE_SUBSTEP)}",
-             f"#define MAX_STEP {_c_double(cosim.MAX_STEP)} /* s: engine.cosim.MAX_STEP */",
+             f"#define WAVE_SUBSTEP {_c_double(schedule.WAVE_SUBSTEP)}",
+             f"#define MAX_STEP {_c_double(schedule.MAX_STEP)} /* s: engine.schedule.MAX_STEP */",
              f"#define WAVE_DEPTH {_c_double(OC4.water_depth)}",
              f"#define WAVE_G {_c_double(OC4.g)}",
              f"#define HYD_SOURCE {_c_string(str(table.attrs.get('source', '?')))}"]

@@ -451,7 +451,7 @@ def static_response(model, hub_force: float):
     """Static (surge m, heave m, pitch rad) of the CG under a horizontal hub force (N).
 
     Linear model about rest: ``K q = F_in u`` with ``u = (F, 0, l F)`` about the CG,
-    ``l = hub_height - zG`` (the lever of :mod:`floatdamp.engine.cosim`'s F_hub on the
+    ``l = hub_height - zG`` (the lever of the platform FMUs' F_hub, :mod:`floatdamp.engine.schedule`, on the
     linearised pose), over all active coordinates (dampers included). With the catenary or
     MoorDyn lines the lines' load is the quasi-static catenary's at the pose, not its
     linearisation at rest (which puts oc4 at 7.89 m instead of 6.80 m under the rated thrust

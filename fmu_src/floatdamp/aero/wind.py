@@ -132,7 +132,7 @@ WIND_VARIABLES = (
 
 
 #: Longest communication step of the Wind FMU, s (refused beyond, at once). Its work does not
-#: grow with the step; the bound is the platform FMUs' (floatdamp.engine.cosim.MAX_STEP), so
+#: grow with the step; the bound is the platform FMUs' (floatdamp.engine.schedule.MAX_STEP), so
 #: that no FMU of a turbine system takes a step that no host needs.
 MAX_STEP = 100.0
 #: Most samples a turbulent record may have (record_length / time_step; refused beyond).

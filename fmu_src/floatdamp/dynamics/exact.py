@@ -1,7 +1,7 @@
 """Closed-form free-decay RMS of the linear model: no time stepping.
 
 With the exact zero-order-hold discretisation ``x[k+1] = Phi x[k]`` and samples
-``y_k = c^T x[k]`` for ``k = 1..N`` (:mod:`floatdamp.dynamics.simulate`), the objective is
+``y_k = c^T x[k]`` for ``k = 1..N`` (:func:`linear_decay`), the objective is
 ``sqrt(S / N)`` with ``S = sum_k y_k^2``. Two evaluations of ``S``:
 
 * modal: with ``A = V diag(lam) V^-1``, ``y_k = sum_j a_j exp(lam_j k dt)`` and ``S`` is a
@@ -50,7 +50,7 @@ from scipy.linalg.lapack import dtgsyl as tgsyl
 
 from ..errors import FloatdampInputError
 from .model import SemisubModel, active_state
-from .simulate import DT, DURATION, decay_initial_offsets
+from .protocol import DT, DURATION, Trajectory, decay_initial_offsets
 
 #: A mode with ``|lam| dt`` above this (1e5 rad/s with the protocol's 0.01 s) is a stiff
 #: link: a stiff spring, a massless node, a locking dashpot. From a state at rest it is
@@ -97,6 +97,30 @@ def check_kd(model: SemisubModel, params: dict | None = None) -> None:
                 f"{name} ({model.config})", kd, f"[0, {kd_max(model):.3g}] N/m with a damper "
                 f"mass of {m_d:.4g} kg: a stiffer series spring is a rigid link (its limit is "
                 "reached to 1e-7 there) that the linear model cannot resolve")
+
+
+def linear_decay(model: SemisubModel, test: str, duration: float = DURATION,
+                 dt: float = DT) -> Trajectory:
+    """The sequence whose sum of squares the closed form is: the linear model's protocol
+    decay by its exact zero-order-hold step ``x[k+1] = Phi x[k]``, the full states
+    ``(q, q', xr)`` at ``t_k = k dt``, ``k = 1..N`` (for the period, the damping and the
+    time series of the ``exact`` backend; a linear model only)."""
+    if model.needs_nonlinear:
+        raise FloatdampInputError("backend", "exact", "a linear model (no drag, mooring "
+                                  "'none' or 'linear') for the closed-form decay")
+    n_steps = int(round(duration / dt))
+    phi, _ = model.linear().discretize(dt)
+    x = active_state(model, model.initial_state(**decay_initial_offsets(test)))
+    xa = np.empty((n_steps, x.size))
+    for k in range(n_steps):
+        x = phi @ x
+        xa[k] = x
+    a, n, na = model.active, model.n, len(model.active)
+    y = np.zeros((n_steps, model.n_state))
+    y[:, a] = xa[:, :na]
+    y[:, n + a] = xa[:, na:2 * na]
+    y[:, 2 * n:] = xa[:, 2 * na:]
+    return Trajectory(dt * np.arange(1, n_steps + 1), y, tuple(model.coordinate_names))
 
 
 class FreeDecayRMS:

@@ -210,7 +210,8 @@ def response_power(model: SemisubModel, omega, load):
 
 def _wave_velocity(sea_omega, k, depth, x, z):
     """Unit-amplitude (u, w) per element (m,) and frequency (n,): two (n, m) arrays,
-    heading 0, phase of the elevation cos(omega t) at x = 0 (waves.WaveKinematics)."""
+    heading 0, phase of the elevation cos(omega t) at x = 0 (the conventions of
+    :mod:`floatdamp.hydrodynamics.waves`)."""
     zc = np.minimum(z, 0.0)[None, :]
     kk = k[:, None]
     if math.isfinite(depth):

@@ -1,5 +1,5 @@
 """The Python reference of the co-simulation engine: parameters, inputs, state, one step at
-a time.
+a time, by the coupling schedule of :mod:`floatdamp.engine.schedule`.
 
 Every platform FMU, Python and native, and the core backend step the compiled engine
 (``fmu_src/native``, :mod:`floatdamp.engine.compiled`); :class:`PlatformStepper` is the
@@ -8,32 +8,6 @@ drives it as an FMU), and the sea tests use its steady wave response. No FMI lib
 Nothing in it raises on bad input: every setter and step returns ``None`` on
 success or a one-line message naming the variable and its allowed range, and the outputs
 keep their last valid values (never NaN).
-
-Stepping: the linear model advances exactly by its zero-order-hold discretisation (cached
-per step size, so any communication step works); the nonlinear model sub-steps with
-adaptive Dormand-Prince to a relative tolerance of 1e-10, or, where its mechanics are
-linear (the bare platform: ``SemisubModel.linear_mechanics``), takes the exact
-zero-order-hold step of the held loads. Viscous drag and the MoorDyn and
-catenary moorings are nonlinear loads, so with any of them the nonlinear path is taken
-whatever ``nonlinear`` says. The mooring is stepped once per communication step with the
-pose and rates at the step start, and its load is held over the step (see
-:mod:`floatdamp.dynamics.model`).
-
-Waves (``wave_model`` 1 or 2, :mod:`floatdamp.hydrodynamics.waves`): the excitation is
-taken at the middle of each (sub-)step and held over it (second order in the step: the
-relative error is about (omega h)^2 / 24, 2e-4 at 2 rad/s and h = 0.02 s), and a
-communication step longer than :data:`WAVE_SUBSTEP` is split into equal sub-steps no
-longer than that. With drag on, the water velocity of the waves at the drag points
-(still-water positions) at the step start enters the relative velocity of the held drag. The outputs with a feedthrough of the load
-(``damper_force_*``) take, after a step on the linear path, the wave load of its last sub-step
-(mid-point), and after initialisation or a restored state the wave load at that time; the
-native FMUs do the same.
-
-Structural loads (outputs after ``wave_elevation``): ``tower_base_moment`` from the body's
-accelerations at the output time (:func:`floatdamp.platform.tower_base_moment` on the exact
-pose, its linearisation on the linear path); ``fairlead_tension_1..3`` of the lines at the
-output time: MoorDyn's after its last step (or build, restore), the catenary's solved at the
-current pose, 0 without those moorings.
 """
 from __future__ import annotations
 
@@ -41,24 +15,18 @@ import math
 
 import numpy as np
 
-from ..errors import FloatdampInputError
-from ..hydrodynamics.hydro import as_table
-from ..mechanics.integrate import StepFailure
-from ..dynamics.model import TUNABLES, SemisubModel, active_state, full_state
-from ..hydrodynamics.waves import Sea, WaveExcitation, WaveKinematics
-from ..mechanics._generated.outputs import platform_outputs_linear
-from ..platform import Platform, output_arguments, tower_base_moment, tower_base_moment_linear
-from .variables import INPUTS, model_name, variables_for
-from ..dynamics.model import MOORING_MODELS, RADIATION_MODELS, needs_nonlinear_path
+from floatdamp.errors import FloatdampInputError
+from floatdamp.hydrodynamics.hydro import as_table
+from floatdamp.mechanics.integrate import StepFailure
+from floatdamp.dynamics.model import TUNABLES, SemisubModel, active_state, full_state
+from floatdamp.hydrodynamics.waves import Sea
+from python_reference.waves import WaveExcitation, WaveKinematics
+from floatdamp.mechanics._generated.outputs import platform_outputs_linear
+from floatdamp.platform import Platform, output_arguments, tower_base_moment, tower_base_moment_linear
+from floatdamp.engine.schedule import MAX_STEP, WAVE_SUBSTEP
+from floatdamp.engine.variables import INPUTS, model_name, variables_for
+from floatdamp.dynamics.model import MOORING_MODELS, RADIATION_MODELS, needs_nonlinear_path
 
-
-#: Longest (sub-)step over which the wave excitation is held, s.
-WAVE_SUBSTEP = 0.05
-#: Longest communication step of the platform FMUs (Python and native), s. Longer steps are
-#: refused at once: in waves a step is split into sub-steps of WAVE_SUBSTEP (2000 at the
-#: bound: 1-3 s with drag here), and nothing is coupled over a step this long anyway
-#: (the platform's natural periods are 17 to 110 s).
-MAX_STEP = 100.0
 _N_WAVE = 3  # wave load slots (about the CG) after the inputs in the linear path's vector
 _NU = len(INPUTS) + _N_WAVE
 
