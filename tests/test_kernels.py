@@ -14,7 +14,7 @@ import scipy.optimize
 from scipy.interpolate import PchipInterpolator
 
 from floatdamp.hydrodynamics import mooring, waves
-from floatdamp.mechanics.integrate import advance
+from python_reference.integrate import advance
 from floatdamp.harness.fmus.native import CFLAGS, LDLIBS, NATIVE_DIR
 
 DP = POINTER(c_double)
@@ -193,7 +193,7 @@ def test_catenary_equals_the_python_lines(k):
 
 
 def test_dopri5_equals_the_python_integrator(k):
-    """Adaptive Dormand-Prince 5(4) on a damped oscillator pair: mechanics.integrate.advance
+    """Adaptive Dormand-Prince 5(4) on a damped oscillator pair: python_reference.integrate.advance
     to 1e-13, both within 1e-8 of the exact exp(A dt) y0; the next trial step agrees; a
     failing right-hand side is reported."""
     A = np.array([[0, 1, 0, 0], [-4.0, -0.1, 1.0, 0], [0, 0, 0, 1], [0.5, 0, -9.0, -0.3]])

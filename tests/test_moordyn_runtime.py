@@ -1,5 +1,5 @@
-"""MoorDyn in the native FMUs (fmu_src/native/moordyn_runtime.c) and in the Python core
-(floatdamp.hydrodynamics.mooring.MoorDynMooring): the host's console survives instances
+"""MoorDyn in the native FMUs (fmu_src/native/moordyn_runtime.c) and in the Python reference
+(python_reference.mooring.MoorDynMooring): the host's console survives instances
 built in threads, and the lines do not depend on how a host rounds its step (issue 19,
 items 5a and 5b)."""
 import math
@@ -7,12 +7,13 @@ import shutil
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from floatdamp.hydrodynamics.mooring import (MOORDYN_GRID_TOL, _internal_steps,
-                                             default_moordyn_dt, moordyn_grid_step)
+from floatdamp.hydrodynamics.mooring import MOORDYN_GRID_TOL, default_moordyn_dt
+from python_reference.mooring import _internal_steps, moordyn_grid_step
 
 #: the double right above 0.01 s: what a host that sums or subtracts its times may hand over
 DT_ULP = math.nextafter(0.01, 1.0)
@@ -106,7 +107,7 @@ _THREADS = textwrap.dedent('''
                 for _ in range(3):  # every run builds MoorDyn's lines at its initial pose
                     r.run({"z1_0": 1.0, "mooring_model": 2}, 5, 0.01)
         else:
-            from floatdamp.hydrodynamics.mooring import MoorDynMooring
+            from python_reference.mooring import MoorDynMooring
             for _ in range(3):
                 with MoorDynMooring() as m:
                     m.initialize([0.0, 1.0, 0.0], [0.0, 0.0, 0.0])
@@ -128,8 +129,13 @@ _THREADS = textwrap.dedent('''
 
 
 def _console_after_threads(kind, target):
+    import os
+
+    tests = str(Path(__file__).resolve().parent)  # the Python reference's folder
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [tests, *filter(None, [os.environ.get("PYTHONPATH")])]))
     proc = subprocess.run([sys.executable, "-c", _THREADS, kind, str(target)],
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "STDERR ALIVE" in proc.stderr
     summary = [ln for ln in proc.stdout.splitlines() if ln.startswith("SUMMARY")]
@@ -152,7 +158,8 @@ def test_native_instances_built_in_threads_keep_the_hosts_console(native_fmu):
 
 
 def test_python_cores_built_in_threads_keep_the_hosts_console():
-    """The same with the Python core's MoorDynMooring in three threads."""
+    """The same with the Python reference's MoorDynMooring in three threads (its MoorDyn
+    build quiets the console as the native build's measurement does)."""
     written, arrived, same, out = _console_after_threads("core", "-")
     assert same
     assert written > 100

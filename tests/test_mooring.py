@@ -12,10 +12,10 @@ import pytest
 from floatdamp.errors import FloatdampInputError
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, transform_matrix
 from floatdamp.hydrodynamics.mooring import (
-    OC4_MOORING, R14_TABLE_LENGTH, CatenaryMooring, MooringLines, MoorDynMooring,
-    QuasiStaticCatenary, catenary_initial_guess, catenary_residual, catenary_solve,
-    default_moordyn_dt, fairlead_kinematics, generalised_load, moordyn_shared_library,
-    write_moordyn_input)
+    OC4_MOORING, R14_TABLE_LENGTH, MooringLines, QuasiStaticCatenary, catenary_initial_guess,
+    catenary_residual, catenary_solve, default_moordyn_dt, fairlead_kinematics,
+    generalised_load, moordyn_shared_library, write_moordyn_input)
+from python_reference.mooring import CatenaryMooring, MoorDynMooring
 from floatdamp.platform import OC4
 
 pytest.importorskip("moordyn")
@@ -381,7 +381,8 @@ def test_moordyn_is_not_called_outside_its_domain():
     import math as _m
 
     from python_reference.engine import PlatformStepper
-    from floatdamp.hydrodynamics.mooring import MAX_FAIRLEAD_SPEED, check_mooring_domain
+    from floatdamp.hydrodynamics.mooring import MAX_FAIRLEAD_SPEED
+    from python_reference.mooring import check_mooring_domain
 
     anchors = [[-837.6, 0.0, -200.0]]
     assert check_mooring_domain([-40.9, 0.0, -14.0], [0.0] * 3, 0.1, anchors, 1670.7) is None

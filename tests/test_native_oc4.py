@@ -446,7 +446,7 @@ def test_moordyn_layout_is_the_libraries_own(native_dir):
     """The count words of MoorDyn's serialised state (the layout the FMU validates
     against) do not depend on the state: a system that moved has the same counts at the
     same places, and its reals differ; a truncated state does not fit the layout."""
-    from floatdamp.hydrodynamics.mooring import MoorDynMooring
+    from python_reference.mooring import MoorDynMooring
     from floatdamp.harness.fmus.native import moordyn_layout
 
     with MoorDynMooring() as m:

@@ -9,7 +9,8 @@ from scipy.optimize import fsolve
 from conftest import FMU_NAMES, ReferenceRunner, initialised, stepped_outputs
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from python_reference.engine import PlatformStepper
-from floatdamp.hydrodynamics.mooring import OC4_MOORING, CatenaryMooring
+from floatdamp.hydrodynamics.mooring import OC4_MOORING
+from python_reference.mooring import CatenaryMooring
 from floatdamp.platform import (OC4, RNA_MASSES, TOWER_BASE_HEIGHT, TOWER_DIAMETER,
                                 TOWER_MASS, TOWER_TOP_HEIGHT, TOWER_WALL)
 

@@ -81,7 +81,7 @@ int fd_catenary_solve(const FdCatenaryLine *line, double xf, double zf, double *
 /* dy = f(y); 0, or non-zero if it cannot be evaluated. */
 typedef int FdDerivative(void *ctx, const double *y, double *dy);
 /* Advance y (n values) over dt with adaptive Dormand-Prince 5(4), rtol 1e-10 and atol 1e-12
- * on every value (mechanics.integrate.advance), from the trial sub-step *h (the next trial
+ * on every value (python_reference.integrate.advance), from the trial sub-step *h (the next trial
  * sub-step on return). work: 9 n doubles. 0 or an FD_DOPRI_ code; on failure y may hold a
  * partial result and *h is unchanged. */
 int fd_dopri5(int n, FdDerivative *f, void *ctx, double *y, double dt, double *h,

@@ -232,7 +232,7 @@ static const char *dopri_reason(int code)
 }
 
 /* Dormand-Prince 5(4) over dt of the full state (q, q', xr) with the load u, as
- * floatdamp.mechanics.integrate.advance; 0 or an FD_DOPRI_ code. On failure s->k.y may hold
+ * python_reference.integrate.advance; 0 or an FD_DOPRI_ code. On failure s->k.y may hold
  * a partial result: the caller restores it. */
 typedef struct {
     const State *s;

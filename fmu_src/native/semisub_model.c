@@ -36,14 +36,14 @@
  *         lines coupled at the fairleads (hydrodynamics/mooring.py), stepped once per
  *         communication step with the pose and rates at its start, their load at the
  *         step's end (less the static load at rest) held over the step; mooring_model = 3:
- *         the three lines as quasi-static elastic catenaries (mooring.CatenaryMooring,
+ *         the three lines as quasi-static elastic catenaries (python_reference.mooring.CatenaryMooring,
  *         MAP++'s model, solved in C by Newton's method), their load at the pose at the
  *         step start (less the static load at rest) held over the step;
  *     drag, MoorDyn and the catenary take the nonlinear path;
  *   - the linear model (with the radiation memory when Cummins) advanced exactly (matrix
  *     exponential, Pade 13 with scaling and squaring, zero-order-hold inputs), the
  *     nonlinear model integrated with adaptive Dormand-Prince 5(4) (rtol 1e-10, atol 1e-12
- *     on every state, as floatdamp/mechanics/integrate.py; the Python core takes the exact
+ *     on every state, as tests/python_reference/integrate.py; the Python core takes the exact
  *     zero-order-hold step instead where the mechanics are linear, SemisubModel.
  *     linear_mechanics: the bare platform, 1e-13 apart; at most MAX_SUBSTEPS sub-steps
  *     per communication step, so one doStep has bounded work), each stage solving the

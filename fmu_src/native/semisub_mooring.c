@@ -80,7 +80,7 @@ static const char *check_mooring_domain(const double *x, const double *xd, doubl
 }
 
 /* ------------------------------------------------------------------ quasi-static catenary */
-/* mooring_model = 3: floatdamp.hydrodynamics.mooring.CatenaryMooring, operation by
+/* mooring_model = 3: python_reference.mooring.CatenaryMooring, operation by
  * operation. Each line an elastic catenary with frictionless seabed contact, solved by
  * Newton's method from its tensions at rest; the load at the pose at the start of a step,
  * less its value at rest, held over the step. */
@@ -192,7 +192,7 @@ int md_validate(const uint64_t *words, char *why, size_t len)
 }
 
 /* Each line's fairlead tension (N): the magnitude of its force f on its coupled point
- * (mooring._point_tensions). */
+ * (python_reference.mooring._point_tensions). */
 static void point_tensions(const double *f, double *tension)
 {
     int i;

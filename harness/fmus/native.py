@@ -28,7 +28,7 @@ printed with 17 significant digits (exact round trip), so no coefficient exists 
   counts), used by the FMU to validate MoorDyn words inside FMU states;
 * the quasi-static catenary lines (``mooring_model = 3``): the line's length, wet weight
   and EA, Newton's limits and each line's tensions at rest from
-  :class:`~floatdamp.hydrodynamics.mooring.CatenaryMooring` (:func:`catenary_header`).
+  :func:`~floatdamp.hydrodynamics.mooring.rest_tensions` (:func:`catenary_header`).
 
 The MoorDyn library (and, through it, libstdc++) is loaded at run time only by instances
 with ``mooring_model = 2``; the catenary lines are plain C.
@@ -313,18 +313,17 @@ def moordyn_header() -> tuple[str, ...]:
 
     import re
 
-    from floatdamp.hydrodynamics.mooring import MOORDYN_GRID_TOL, OC4_MOORING, MoorDynMooring
+    from floatdamp.hydrodynamics.mooring import MOORDYN_GRID_TOL, OC4_MOORING, moordyn_rest_state
 
-    # one grid tolerance for the Python core and the native FMUs (moordyn_grid_step)
+    # one grid tolerance, declared in Python, checked against the C's (moordyn_runtime.h)
     tol = re.search(r"#define FDMD_GRID_TOL (\S+)", (NATIVE_DIR / "moordyn_runtime.h").read_text())
     if tol is None or float(tol.group(1)) != MOORDYN_GRID_TOL:
         raise RuntimeError(f"moordyn_runtime.h: FDMD_GRID_TOL differs from MOORDYN_GRID_TOL = "
                            f"{MOORDYN_GRID_TOL!r} of floatdamp.hydrodynamics.mooring")
     lines = OC4_MOORING
-    with MoorDynMooring(OC4) as m:
-        words = np.frombuffer(m.get_state(), dtype=np.uint64)
+    words = np.frombuffer(moordyn_rest_state(OC4, lines), dtype=np.uint64)
     layout = moordyn_layout(words, 2 * lines.n_lines, lines.n_lines)
-    return ("/* MoorDyn coupling: floatdamp.hydrodynamics.mooring (OC4_MOORING, MoorDynMooring) */",
+    return ("/* MoorDyn coupling: floatdamp.hydrodynamics.mooring (OC4_MOORING) */",
             f"#define MD_NLINES {lines.n_lines}",
             _c_rows("MD_FAIRLEAD", "double", lines.fairleads(), "[MD_NLINES][3]"),
             _c_rows("MD_ANCHOR", "double", lines.anchors(), "[MD_NLINES][3]"),
@@ -333,7 +332,7 @@ def moordyn_header() -> tuple[str, ...]:
             f"#define MD_NODE_MAX_DISTANCE {_c_double(MOORDYN_NODE_MAX_DISTANCE)}",
             f"#define MD_NODE_MAX_SPEED {_c_double(MOORDYN_NODE_MAX_SPEED)}",
             f"#define MD_REAL_MAX {_c_double(MOORDYN_REAL_MAX)}",
-            "#define MD_DT_MAX 10.0 /* MoorDynMooring.step: dt in (0, 10] s */",
+            "#define MD_DT_MAX 10.0 /* a MoorDyn step: dt in (0, 10] s */",
             f"#define MD_LIB_FILE {_c_string(_moordyn_library().name)}",
             f"#define MD_INPUT_FILE {_c_string(MOORDYN_INPUT)}",
             f"#define MD_STATE_WORDS {len(words)}",
@@ -345,19 +344,18 @@ def moordyn_header() -> tuple[str, ...]:
 
 def catenary_header() -> tuple[str, ...]:
     """The quasi-static catenary constants (mooring_model = 3): the line data, Newton's
-    limits and each line's tensions at rest (its start) from
-    :class:`floatdamp.hydrodynamics.mooring.CatenaryMooring`."""
+    limits and each line's tensions at rest (its start), from
+    :mod:`floatdamp.hydrodynamics.mooring`."""
     from floatdamp.hydrodynamics.mooring import (
-        CATENARY_MAX_ITER, CATENARY_TOL, OC4_MOORING, CatenaryMooring)
+        CATENARY_MAX_ITER, CATENARY_TOL, OC4_MOORING, rest_tensions)
 
-    cat = CatenaryMooring(OC4, OC4_MOORING)
-    return ("/* quasi-static catenary: floatdamp.hydrodynamics.mooring (CatenaryMooring) */",
+    return ("/* quasi-static catenary: floatdamp.hydrodynamics.mooring */",
             f"#define CAT_L {_c_double(OC4_MOORING.unstretched_length)}",
-            f"#define CAT_W {_c_double(cat.w)}",
+            f"#define CAT_W {_c_double(OC4_MOORING.wet_weight(OC4.rho, OC4.g))}",
             f"#define CAT_EA {_c_double(OC4_MOORING.EA)}",
             f"#define CAT_TOL {_c_double(CATENARY_TOL)}",
             f"#define CAT_MAX_ITER {int(CATENARY_MAX_ITER)}",
-            _c_rows("CAT_REST", "double", cat.rest_tensions, "[MD_NLINES][2]"))
+            _c_rows("CAT_REST", "double", rest_tensions(OC4, OC4_MOORING), "[MD_NLINES][2]"))
 
 
 def _moordyn_library() -> Path:

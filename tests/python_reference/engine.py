@@ -17,7 +17,8 @@ import numpy as np
 
 from floatdamp.errors import FloatdampInputError
 from floatdamp.hydrodynamics.hydro import as_table
-from floatdamp.mechanics.integrate import StepFailure
+from python_reference.integrate import StepFailure
+from python_reference.simulate import held_load, new_mooring, nonlinear_step
 from floatdamp.dynamics.model import TUNABLES, SemisubModel, active_state, full_state
 from floatdamp.hydrodynamics.waves import Sea
 from python_reference.waves import WaveExcitation, WaveKinematics
@@ -288,7 +289,7 @@ class PlatformStepper:
         self.close_mooring()
         self._held = np.zeros(3)
         try:
-            self.mooring = self.model.new_mooring()
+            self.mooring = new_mooring(self.model)
             if self.mooring is not None:
                 y, n = self.full_state(), self.model.n
                 self.mooring.initialize(y[:3], y[n:n + 3])
@@ -387,7 +388,7 @@ class PlatformStepper:
         u = self._load(inputs, x[2]) + self._wave_load(t + 0.5 * dt)
         try:
             wv = None if self._kinematics is None else self._kinematics.velocity(t)
-            held = self.model.held_load(x, wv)
+            held = held_load(self.model, x, wv)
         except (ArithmeticError, ValueError) as exc:
             return f"the drag load failed at t = {t:g} s: {exc}", x, h, None
         if self.mooring is not None:
@@ -397,7 +398,7 @@ class PlatformStepper:
             except Exception as exc:  # MoorDyn or catenary failure: the step is rejected
                 return f"mooring step failed at t = {t:g} s: {exc}", x, h, None
         try:
-            x, h = self.model.nonlinear_step(x, u + held, dt, h)
+            x, h = nonlinear_step(self.model, x, u + held, dt, h)
         except StepFailure as exc:
             return f"{exc} at t = {t:g} s", x, h, None
         except (ArithmeticError, np.linalg.LinAlgError) as exc:

@@ -10,9 +10,50 @@ import math
 
 import numpy as np
 
-from floatdamp.dynamics.model import SemisubModel, active_state
+from floatdamp.dynamics.model import NONLINEAR_MOORINGS, SemisubModel, active_state, full_state
 from floatdamp.dynamics.protocol import DT, DURATION, Trajectory, decay_initial_offsets
 from floatdamp.errors import FloatdampInputError, check_range
+from python_reference.integrate import StepFailure, advance
+
+
+def new_mooring(model: SemisubModel):
+    """A fresh mooring for one simulation of ``model``: :class:`MoorDynMooring` or
+    :class:`CatenaryMooring` (None for the linear and no mooring)."""
+    if model.mooring not in NONLINEAR_MOORINGS or model.linearized:
+        return None
+    from python_reference.mooring import CatenaryMooring, MoorDynMooring
+
+    if model.mooring == "catenary":
+        return CatenaryMooring(model.platform)
+    return MoorDynMooring(model.platform)
+
+
+def held_load(model: SemisubModel, y, water_velocity=None) -> np.ndarray:
+    """Loads coupled once per communication step, from the state ``y`` at the step start
+    (3,) N, N, N m: the drag with ``drag_coupling = "step"`` (the mooring's load is stepped
+    by its own object, :func:`new_mooring`). ``water_velocity``: None (still water) or the
+    waves' velocity at the drag points (``MorisonDrag.force``)."""
+    if model.drag_model is None or model.drag_coupling != "step":
+        return np.zeros(3)
+    n = model.n
+    return model.drag_model.force(y[:3], y[n:n + 3], water_velocity)
+
+
+def nonlinear_step(model: SemisubModel, y, u, dt: float, h: float):
+    """Advance the full state ``y`` (n_state,) over ``dt`` with the load ``u`` held;
+    returns (y, h_next).
+
+    Adaptive Dormand-Prince (rtol 1e-10); with ``model.linear_mechanics`` the exact
+    zero-order-hold step of the held-load system instead (equal to it within the
+    tolerance, one matrix product instead of six right-hand sides per sub-step)."""
+    if model.linear_mechanics:
+        Ad, Bd = model.held_load_system().discretize(dt)
+        x = Ad @ active_state(model, y) + Bd @ np.asarray(u, float)
+        if not np.all(np.isfinite(x)):
+            raise StepFailure("non-finite state in the nonlinear model")
+        return full_state(model, x), h
+    return advance(lambda s: model.state_derivative(s, u), y, dt, h, rtol=1e-10,
+                   atol=np.full(model.n_state, 1e-12))
 
 
 def simulate(model: SemisubModel, y0, n_steps: int, dt: float = DT, inputs=None,
@@ -39,16 +80,16 @@ def simulate(model: SemisubModel, y0, n_steps: int, dt: float = DT, inputs=None,
     if nonlinear:
         y = np.asarray(y0, float).copy()
         h = dt
-        mooring = model.new_mooring()
+        mooring = new_mooring(model)
         n = model.n
         try:
             if mooring is not None:
                 mooring.initialize(y[:3], y[n:n + 3])
             for i in range(n_steps):
-                u = U[i] + model.held_load(y)  # held over the step (see model)
+                u = U[i] + held_load(model, y)  # held over the step
                 if mooring is not None:
                     u = u + mooring.step(y[:3], y[n:n + 3], i * dt, dt)
-                y, h = model.nonlinear_step(y, u, dt, h)
+                y, h = nonlinear_step(model, y, u, dt, h)
                 Y[i] = y
         finally:
             if mooring is not None:

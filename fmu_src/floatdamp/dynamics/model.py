@@ -63,7 +63,6 @@ from scipy.linalg.lapack import dgesv as _dgesv
 from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
 from ..mechanics._generated.ballast import ballast_parameters
-from ..mechanics.integrate import StepFailure, advance
 from ..mechanics.linear import LinearSystem
 from ..mechanics import networks as _networks
 from ..mechanics.networks import CONFIGS, NETWORKS, known_configs
@@ -261,17 +260,6 @@ class SemisubModel:
         """Length of the full state ``(q, q', xr)``."""
         return 2 * self.n + self.n_memory
 
-    def new_mooring(self):
-        """A fresh mooring for one simulation: :class:`MoorDynMooring` or
-        :class:`CatenaryMooring` (None for the linear and no mooring)."""
-        if self.mooring not in NONLINEAR_MOORINGS or self.linearized:
-            return None
-        from ..hydrodynamics.mooring import CatenaryMooring, MoorDynMooring
-
-        if self.mooring == "catenary":
-            return CatenaryMooring(self.platform)
-        return MoorDynMooring(self.platform)
-
     # ------------------------------------------------------------------ parameters
     def _parameter_vector(self) -> list[float]:
         pf = self.platform
@@ -323,16 +311,6 @@ class SemisubModel:
                             tuple(self.coordinate_names[i] for i in a), memory=self.memory)
 
     # ------------------------------------------------------------------ nonlinear model
-    def held_load(self, y, water_velocity=None) -> np.ndarray:
-        """Loads coupled once per communication step, from the state ``y`` at the step
-        start (3,) N, N, N m: the drag with ``drag_coupling = "step"`` (MoorDyn's load is
-        stepped by its own object, see :meth:`new_mooring`). ``water_velocity``: None (still
-        water) or the waves' velocity at the drag points (``MorisonDrag.force``)."""
-        if self.drag_model is None or self.drag_coupling != "step":
-            return np.zeros(3)
-        n = self.n
-        return self.drag_model.force(y[:3], y[n:n + 3], water_velocity)
-
     def acceleration(self, y, u) -> np.ndarray:
         """``q''`` (n,) of the exact nonlinear model at the full state ``y`` with the load
         ``u`` (frozen coordinates stay 0): the acceleration rows of :meth:`state_derivative`."""
@@ -416,22 +394,6 @@ class SemisubModel:
         if self._held_system is None:
             self._held_system = self._linear_system(self.K_hyd)
         return self._held_system
-
-    def nonlinear_step(self, y, u, dt: float, h: float):
-        """Advance the full state ``y`` (n_state,) over ``dt`` with the load ``u`` held;
-        returns (y, h_next).
-
-        Adaptive Dormand-Prince (rtol 1e-10); with :attr:`linear_mechanics` the exact
-        zero-order-hold step of the held-load system instead (equal to it within the
-        tolerance, one matrix product instead of six right-hand sides per sub-step)."""
-        if self.linear_mechanics:
-            Ad, Bd = self.held_load_system().discretize(dt)
-            x = Ad @ active_state(self, y) + Bd @ np.asarray(u, float)
-            if not np.all(np.isfinite(x)):
-                raise StepFailure("non-finite state in the nonlinear model")
-            return full_state(self, x), h
-        return advance(lambda s: self.state_derivative(s, u), y, dt, h, rtol=1e-10,
-                       atol=np.full(self.n_state, 1e-12))
 
     # ------------------------------------------------------------------ outputs
     def initial_state(self, x1_0: float = 0.0, z1_0: float = 0.0, theta1_0: float = 0.0):

@@ -1,7 +1,6 @@
-"""Adaptive Dormand-Prince 5(4) integration over one communication interval.
-
-Used by the nonlinear model in the core simulator and in the FMUs alike, so that both give
-the same numbers. Inputs are held constant over the interval (zero-order hold).
+"""The Python reference of the adaptive Dormand-Prince 5(4) integration over one
+communication interval (the engine's ``fd_dopri5`` in ``fmu_src/native/kernels.c``). Inputs
+are held constant over the interval (zero-order hold).
 """
 from __future__ import annotations
 
