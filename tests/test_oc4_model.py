@@ -113,6 +113,25 @@ def test_ballast_compensation_keeps_the_rigid_mass_properties(config):
     assert (R.T @ paper.M @ R)[0, 0] == pytest.approx(base[0, 0] + 0.07 * OC4.m1, rel=1e-9)
 
 
+def test_parameters_are_packed_by_name_with_the_body_from_the_closed_form():
+    """The equations' parameters: the platform's values of their names, the damper mass
+    mu m1 / 3, the network's damper values (a built-in one the TMD lacks: 0), zP = 0 and the
+    body's m1, J1 unchanged without ballast compensation; with it the body keeps what the
+    dampers do not replace (mass and the system CG conserved)."""
+    tmd = SemisubModel("tmd", mass_ratio=0.05, omega=0.36, k=3e4, c=2e4)
+    p = dict(zip(tmd.eom.PARAMETERS, tmd.p))
+    for name in ("m1", "J1", "J_damper", "Lx", "Lz", "L_mass0", "L_inter0"):
+        assert p[name] == getattr(OC4, name), name
+    assert p["m_damper"] == pytest.approx(0.05 * OC4.m1 / 3, rel=1e-15)
+    assert (p["k"], p["c"], p["b"], p["kd"], p["zP"]) == (3e4, 2e4, 0.0, 0.0, 0.0)
+    comp = SemisubModel("tmd", mass_ratio=0.05, omega=0.36, ballast_compensation=True)
+    q = dict(zip(comp.eom.PARAMETERS, comp.p))
+    assert q["m1"] + 3 * q["m_damper"] == pytest.approx(OC4.m1, rel=1e-14)
+    z_r = OC4.Lz - OC4.L_mass0  # each replaced ballast mass's height above the CG
+    assert q["m1"] * q["zP"] + 3 * q["m_damper"] * z_r == pytest.approx(0.0, abs=1e-6 * OC4.m1)
+    assert 0 < q["J1"] < OC4.J1
+
+
 def test_presets():
     assert model_options("paper") == MODELS["paper"]
     assert model_options("oc4", drag=False)["drag"] is False

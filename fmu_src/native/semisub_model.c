@@ -81,48 +81,35 @@ static double value_or(const State *s, int vr, double fallback)
 
 /* Derive the model from the values; 0 on success, else -1 with the reason in why.
  *
- * Mechanics parameters as SemisubModel._parameter_vector (floatdamp/dynamics/model.py): each
- * damper mass is m_d = mass_ratio m1 / 3. Without ballast compensation the dampers add to
- * the platform (body m1, J1 about the system CG, zP = 0); with it the body keeps what the
- * dampers do not replace: ballast_parameters of model.h, generated from the closed form of
- * floatdamp.mechanics.ballast, with the columns at COLUMN_X_PER_LX Lx. */
+ * The mechanics parameters as model.h packs them (floatdamp.mechanics.ballast): the body's
+ * m1, J1, zP and the damper mass from the generated closed form body_parameters, the FMU's
+ * values of the other names, the network's damper values; a built-in damper value this
+ * network lacks stays 0. */
 int build_model(State *s, char *why, size_t len)
 {
-    double m1 = value_or(s, VR_M1, DEF_M1);
-    double mu = value_or(s, VR_MASS_RATIO, 0.0);
-    double J1 = value_or(s, VR_J1, DEF_J1), Jd = value_or(s, VR_J_DAMPER, DEF_J_DAMPER);
-    double Lx = value_or(s, VR_LX, DEF_LX), Lz = value_or(s, VR_LZ, DEF_LZ);
-    double Lm = value_or(s, VR_L_MASS0, DEF_L_MASS0);
-    double m_d = mu * m1 / 3.0, m_body = m1, J_body = J1, zP = 0.0;
+    const double mu = value_or(s, VR_MASS_RATIO, 0.0);
+    double a[N_BODY_ARG], body[N_BODY_RESULT];
     int i;
-    if (value_or(s, VR_BALLAST_COMPENSATION, 0.0) != 0.0 && mu > 0.0) {
-        const double a[9] = {m1, J1, Jd, mu, COLUMN_X_PER_LX[0] * Lx, COLUMN_X_PER_LX[1] * Lx,
-                             COLUMN_X_PER_LX[2] * Lx, Lz, Lm};
-        double body[3];
-        ballast_parameters(a, body);
-        m_body = body[0];
-        J_body = body[1];
-        zP = body[2];
-        if (!(J_body > 0.0)) {
-            snprintf(why, len, "with ballast_compensation, mass_ratio = %g replaces so much "
-                     "ballast that the platform body's pitch inertia %g kg.m2 is not positive",
-                     mu, J_body);
-            return -1;
-        }
+    for (i = 0; i < N_BODY_ARG; i++) {
+        a[i] = BODY_ARG_SCALE[i] * value_or(s, BODY_ARG_VR[i], BODY_ARG_DEF[i]);
     }
-    memset(s->p, 0, sizeof s->p); /* damper values this network does not have stay 0 */
-    s->p[P_M1] = m_body;
-    s->p[P_J1] = J_body;
-    s->p[P_J_DAMPER] = Jd;
-    s->p[P_M_DAMPER] = m_d;
-    s->p[P_LX] = Lx;
-    s->p[P_LZ] = Lz;
-    s->p[P_L_MASS0] = Lm;
-    s->p[P_L_INTER0] = value_or(s, VR_L_INTER0, DEF_L_INTER0);
+    body_parameters(a, body);
+    if (!(body[1] > 0.0)) {
+        snprintf(why, len, "with ballast_compensation, mass_ratio = %g replaces so much "
+                 "ballast that the platform body's pitch inertia %g kg.m2 is not positive",
+                 mu, body[1]);
+        return -1;
+    }
+    memset(s->p, 0, sizeof s->p);
+    for (i = 0; i < N_BODY_RESULT; i++) {
+        s->p[BODY_RESULT_P[i]] = body[i];
+    }
+    for (i = 0; i < N_PLAIN_PARAM; i++) {
+        s->p[PLAIN_PARAM_P[i]] = value_or(s, PLAIN_PARAM_VR[i], PLAIN_PARAM_DEF[i]);
+    }
     for (i = 0; i < N_NET_PARAM; i++) { /* the network's own values (model.h) */
         s->p[NET_PARAM_P[i]] = s->k.val[NET_PARAM_VR[i]];
     }
-    s->p[P_ZP] = zP;
     s->zG = value_or(s, VR_ZG, DEF_ZG);
     s->memory = s->k.val[VR_RADIATION_MODEL] == RADIATION_CUMMINS;
     s->drag = s->k.val[VR_VISCOUS_DRAG] != 0.0;
@@ -169,7 +156,8 @@ int build_model(State *s, char *why, size_t len)
     if (linear_state_space(s, s->Alin, s->Blin) != 0) {
         snprintf(why, len, "the mass matrix is singular or the model matrices overflow for "
                  "these parameters (m1 = %g kg, mass_ratio = %g, J1 = %g kg.m2, "
-                 "J_damper = %g kg.m2)", m1, mu, J1, Jd);
+                 "J_damper = %g kg.m2)", value_or(s, VR_M1, DEF_M1), mu,
+                 value_or(s, VR_J1, DEF_J1), value_or(s, VR_J_DAMPER, DEF_J_DAMPER));
         return -1;
     }
     return 0;

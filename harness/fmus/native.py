@@ -51,8 +51,8 @@ from scipy.interpolate import PchipInterpolator
 import floatdamp
 from floatdamp.mechanics import ballast, outputs as output_forms, reference_point
 from floatdamp.dynamics.model import (MOORING_MODELS, NONLINEAR_MOORINGS, RADIATION_MODELS,
-                                      TUNABLES, generated)
-from floatdamp.mechanics.derive import PARAMETERS, parameter_names
+                                      TUNABLES, UNITS, generated)
+from floatdamp.mechanics.derive import COLUMN_NAMES, parameter_names
 from floatdamp.mechanics.networks import CONFIGS, fingerprint, network, tag_suffix
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
@@ -117,9 +117,6 @@ _ROLE_NAMES = ("mass_ratio", "hydro_omega", "x1_0", "z1_0", "theta1_0",
                "wave_model", "wave_height", "wave_period", "wave_gamma", "wave_seed",
                "wave_steady_start",
                "wave_elevation", "tower_base_moment", "fairlead_tension_1")
-#: mechanics parameters that build_model in semisub_model.c computes (P_<NAME> indices)
-_PARAMETER_NAMES = ("m1", "J1", "J_damper", "m_damper", "Lx", "Lz", "L_mass0", "L_inter0",
-                    "k", "c", "b", "kd", "zP")
 _TYPE_CODES = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN"}  # frame.h
 
 
@@ -488,6 +485,48 @@ def included_by_every_module(lines: list[str]) -> list[str]:
                            "#endif"])
 
 
+def _parameter_tables(config: str, names: list) -> list[str]:
+    """How build_model packs the equations' parameters (floatdamp.mechanics.ballast): the
+    closed form's arguments (FMU variable, its default, a factor: the columns' x are
+    ``COLUMN_X_PER_LX`` times Lx), its results' slots, the slots of the FMU variables of the
+    other names, the network's damper values; a built-in damper value the network lacks
+    stays 0."""
+    slots = list(parameter_names(network(config)))
+    own = list(TUNABLES[config])
+    columns = {f"x{c}": col.x_top / OC4.Lx for c, col in zip(COLUMN_NAMES, OC4.columns)}
+
+    def vr(name):
+        return names.index(name) if name in names else -1
+
+    args = [("Lx", columns[a]) if a in columns else (a, 1.0) for a in ballast.ARGUMENTS]
+    plain = [n for n in slots if n not in ballast.RESULTS and n not in own and n not in UNITS]
+    missing = [n for n in plain if not hasattr(OC4, n)]
+    if missing:
+        raise RuntimeError(f"no value for the mechanics parameters {missing}")
+    return [f"#define N_BODY_ARG {len(args)}",
+            "static const int BODY_ARG_VR[N_BODY_ARG] = {"
+            + ", ".join(str(vr(n)) for n, _ in args) + "};",
+            "static const double BODY_ARG_DEF[N_BODY_ARG] = {"
+            + ", ".join(_c_double(float(getattr(OC4, n, 0.0))) for n, _ in args) + "};",
+            "static const double BODY_ARG_SCALE[N_BODY_ARG] = {"
+            + ", ".join(_c_double(f) for _, f in args) + "};",
+            f"#define N_BODY_RESULT {len(ballast.RESULTS)}",
+            "static const int BODY_RESULT_P[N_BODY_RESULT] = {"
+            + ", ".join(str(slots.index(n)) for n in ballast.RESULTS) + "};",
+            f"#define N_PLAIN_PARAM {len(plain)}",
+            "static const int PLAIN_PARAM_P[N_PLAIN_PARAM] = {"
+            + ", ".join(str(slots.index(n)) for n in plain) + "};",
+            "static const int PLAIN_PARAM_VR[N_PLAIN_PARAM] = {"
+            + ", ".join(str(vr(n)) for n in plain) + "};",
+            "static const double PLAIN_PARAM_DEF[N_PLAIN_PARAM] = {"
+            + ", ".join(_c_double(float(getattr(OC4, n))) for n in plain) + "};",
+            f"#define N_NET_PARAM {len(own)}",
+            "static const int NET_PARAM_VR[N_NET_PARAM + 1] = {"
+            + ", ".join([str(vr(n)) for n in own] + ["-1"]) + "};",
+            "static const int NET_PARAM_P[N_NET_PARAM + 1] = {"
+            + ", ".join([str(slots.index(n)) for n in own] + ["-1"]) + "};"]
+
+
 def model_header(config: str, guid: str, hydro=None) -> str:
     """The generated ``model.h``: equations, variable table, hydrodynamic table."""
     table = as_table(hydro)
@@ -497,18 +536,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
                             "floatdamp build --native") + [""]
     for role in _ROLE_NAMES:
         lines.append(f"#define VR_{role.upper()} {names.index(role) if role in names else -1}")
-    unknown = set(PARAMETERS) - set(_PARAMETER_NAMES)
-    if unknown:
-        raise RuntimeError(f"semisub_model.c does not set the mechanics parameters {sorted(unknown)}")
-    lines += [f"#define P_{name.upper()} {i}" for i, name in enumerate(PARAMETERS)]
-    # the network's tunables: value reference -> slot of the equations' parameter vector
-    own = TUNABLES[config]
-    slots = parameter_names(network(config))
-    lines += [f"#define N_NET_PARAM {len(own)}",
-              "static const int NET_PARAM_VR[N_NET_PARAM + 1] = {"
-              + ", ".join([str(names.index(n)) for n in own] + ["-1"]) + "};",
-              "static const int NET_PARAM_P[N_NET_PARAM + 1] = {"
-              + ", ".join([str(slots.index(n)) for n in own] + ["-1"]) + "};"]
+    lines += _parameter_tables(config, names)
     outputs = [i for i, v in enumerate(variables) if v.causality == "output"]
     for group, first in (("stroke", 2), ("damper_force", 2), ("fairlead_tension", 1)):
         if f"{group}_{first}" in names and [names.index(f"{group}_{first + i}")
@@ -532,11 +560,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
               f"#define TWR_JB {_c_double(TOWER_TOP.J_B)}", ""]
     for field in ("m1", "J1", "J_damper", "Lx", "Lz", "L_mass0", "L_inter0", "zG"):
         lines.append(f"#define DEF_{field.upper()} {_c_double(getattr(OC4, field))}")
-    # the damper columns' x in units of Lx (the platform's layout), and the ballast
-    # compensation's closed form (floatdamp.mechanics.ballast)
-    lines.append("static const double COLUMN_X_PER_LX[3] = {"
-                 + ", ".join(_c_double(c.x_top / OC4.Lx) for c in OC4.columns) + "};")
-    lines += ballast.render_c().splitlines()
+    lines += ballast.render_c().splitlines()  # the body's parameters (_parameter_tables)
     lines += output_forms.render_c().splitlines()
     lines += reference_point.render_c().splitlines()
     caus = {("parameter", "fixed"): "CAUSALITY_FIXED", ("parameter", "tunable"): "CAUSALITY_TUNABLE",

@@ -62,7 +62,8 @@ from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
-from ..mechanics._generated.ballast import ballast_parameters
+from ..mechanics import ballast as _ballast
+from ..mechanics._generated.ballast import body_parameters
 from ..mechanics.linear import LinearSystem
 from ..mechanics import networks as _networks
 from ..mechanics.networks import CONFIGS, NETWORKS, known_configs
@@ -262,26 +263,20 @@ class SemisubModel:
 
     # ------------------------------------------------------------------ parameters
     def _parameter_vector(self) -> list[float]:
+        """The equations' parameters (floatdamp.mechanics.ballast): the body's and the
+        damper mass from the closed form, the network's damper values (a built-in damper
+        value this network lacks: 0), the platform's values of the other names."""
         pf = self.platform
-        m_d = pf.damper_mass(self.mass_ratio)
-        m1, J1, zP = pf.m1, pf.J1, 0.0
-        if self.ballast_compensation and self.mass_ratio > 0:
-            # the body keeps what the dampers do not replace (floatdamp.mechanics.ballast)
-            m1, J1, zP = ballast_parameters(pf.m1, pf.J1, pf.J_damper, self.mass_ratio,
-                                            *(col.x_top for col in pf.columns), pf.Lz,
-                                            pf.L_mass0)
-            if J1 <= 0:
-                raise FloatdampInputError("mass_ratio", self.mass_ratio,
-                                          "small enough that the ballast it replaces leaves "
-                                          "the platform a positive pitch inertia")
-        values = {
-            "m1": m1, "J1": J1, "J_damper": pf.J_damper,
-            "m_damper": m_d, "Lx": pf.Lx, "Lz": pf.Lz,
-            "L_mass0": pf.L_mass0, "L_inter0": pf.L_inter0,
-            "k": 0.0, "c": 0.0, "b": 0.0, "kd": 0.0, "zP": zP,
-        }
-        values.update(self.damper)
-        return [float(values[n]) for n in self.eom.PARAMETERS]
+        body = dict(zip(_ballast.RESULTS, body_parameters(
+            pf.m1, pf.J1, pf.J_damper, self.mass_ratio, *(col.x_top for col in pf.columns),
+            pf.Lz, pf.L_mass0, float(self.ballast_compensation))))
+        if body["J1"] <= 0:
+            raise FloatdampInputError("mass_ratio", self.mass_ratio,
+                                      "small enough that the ballast it replaces leaves "
+                                      "the platform a positive pitch inertia")
+        values = {**body, **self.damper}
+        return [float(values[n] if n in values else 0.0 if n in UNITS else getattr(pf, n))
+                for n in self.eom.PARAMETERS]
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
