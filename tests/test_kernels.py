@@ -10,7 +10,6 @@ from ctypes import CFUNCTYPE, POINTER, byref, c_double, c_int, c_long, c_uint64,
 import numpy as np
 import pytest
 import scipy.linalg
-import scipy.optimize
 from scipy.interpolate import PchipInterpolator
 
 from floatdamp.hydrodynamics import mooring, waves
@@ -18,7 +17,6 @@ from python_reference.integrate import advance
 from floatdamp.harness.fmus.native import CFLAGS, LDLIBS, NATIVE_DIR
 
 DP = POINTER(c_double)
-ROOT_FN = CFUNCTYPE(c_double, c_double, c_void_p)
 DERIVATIVE_FN = CFUNCTYPE(c_int, c_void_p, DP, DP)
 
 
@@ -43,7 +41,6 @@ def k(tmp_path_factory):
            "fd_piecewise_cubic": (c_double, [DP, c_int, DP, c_double]),
            "fd_pairwise_sum": (c_double, [DP, c_int]),
            "fd_splitmix64_uniform": (None, [c_uint64, c_int, DP]),
-           "fd_brentq": (c_double, [ROOT_FN, c_void_p, c_double, c_double]),
            "fd_jonswap_density": (c_double, [c_double] * 4),
            "fd_wavenumbers": (None, [DP, c_int, c_double, c_double, DP]),
            "fd_catenary_residual": (None, [POINTER(CatenaryLine)] + [c_double] * 4 + [DP]),
@@ -139,13 +136,34 @@ def test_splitmix64_is_the_python_generator(k):
         assert out.min() >= 0.0 and out.max() < 1.0
 
 
-def test_brentq_equals_scipy(k):
-    """scipy.optimize.brentq, ported: the same root to the bit on three functions."""
-    funcs = (lambda x: math.cos(x) - x, lambda x: x**3 - 2.0 * x - 5.0,
-             lambda x: math.exp(x) - 1e3)
-    for f, (a, b) in zip(funcs, ((0.0, 1.0), (2.0, 3.0), (0.0, 20.0))):
-        cf = ROOT_FN(lambda x, _ctx, f=f: f(x))
-        assert k.fd_brentq(cf, None, a, b) == scipy.optimize.brentq(f, a, b)
+def test_the_jonswap_period_table_holds_the_exact_range_between_its_gammas(k):
+    """The native FMUs' JONSWAP peak-period limits (a table over gamma computed at build,
+    its PCHIP evaluated by fd_piecewise_cubic): at gammas between the table's the limits
+    equal Sea.jonswap_period_range's (its brentq on the variance fraction) to well within
+    the FMU's acceptance tolerance, so the FMU accepts every sea the Python Sea accepts
+    and refuses a period 1e-4 beyond either limit."""
+    from scipy.interpolate import PchipInterpolator
+
+    from floatdamp.harness.fmus.native import (JONSWAP_TABLE_TOL, jonswap_period_table)
+    from floatdamp.hydrodynamics.hydro import shipped_table
+
+    rng = shipped_table().frequency_range
+    gamma, t_min, t_max = jonswap_period_table(*rng)
+    assert gamma[0] == waves.GAMMA_RANGE[0] and gamma[-1] == waves.GAMMA_RANGE[1]
+    gx, px = arr(gamma)
+    for g in (1.0, 1.37, 3.3, 4.05, 6.93, 7.0):
+        exact = waves.Sea.jonswap_period_range(g, rng)
+        for t, e in zip((t_min, t_max), exact):
+            c, pc = arr(np.ascontiguousarray(PchipInterpolator(gamma, t).c.T))
+            value = k.fd_piecewise_cubic(px, len(gamma), pc, g)
+            assert abs(value / e - 1) < 0.3 * JONSWAP_TABLE_TOL, (g, value, e)
+        lo, hi = exact
+        inside = lambda tp: waves.jonswap_variance_fraction(  # noqa: E731
+            max(waves.BAND[0] * 2 * math.pi / tp, rng[0]),
+            min(waves.BAND[1] * 2 * math.pi / tp, rng[1]), tp, g)
+        limit = 1.0 - waves.MAX_VARIANCE_OUTSIDE
+        assert inside(lo * (1 + 1e-4)) >= limit > inside(lo * (1 - 1e-4))
+        assert inside(hi * (1 - 1e-4)) >= limit > inside(hi * (1 + 1e-4))
 
 
 def test_jonswap_and_wavenumbers_equal_the_python_sea(k):

@@ -269,69 +269,6 @@ double fd_pairwise_sum(const double *a, int n)
     }
 }
 
-/* Root of f(x, ctx) in [xa, xb]: scipy.optimize.brentq (Zeros/brentq.c) with its defaults
- * xtol 2e-12, rtol 4 eps, 100 iterations. */
-double fd_brentq(double (*f)(double, const void *), const void *ctx, double xa, double xb)
-{
-    const double xtol = 2e-12, rtol = 4.0 * 2.220446049250313e-16;
-    double xpre = xa, xcur = xb, xblk = 0.0, fpre, fcur, fblk = 0.0, spre = 0.0, scur = 0.0;
-    double sbis, delta, stry, dpre, dblk;
-    int i;
-    fpre = f(xpre, ctx);
-    fcur = f(xcur, ctx);
-    if (fpre == 0.0) {
-        return xpre;
-    }
-    if (fcur == 0.0) {
-        return xcur;
-    }
-    for (i = 0; i < 100; i++) {
-        if (fpre != 0.0 && fcur != 0.0 && (signbit(fpre) != signbit(fcur))) {
-            xblk = xpre;
-            fblk = fpre;
-            spre = scur = xcur - xpre;
-        }
-        if (fabs(fblk) < fabs(fcur)) {
-            xpre = xcur;
-            xcur = xblk;
-            xblk = xpre;
-            fpre = fcur;
-            fcur = fblk;
-            fblk = fpre;
-        }
-        delta = (xtol + rtol * fabs(xcur)) / 2;
-        sbis = (xblk - xcur) / 2;
-        if (fcur == 0.0 || fabs(sbis) < delta) {
-            return xcur;
-        }
-        if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
-            if (xpre == xblk) { /* interpolate */
-                stry = -fcur * (xcur - xpre) / (fcur - fpre);
-            } else { /* extrapolate */
-                dpre = (fpre - fcur) / (xpre - xcur);
-                dblk = (fblk - fcur) / (xblk - xcur);
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
-            }
-            if (2 * fabs(stry) < (fabs(spre) < 3 * fabs(sbis) - delta ? fabs(spre)
-                                                                       : 3 * fabs(sbis) - delta)) {
-                spre = scur; /* good short step */
-                scur = stry;
-            } else {
-                spre = sbis;
-                scur = sbis;
-            }
-        } else {
-            spre = sbis;
-            scur = sbis;
-        }
-        xpre = xcur;
-        fpre = fcur;
-        xcur += fabs(scur) > delta ? scur : (sbis > 0 ? delta : -delta);
-        fcur = f(xcur, ctx);
-    }
-    return xcur;
-}
-
 /* Wavenumbers (rad/m) of omega^2 = g k tanh(k h): waves.wavenumber, the n frequencies
  * iterated together (Newton from the deep-water value, at most 50 steps, until every step
  * is below 1e-14 k). */

@@ -30,13 +30,11 @@ void fd_symmetrise3(double *X);
  * native FMUs' tables carry scipy's PchipInterpolator coefficients, computed at build. */
 double fd_piecewise_cubic(const double *x, int n, const double (*c)[4], double w);
 
-/* ---------------------------------------------------------------- sums, draws, roots */
+/* ---------------------------------------------------------------- sums, draws */
 /* numpy's pairwise summation of n doubles (DOUBLE_pairwise_sum, PW_BLOCKSIZE 128). */
 double fd_pairwise_sum(const double *a, int n);
 /* n uniform numbers in [0, 1) of SplitMix64 seeded with seed (waves.splitmix64_uniform). */
 void fd_splitmix64_uniform(uint64_t seed, int n, double *out);
-/* Root of f(x, ctx) in [xa, xb] (f changes sign): scipy.optimize.brentq with its defaults. */
-double fd_brentq(double (*f)(double, const void *), const void *ctx, double xa, double xb);
 
 /* n uniform numbers in [0, 1) of numpy's legacy generator, numpy.random.seed(seed) then
  * numpy.random.rand(n): MT19937 seeded by init_genrand, 53-bit doubles from two draws. */

@@ -10,77 +10,20 @@
 
 #include "semisub.h"
 
-/* The sea of floatdamp/hydrodynamics/waves.py, operation by operation (so that the same
- * parameters give the same components to the last bits or so): SplitMix64 draws, the
- * DNV-RP-C205 JONSWAP density, the variance fraction by the same fixed composite Simpson
- * rule (numpy's linspace and pairwise sums), the refusals with the same allowed ranges
- * (the JONSWAP period range by scipy's brentq, ported), the dispersion relation by the
- * same Newton iteration, the excitation interpolated as np.interp between the data's
- * frequencies (real and imaginary parts of the conjugate of the stored Capytaine X, WAMIT
- * convention) and moved to the CG, and the Airy kinematics at the drag points' still-water
- * positions (no stretching). */
+/* The sea of floatdamp/hydrodynamics/waves.py (so that the same parameters give the same
+ * components to the last bits or so): SplitMix64 draws, the DNV-RP-C205 JONSWAP density,
+ * the refusals with the same allowed ranges (the JONSWAP peak periods the data carry: a
+ * table over gamma computed at build from Sea.jonswap_period_range, its PCHIP evaluated
+ * here), the dispersion relation by the same Newton iteration, the excitation interpolated
+ * as np.interp between the data's frequencies (real and imaginary parts of the conjugate of
+ * the stored Capytaine X, WAMIT convention) and moved to the CG, and the Airy kinematics at
+ * the drag points' still-water positions (no stretching). */
 
-/* Integral of the JONSWAP density (Hs = 1) over [a, b] by waves._simpson's composite rule
- * with WAVE_SIMPSON_N intervals on numpy's linspace. */
-static double simpson_jonswap(double a, double b, double tp, double gamma)
-{
-    const int n = WAVE_SIMPSON_N;
-    double y[WAVE_SIMPSON_N + 1], odd[WAVE_SIMPSON_N / 2], even[WAVE_SIMPSON_N / 2];
-    const double step = (b - a) / n;
-    int i;
-    for (i = 0; i < n; i++) {
-        y[i] = fd_jonswap_density((double)i * step + a, 1.0, tp, gamma);
-    }
-    y[n] = fd_jonswap_density(b, 1.0, tp, gamma);
-    for (i = 0; i < n / 2; i++) {
-        odd[i] = y[2 * i + 1];          /* y[1:-1:2] */
-    }
-    for (i = 0; i < n / 2 - 1; i++) {
-        even[i] = y[2 * i + 2];         /* y[2:-1:2] */
-    }
-    return (b - a) / (3.0 * n) * (y[0] + y[n] + 4.0 * fd_pairwise_sum(odd, n / 2) +
-                                  2.0 * fd_pairwise_sum(even, n / 2 - 1));
-}
-
-/* Fraction of the JONSWAP variance between lo and hi (waves.jonswap_variance_fraction:
- * the whole variance over 0.2 to 20 times the peak frequency). */
-static double jonswap_variance_fraction(double lo, double hi, double tp, double gamma)
-{
-    const double wp = 2.0 * M_PI / tp;
-    const double a = lo > 0.2 * wp ? lo : 0.2 * wp, b = hi < 20.0 * wp ? hi : 20.0 * wp;
-    if (b <= a) {
-        return 0.0;
-    }
-    return simpson_jonswap(a, b, tp, gamma) / simpson_jonswap(0.2 * wp, 20.0 * wp, tp, gamma);
-}
-
-/* Variance inside the data with the BAND cut, less the part it must hold (> 0: accepted). */
-static double jonswap_excess(double tp, double gamma)
-{
-    const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1], wp = 2.0 * M_PI / tp;
-    const double a = WAVE_BAND_LO * wp > lo ? WAVE_BAND_LO * wp : lo;
-    const double b = WAVE_BAND_HI * wp < hi ? WAVE_BAND_HI * wp : hi;
-    const double inside = b > a ? jonswap_variance_fraction(a, b, tp, gamma) : 0.0;
-    return inside - (1.0 - WAVE_MAX_VARIANCE_OUTSIDE);
-}
-
-static double excess_of_period(double tp, const void *gamma)
-{
-    return jonswap_excess(tp, *(const double *)gamma);
-}
-
-/* (shortest, longest) Tp (s) of an accepted JONSWAP sea: Sea.jonswap_period_range. The
- * excess changes sign inside both brackets (no variance inside at either end). */
+/* (shortest, longest) Tp (s) of an accepted JONSWAP sea for gamma (model.h's table). */
 static void jonswap_period_range(double gamma, double *t_min, double *t_max)
 {
-    const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1];
-    const double t_mid = 2.0 * M_PI / sqrt(lo * hi);
-    if (jonswap_excess(t_mid, gamma) > 0) {
-        *t_min = fd_brentq(excess_of_period, &gamma, 2.0 * M_PI / hi * 0.2, t_mid);
-        *t_max = fd_brentq(excess_of_period, &gamma, t_mid, 2.0 * M_PI / lo * 5.0);
-    } else {
-        *t_min = *t_max = t_mid;
-    }
+    *t_min = fd_piecewise_cubic(WAVE_TP_GAMMA, WAVE_TP_N, WAVE_TP_MIN, gamma);
+    *t_max = fd_piecewise_cubic(WAVE_TP_GAMMA, WAVE_TP_N, WAVE_TP_MAX, gamma);
 }
 
 #if HYD_HAS_EXCITATION
@@ -264,17 +207,15 @@ int sea_build(Sea *sea, const State *s, char *why, size_t len)
         const double steep = 2.0 * M_PI * H / (WAVE_G * pow(T, 2.0)), wp = 2.0 * M_PI / T;
         const double w_lo = WAVE_BAND_LO * wp > lo ? WAVE_BAND_LO * wp : lo;
         const double w_hi = WAVE_BAND_HI * wp < hi ? WAVE_BAND_HI * wp : hi;
-        double inside, dw, u[2 * NWC];
+        double t_min, t_max, dw, u[2 * NWC];
         if (steep > WAVE_MAX_STEEPNESS_JONSWAP) {
             snprintf(why, len, "wave_height = %.17g is not allowed: expected at most %.3g m for "
                      "Tp = %g s (steepness 2 pi Hs / (g Tp^2) <= 1/15, DNV-RP-C205)", H,
                      WAVE_MAX_STEEPNESS_JONSWAP * WAVE_G * pow(T, 2.0) / (2 * M_PI), T);
             return -1;
         }
-        inside = w_hi > w_lo ? jonswap_variance_fraction(w_lo, w_hi, T, gamma) : 0.0;
-        if (inside < 1.0 - WAVE_MAX_VARIANCE_OUTSIDE) {
-            double t_min, t_max;
-            jonswap_period_range(gamma, &t_min, &t_max);
+        jonswap_period_range(gamma, &t_min, &t_max);
+        if (!(T >= t_min * (1.0 - WAVE_TP_TOL) && T <= t_max * (1.0 + WAVE_TP_TOL))) {
             snprintf(why, len, "wave_period = %.17g is not allowed: expected [%.3g, %.3g] s for a "
                      "JONSWAP sea with gamma = %g (at most %.0f%% of its variance outside the "
                      "hydrodynamic data, %g-%g rad/s)", T, t_min, t_max, gamma,

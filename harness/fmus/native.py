@@ -207,6 +207,44 @@ def drag_header() -> list[str]:
             "static const double DRAG_KA[DRAG_NP] = {" + _c_list(t["k_axial"]) + "};"]
 
 
+#: gammas of the JONSWAP period table (over waves.GAMMA_RANGE), and how far beyond its
+#: interpolated range (relative) the FMU still accepts a peak period: more than the table's
+#: interpolation error (2.5e-6 for the shipped data), so the FMU never refuses a sea that
+#: :class:`~floatdamp.hydrodynamics.waves.Sea` accepts
+JONSWAP_TABLE_POINTS = 61
+JONSWAP_TABLE_TOL = 1e-5
+
+
+@functools.lru_cache(maxsize=8)
+def jonswap_period_table(lo: float, hi: float):
+    """``(gamma, t_min, t_max)`` (n,) each: the JONSWAP peak periods a sea may have for data
+    on ``lo``-``hi`` rad/s (:meth:`~floatdamp.hydrodynamics.waves.Sea.jonswap_period_range`),
+    at :data:`JONSWAP_TABLE_POINTS` gammas; where no period is accepted, an empty range
+    (``t_min > t_max`` around the middle period)."""
+    import numpy as np
+
+    from floatdamp.hydrodynamics import waves
+
+    gamma = np.linspace(*waves.GAMMA_RANGE, JONSWAP_TABLE_POINTS)
+    t = np.array([waves.Sea.jonswap_period_range(g, (lo, hi)) for g in gamma])
+    none = t[:, 0] >= t[:, 1]
+    t[none, 0], t[none, 1] = t[none, 0] * 1.001, t[none, 1] * 0.999
+    return gamma, t[:, 0], t[:, 1]
+
+
+def _jonswap_table_rows(omega_range) -> list[str]:
+    """The JONSWAP period table as model.h carries it: the gammas and scipy's PCHIP
+    coefficients of t_min and t_max [interval][power] (the C evaluates them)."""
+    gamma, t_min, t_max = jonswap_period_table(*(float(w) for w in omega_range))
+    rows = [f"static const double WAVE_TP_GAMMA[WAVE_TP_N] = {{{', '.join(map(_c_double, gamma))}}};"]
+    for name, t in (("WAVE_TP_MIN", t_min), ("WAVE_TP_MAX", t_max)):
+        c = PchipInterpolator(gamma, t).c  # (4, n - 1)
+        rows.append(f"static const double {name}[WAVE_TP_N - 1][4] = {{"
+                    + ", ".join("{" + ", ".join(_c_double(x) for x in c[:, k]) + "}"
+                                for k in range(len(gamma) - 1)) + "};")
+    return rows
+
+
 def waves_header(table) -> list[str]:
     """The sea-state constants of :mod:`floatdamp.hydrodynamics.waves` and of the engine
     (:data:`floatdamp.engine.schedule.WAVE_SUBSTEP`), the water depth and gravity of the
@@ -216,13 +254,10 @@ def waves_header(table) -> list[str]:
     data has none: the FMU then refuses seas that are not still water), and the drag points'
     still-water positions (x, z), ``MorisonDrag(OC4).strip_points((0, 0, 0))``, where the
     water velocity of the waves is taken (the body frame's points do not depend on zG)."""
-    import inspect
-
     from floatdamp.engine import schedule
     from floatdamp.hydrodynamics import waves
     from floatdamp.hydrodynamics.drag import MorisonDrag
 
-    simpson_n = inspect.signature(waves._simpson).parameters["n"].default
     lines = ["/* Waves: floatdamp.hydrodynamics.waves and floatdamp.engine.schedule.WAVE_SUBSTEP */",
              f"#define WAVE_N_COMPONENTS {int(waves.N_COMPONENTS)}",
              f"#define WAVE_BAND_LO {_c_double(waves.BAND[0])}",
@@ -232,7 +267,9 @@ def waves_header(table) -> list[str]:
              f"#define WAVE_MAX_STEEPNESS_JONSWAP {_c_double(waves.MAX_STEEPNESS_JONSWAP)}",
              f"#define WAVE_GAMMA_LO {_c_double(waves.GAMMA_RANGE[0])}",
              f"#define WAVE_GAMMA_HI {_c_double(waves.GAMMA_RANGE[1])}",
-             f"#define WAVE_SIMPSON_N {int(simpson_n)} /* waves._simpson's fixed rule */",
+             f"#define WAVE_TP_N {JONSWAP_TABLE_POINTS}",
+             f"#define WAVE_TP_TOL {_c_double(JONSWAP_TABLE_TOL)}",
+             *_jonswap_table_rows(table.frequency_range),
              f"#define WAVE_SUBSTEP {_c_double(schedule.WAVE_SUBSTEP)}",
              f"#define MAX_STEP {_c_double(schedule.MAX_STEP)} /* s: engine.schedule.MAX_STEP */",
              f"#define WAVE_DEPTH {_c_double(OC4.water_depth)}",
