@@ -49,7 +49,8 @@ def system_run(spec, folder: Path, stop: float, one_core: bool) -> dict:
 
 def platform_alone(fmu: Path, stop: float, mooring_model: int) -> float:
     """Wall time (s) of the platform FMU alone in the same sea (oc4 options), fmpy loop (on
-    the system's one core unless --all-cores)."""
+    the system's one core unless --all-cores), from its initialisation to its last step, the
+    span of the system's wall time (libcosim initialises the FMUs in its first step)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -60,6 +61,7 @@ def platform_alone(fmu: Path, stop: float, mooring_model: int) -> float:
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="alone")
     s.instantiate()
     s.setupExperiment(startTime=0.0)
+    t0 = time.perf_counter()  # as libcosim's first step(): the initialisation counts too
     s.enterInitializationMode()
     s.setInteger([vr["radiation_model"], vr["mooring_model"], vr["wave_model"],
                   vr["wave_seed"]], [1, mooring_model, 2, SEA["wave_seed"]])
@@ -67,7 +69,6 @@ def platform_alone(fmu: Path, stop: float, mooring_model: int) -> float:
     s.setReal([vr["wave_height"], vr["wave_period"], vr["F_hub"]], [SEA["hs"], SEA["tp"], 6e5])
     s.exitInitializationMode()
     n = int(round(stop / STEP))
-    t0 = time.perf_counter()
     for i in range(n):
         s.doStep(i * STEP, STEP)
     wall = time.perf_counter() - t0
