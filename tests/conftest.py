@@ -15,8 +15,14 @@ OC4_VOLUME = 13917.0
 
 def pytest_configure(config):
     """One FMU cache per test session (floatdamp.harness.fmus.fmu_cache), not the user's: the session
-    builds each FMU once, whatever the user's cache holds; CLI subprocesses inherit it."""
+    builds each FMU once, whatever the user's cache holds; CLI subprocesses inherit it. A suite
+    started in the background (shells start ``&`` jobs with SIGINT ignored, and children
+    inherit that) gets Python's Ctrl-C back, so the tests that interrupt a command test it."""
+    import signal
     import tempfile
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
     if "FLOATDAMP_FMU_CACHE" not in os.environ:
         config._fmu_cache = tempfile.TemporaryDirectory(prefix="floatdamp_test_fmus_")
