@@ -143,8 +143,9 @@ def test_core_backend_refuses_what_its_engine_cannot_step_in_one_line():
     tiny = CoreBackend()  # the FMU takes b >= 1e-4 kg (a matrix-exponential step)
     with pytest.raises(engine.EngineRefusal) as refused:
         tiny.rms("tid", "heave", 0.05, 0.4, {"b": 5e-5})
-    assert refused.value.field == "b" and str(refused.value).startswith(
-        "b = 5.0000000000000002e-05 is not allowed by the core backend's engine: expected")
+    assert refused.value.field == "b" and refused.value.value == 5e-5
+    assert str(refused.value).startswith("b = 5e-05 is not allowed: expected [0.0001, ")
+    assert "the range of the engine's FMU" in str(refused.value)
     assert "\n" not in str(refused.value)
     exact = ExactBackend()
     rms = exact.rms("tid", "heave", 0.05, 0.4, {"b": 5e-5})

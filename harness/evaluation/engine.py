@@ -61,9 +61,12 @@ class EngineRefusal(FloatdampInputError):
         text = " ".join(str(message).split())
         m = self._MESSAGE.search(text)
         field, value, allowed = m.groups() if m else ("values", text, "what the FMU allows")
-        super().__init__(field, value, allowed)
-        self.args = (f"{field} = {value} is not allowed by the core backend's engine: "
-                     f"expected {allowed}",)
+        try:
+            value = float(value)
+        except ValueError:
+            pass
+        super().__init__(field, value, f"{allowed} (the range of the engine's FMU, which "
+                                       "the core backend steps; the exact backend takes more)")
 
 
 @lru_cache(maxsize=1)
