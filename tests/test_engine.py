@@ -12,7 +12,7 @@ import pytest
 
 from conftest import FMU_NAMES
 from floatdamp.dynamics.protocol import DT, DURATION, decay_rms
-from python_reference.simulate import free_decay
+from python_reference.simulate import damper_outputs, free_decay
 from floatdamp.harness.evaluation import engine
 from floatdamp.harness.evaluation.backends import CoreBackend, ExactBackend
 from floatdamp.harness.evaluation.fmu_runner import RUN_ENTRY, FMURunner
@@ -118,7 +118,7 @@ def test_core_damper_signals_are_the_engine_outputs():
     traj = backend.trajectory("tmd", "heave", 0.05, 0.4)
     model = backend.model("tmd", 0.05, 0.4)
     np.testing.assert_array_equal(sig["strokes"], traj.strokes())
-    ref = np.array([model.damper_outputs(y, np.zeros(3))[1] for y in traj.y[::10]])
+    ref = np.array([damper_outputs(model, y, np.zeros(3))[1] for y in traj.y[::10]])
     assert np.abs(sig["damper_forces"][::10] - ref).max() <= 1e-9 * np.abs(ref).max()
     base = backend.damper_signals("baseline", "heave", 0.05, 0.4)
     assert not base["strokes"].any() and not base["damper_forces"].any()

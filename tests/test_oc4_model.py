@@ -8,7 +8,7 @@ import pytest
 from floatdamp.dynamics.analysis import log_decrement_damping, zero_upcrossing_period
 from floatdamp.dynamics.model import MODELS, SemisubModel, model_options
 from floatdamp.dynamics.modes import natural_modes
-from python_reference.simulate import free_decay, simulate
+from python_reference.simulate import free_decay, linear_mechanics, simulate
 from floatdamp.hydrodynamics.hydro import shipped_table
 from floatdamp.platform import OC4
 
@@ -164,7 +164,7 @@ def test_exact_step_of_linear_mechanics_equals_the_integrator(config, options, l
     relative RMS of the excited DOF over 40 s of heave and pitch decays, every state to 1e-9
     of the largest (the damped models and the continuous drag still integrate)."""
     model = SemisubModel(config, **options)
-    assert model.linear_mechanics is linear
+    assert linear_mechanics(model) is linear
     if not linear:
         return
     for test in ("heave", "pitch"):

@@ -9,6 +9,7 @@ from scipy.optimize import fsolve
 from conftest import FMU_NAMES, ReferenceRunner, initialised, stepped_outputs
 from floatdamp.harness.evaluation.fmu_runner import FMURunner
 from python_reference.engine import PlatformStepper
+from python_reference.simulate import acceleration
 from floatdamp.hydrodynamics.mooring import OC4_MOORING
 from python_reference.mooring import CatenaryMooring
 from floatdamp.platform import (OC4, RNA_MASSES, TOWER_BASE_HEIGHT, TOWER_DIAMETER,
@@ -48,7 +49,7 @@ def static_pose(f_hub):
         y = np.zeros(2 * n)
         y[:3] = q
         u = np.asarray(OC4.hub_load(f_hub, q[2])) + cat.step(q, (0.0, 0.0, 0.0), 0.0, 0.0)
-        return model.acceleration(y, u)[:3]
+        return acceleration(model, y, u)[:3]
 
     q = fsolve(acc, np.zeros(3), xtol=1e-14)
     assert np.abs(acc(q)).max() < 1e-12

@@ -169,8 +169,8 @@ static Discretisation *discretisation(State *s, double dt)
 }
 
 /* Nonlinear accelerations q'' over the full coordinates (frozen ones stay 0) at the full
- * state y with the load u (external + held), as SemisubModel.acceleration: the platform
- * load u - B q' - K q - Cr xr. */
+ * state y with the load u (external + held), as python_reference.simulate.acceleration: the
+ * platform load u - B q' - K q - Cr xr. */
 int accelerations(const State *s, const double *y, const double *u, double *qdd)
 {
     double M[N * N], f[N], Ma[N * N], fa[N], mem[3] = {0.0, 0.0, 0.0};
@@ -207,7 +207,7 @@ int accelerations(const State *s, const double *y, const double *u, double *qdd)
     return fd_all_finite(qdd, N) ? 0 : -1;
 }
 
-/* y' of the full state: (q', q'', xr'), as SemisubModel.state_derivative. */
+/* y' of the full state: (q', q'', xr'), as python_reference.simulate.state_derivative. */
 static int derivative(const State *s, const double *y, const double *u, double *dy)
 {
     memcpy(dy, y + N, sizeof(double) * N);

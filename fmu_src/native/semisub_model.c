@@ -43,9 +43,9 @@
  *   - the linear model (with the radiation memory when Cummins) advanced exactly (matrix
  *     exponential, Pade 13 with scaling and squaring, zero-order-hold inputs), the
  *     nonlinear model integrated with adaptive Dormand-Prince 5(4) (rtol 1e-10, atol 1e-12
- *     on every state, as tests/python_reference/integrate.py; the Python core takes the exact
- *     zero-order-hold step instead where the mechanics are linear, SemisubModel.
- *     linear_mechanics: the bare platform, 1e-13 apart; at most MAX_SUBSTEPS sub-steps
+ *     on every state, as tests/python_reference/integrate.py; the Python reference takes the
+ *     exact zero-order-hold step instead where the mechanics are linear (its
+ *     linear_mechanics: the bare platform), 1e-13 apart; at most MAX_SUBSTEPS sub-steps
  *     per communication step, so one doStep has bounded work), each stage solving the
  *     mass-matrix system by Gaussian elimination with partial pivoting.
  *

@@ -18,7 +18,8 @@ import numpy as np
 from floatdamp.errors import FloatdampInputError
 from floatdamp.hydrodynamics.hydro import as_table
 from python_reference.integrate import StepFailure
-from python_reference.simulate import held_load, new_mooring, nonlinear_step
+from python_reference.simulate import (acceleration, damper_outputs, held_load, new_mooring,
+                                      nonlinear_step)
 from floatdamp.dynamics.model import TUNABLES, SemisubModel, active_state, full_state
 from floatdamp.hydrodynamics.waves import Sea
 from python_reference.waves import WaveExcitation, WaveKinematics
@@ -410,10 +411,10 @@ class PlatformStepper:
         """Outputs up to hub_velocity, then tower_base_moment, of the nonlinear model."""
         n = self.model.n
         pf = self.model.platform
-        qdd = self.model.acceleration(y, u)
+        qdd = acceleration(self.model, y, u)
         out = list(y[:3]) + list(y[n:n + 3])
         if self.config != "baseline":
-            stroke, force = self.model.damper_outputs(y, u, qdd)
+            stroke, force = damper_outputs(self.model, y, u, qdd)
             out += list(stroke) + list(force)
         out += pf.hub_motion(y[0], y[2], y[n], y[n + 2])
         out.append(tower_base_moment(pf, y[:3], y[n:n + 3], qdd, f_hub))

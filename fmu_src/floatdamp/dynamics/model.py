@@ -58,7 +58,6 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
-from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import FloatdampInputError, check_choice, check_range
 from ..hydrodynamics.hydro import as_table
@@ -245,8 +244,6 @@ class SemisubModel:
         # DOFs that move: with no damper mass the damper coordinates are frozen at rest.
         self.active = np.arange(self.n) if self.mass_ratio > 0 else np.arange(3)
         self.p = self._parameter_vector()
-        self._rhs = None  # see _rhs_matrix
-        self._linear_mech = None  # see linear_mechanics
         self._held_system = None
         self._linear = None
 
@@ -306,82 +303,6 @@ class SemisubModel:
                             tuple(self.coordinate_names[i] for i in a), memory=self.memory)
 
     # ------------------------------------------------------------------ nonlinear model
-    def acceleration(self, y, u) -> np.ndarray:
-        """``q''`` (n,) of the exact nonlinear model at the full state ``y`` with the load
-        ``u`` (frozen coordinates stay 0): the acceleration rows of :meth:`state_derivative`."""
-        n = self.n
-        return self.state_derivative(y, u)[n:2 * n]
-
-    def _rhs_matrix(self) -> np.ndarray:
-        """(n_state, n_state) linear part of :meth:`state_derivative`: ``q'`` in the first
-        rows, the platform load's ``-K q_p - B q_p' - Cr xr`` in the rows of the platform's
-        accelerations (before the mass-matrix solve), ``Ar xr + Br q_p'`` in the memory's."""
-        if self._rhs is None:
-            n, L = self.n, np.zeros((self.n_state, self.n_state))
-            L[:n, n:2 * n] = np.eye(n)
-            L[n:n + 3, :3] = -self.K_hyd
-            L[n:n + 3, n:n + 3] = -self.B_hyd
-            if self.n_memory:
-                Ar, Br, Cr = self.memory
-                L[n:n + 3, 2 * n:] = -Cr
-                L[2 * n:, 2 * n:] = Ar
-                L[2 * n:, n:n + 3] = Br
-            self._rhs = L
-        return self._rhs
-
-    def state_derivative(self, y, u) -> np.ndarray:
-        """``y'`` (n_state,) of the exact nonlinear model with the load ``u`` (N, N, N m)
-        held, ``M(q) q'' = f(q, q') + P^T F_p``.
-
-        The integrator's hot path (six calls per sub-step): every linear term in one matrix
-        product (:meth:`_rhs_matrix`), the generated code fed Python floats (arithmetic on
-        numpy scalars is several times slower) and the mass-matrix system sent straight to
-        LAPACK's ``dgesv`` (numpy's ``solve`` costs more in its checks than in the solve for
-        n <= 9)."""
-        n = self.n
-        dy = self._rhs_matrix() @ y
-        q, qd = y[:n].tolist(), y[n:2 * n].tolist()
-        M = np.asarray(self.eom.mass_matrix(q, self.p), float)
-        f = np.asarray(self.eom.forces(q, qd, self.p), float)
-        M[:3, :3] += self.A_hyd
-        f[:3] += u + dy[n:n + 3]
-        if self.drag_model is not None and self.drag_coupling == "continuous":
-            f[:3] += self.drag_model.force(y[:3], y[n:n + 3])
-        if len(self.active) == n:
-            dy[n:2 * n] = _solve(M, f)
-        else:
-            a = self.active
-            dy[n:2 * n] = 0.0
-            dy[n + a] = _solve(M[np.ix_(a, a)], f[a])
-        return dy
-
-    @property
-    def linear_mechanics(self) -> bool:
-        """The exact equations of motion are linear: the generated mass matrix does not
-        depend on the pose and the velocity forces vanish (the bare platform, whose
-        coordinates are those of its CG: ``zP = 0``, no damper), and no load inside the
-        integrator is nonlinear (drag coupled per step). Then the loads held over a step
-        leave a linear system, which :meth:`nonlinear_step` advances exactly.
-
-        Decided once per model from the generated code at sample states (exact zeros and
-        equal entries: a pose-dependent term that vanishes there would have to vanish at
-        every one of them)."""
-        if self._linear_mech is None:
-            n = self.n
-            a = self.active
-            rng = np.random.default_rng(0)
-            M0 = np.asarray(self.eom.mass_matrix([0.0] * n, self.p), float)[np.ix_(a, a)]
-            same = self.drag_model is None or self.drag_coupling == "step"
-            for _ in range(4):
-                q, qd = np.zeros(n), np.zeros(n)
-                q[a] = rng.uniform(-0.5, 0.5, len(a))
-                qd[a] = rng.uniform(-0.5, 0.5, len(a))
-                M = np.asarray(self.eom.mass_matrix(q.tolist(), self.p), float)
-                f = np.asarray(self.eom.forces(q.tolist(), qd.tolist(), self.p), float)
-                same = same and np.array_equal(M[np.ix_(a, a)], M0) and not np.any(f[a])
-            self._linear_mech = bool(same)
-        return self._linear_mech
-
     def held_load_system(self) -> LinearSystem:
         """The model with its loads held: :meth:`linear` without the nonlinear moorings'
         linearisation (the mooring is one of the held loads on the nonlinear path), cached;
@@ -408,29 +329,6 @@ class SemisubModel:
         T, U = self.eom.energies(q, qd, self.p)
         qp, vp = q[:3], qd[:3]
         return float(T + U + 0.5 * qp @ self.K_hyd @ qp + 0.5 * vp @ self.A_hyd @ vp)
-
-    def damper_outputs(self, y, u, qdd=None):
-        """``(stroke (3,), damper_force (3,))``: per column i = 2, 3, 4 the mass stroke
-        L_i - L_i0 (m, positive down the column) and the axial force of the network on the
-        column top (N, positive pulling the top down the column). ``qdd``: the
-        accelerations :meth:`acceleration` gives at ``(y, u)``, when known."""
-        n = self.n
-        q, qd = y[:n], y[n:2 * n]
-        if self.config == "baseline":
-            return np.zeros(3), np.zeros(3)
-        if qdd is None:
-            qdd = self.acceleration(y, u)
-        return (np.asarray(self.eom.strokes(q), float),
-                np.asarray(self.eom.top_forces(q, qd, qdd, self.p), float))
-
-
-def _solve(M: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """``M^-1 f`` by LAPACK ``dgesv``; ``numpy.linalg.LinAlgError`` when M is singular, as
-    ``numpy.linalg.solve``."""
-    _, _, x, info = _dgesv(M, f)
-    if info != 0:
-        raise np.linalg.LinAlgError("Singular matrix" if info > 0 else f"dgesv info {info}")
-    return x
 
 
 def full_state(model: SemisubModel, x_active: np.ndarray) -> np.ndarray:

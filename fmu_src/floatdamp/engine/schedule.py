@@ -6,7 +6,7 @@ in ``tests/python_reference`` checks it.
 Stepping: the linear model advances exactly by its zero-order-hold discretisation (cached
 per step size, so any communication step works); the nonlinear model sub-steps with
 adaptive Dormand-Prince to a relative tolerance of 1e-10, or, where its mechanics are
-linear (the bare platform: ``SemisubModel.linear_mechanics``), takes the exact
+linear (the bare platform), takes the exact
 zero-order-hold step of the held loads. Viscous drag and the MoorDyn and catenary moorings
 are nonlinear loads, so with any of them the nonlinear path is taken whatever ``nonlinear``
 says (:func:`floatdamp.dynamics.model.needs_nonlinear_path`). The mooring is stepped once per
