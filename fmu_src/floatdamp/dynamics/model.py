@@ -18,8 +18,9 @@ from :class:`floatdamp.hydrodynamics.hydro.HydroTable`. Model choices (one switc
   (:mod:`floatdamp.hydrodynamics.drag`); nonlinear, so decays with drag take the nonlinear
   path. Like the mooring it is a load coupled once per communication step: evaluated on
   the exact pose and rates at the step start and held over the step (``drag_coupling =
-  "step"``, the default; the FMUs do the same). ``drag_coupling = "continuous"`` puts it
-  inside the integrator instead, as a reference: at 0.0125 s steps the two decays differ by
+  "step"``, the default; the engine and the FMUs do the same). ``drag_coupling =
+  "continuous"`` puts it inside the integrator instead, for the Python reference
+  (``tests/python_reference``) to check that choice: at 0.0125 s steps the two decays differ by
   far less than the drag uncertainty (tests/test_oc4_model.py), and the held load costs one
   drag evaluation per step instead of six.
 * ``mooring="none"``, ``"linear"`` (OC4 linearised stiffness, added to ``K``),
@@ -302,7 +303,7 @@ class SemisubModel:
         return LinearSystem(M0[ix], C0[ix], K0[ix], F[a],
                             tuple(self.coordinate_names[i] for i in a), memory=self.memory)
 
-    # ------------------------------------------------------------------ nonlinear model
+    # ------------------------------------------------------------------ held loads
     def held_load_system(self) -> LinearSystem:
         """The model with its loads held: :meth:`linear` without the nonlinear moorings'
         linearisation (the mooring is one of the held loads on the nonlinear path), cached;
