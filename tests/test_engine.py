@@ -134,8 +134,8 @@ def test_core_backend_refuses_what_its_engine_cannot_step_in_one_line():
     from floatdamp.harness.evaluation.backends import FMU_OPTIONS
 
     with pytest.raises(FloatdampInputError, match=r"^drag_coupling = 'continuous' is not "
-                       r"allowed: expected no such option: the engine's FMU takes "
-                       r"ballast_compensation, drag, mooring, radiation$"):
+                       r"allowed: expected an option the engine's FMU takes "
+                       r"\(ballast_compensation, drag, mooring, radiation\)$"):
         engine.check_runnable({"drag": True, "drag_coupling": "continuous"}, FMU_OPTIONS)
     with pytest.raises(FloatdampInputError, match="radiation_damping = False"):
         CoreBackend(None, {"radiation_damping": False}).trajectory("baseline", "heave", None,

@@ -47,8 +47,8 @@ def check_runnable(options: dict, accepted) -> None:
     other = sorted(set(options) - set(accepted))
     if other:
         raise FloatdampInputError(other[0], options[other[0]],
-                                  "no such option: the engine's FMU takes "
-                                  + ", ".join(sorted(accepted)))
+                                  "an option the engine's FMU takes ("
+                                  + ", ".join(sorted(accepted)) + ")")
 
 
 class EngineRefusal(FloatdampInputError):
