@@ -507,8 +507,9 @@ void fd_mt19937_uniform(uint32_t seed, long n, double *out)
     }
 }
 
-/* In-place radix-2 FFT of m (a power of two) complex values, exp(sign 2 pi i j k / m). */
-static void fft_radix2(long m, double *z, int sign)
+/* In-place radix-2 FFT of m (a power of two) complex values, exp(sign 2 pi i j k / m);
+ * tw has room for m doubles (the stage's twiddles). */
+static void fft_radix2(long m, double *z, int sign, double *tw)
 {
     long i, j, len;
     for (i = 1, j = 0; i < m; i++) { /* bit reversal */
@@ -529,8 +530,12 @@ static void fft_radix2(long m, double *z, int sign)
         long half = len / 2, start, q;
         for (q = 0; q < half; q++) { /* each twiddle from its own angle: no recurrence */
             double ang = sign * 2.0 * M_PI * (double)q / (double)len;
-            double wr = cos(ang), wi = sin(ang);
-            for (start = 0; start < m; start += len) {
+            tw[2 * q] = cos(ang);
+            tw[2 * q + 1] = sin(ang);
+        }
+        for (start = 0; start < m; start += len) { /* block by block: memory in order */
+            for (q = 0; q < half; q++) {
+                const double wr = tw[2 * q], wi = tw[2 * q + 1];
                 double *a = z + 2 * (start + q), *b = z + 2 * (start + q + half);
                 double tr = b[0] * wr - b[1] * wi, ti = b[0] * wi + b[1] * wr;
                 b[0] = a[0] - tr;
@@ -545,17 +550,19 @@ static void fft_radix2(long m, double *z, int sign)
 int fd_inverse_dft(long n, const double *X, double *y)
 {
     long m = 1, j;
-    double *a, *b, *chirp;
+    double *a, *b, *chirp, *tw;
     while (m < 2 * n - 1) {
         m <<= 1;
     }
     a = (double *)calloc(2 * (size_t)m, sizeof(double));
     b = (double *)calloc(2 * (size_t)m, sizeof(double));
     chirp = (double *)malloc(2 * (size_t)n * sizeof(double));
-    if (a == NULL || b == NULL || chirp == NULL) {
+    tw = (double *)malloc((size_t)m * sizeof(double));
+    if (a == NULL || b == NULL || chirp == NULL || tw == NULL) {
         free(a);
         free(b);
         free(chirp);
+        free(tw);
         return -1;
     }
     for (j = 0; j < n; j++) { /* c_j = exp(i pi j^2 / n), the angle from j^2 mod 2n exactly */
@@ -574,15 +581,15 @@ int fd_inverse_dft(long n, const double *X, double *y)
             b[2 * (m - j) + 1] = -chirp[2 * j + 1];
         }
     }
-    fft_radix2(m, a, -1);
-    fft_radix2(m, b, -1);
+    fft_radix2(m, a, -1, tw);
+    fft_radix2(m, b, -1, tw);
     for (j = 0; j < m; j++) {
         double re = a[2 * j] * b[2 * j] - a[2 * j + 1] * b[2 * j + 1];
         double im = a[2 * j] * b[2 * j + 1] + a[2 * j + 1] * b[2 * j];
         a[2 * j] = re;
         a[2 * j + 1] = im;
     }
-    fft_radix2(m, a, 1);
+    fft_radix2(m, a, 1, tw);
     for (j = 0; j < n; j++) { /* y_k = c_k conv_k / m */
         double re = a[2 * j] / (double)m, im = a[2 * j + 1] / (double)m;
         y[2 * j] = re * chirp[2 * j] - im * chirp[2 * j + 1];
@@ -591,5 +598,6 @@ int fd_inverse_dft(long n, const double *X, double *y)
     free(a);
     free(b);
     free(chirp);
+    free(tw);
     return 0;
 }
