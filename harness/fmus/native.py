@@ -232,16 +232,22 @@ def jonswap_period_table(lo: float, hi: float):
     return gamma, t[:, 0], t[:, 1]
 
 
+def _c_pchip(x, y) -> str:
+    """scipy's PCHIP of ``y(x)`` as a C initialiser ``{{c3, c2, c1, c0}, ...}``, one
+    ``[4]`` per interval, highest power first (``fd_piecewise_cubic`` evaluates it)."""
+    c = PchipInterpolator(x, y).c  # (4, n - 1)
+    return "{" + ", ".join("{" + ", ".join(_c_double(v) for v in c[:, k]) + "}"
+                           for k in range(c.shape[1])) + "}"
+
+
 def _jonswap_table_rows(omega_range) -> list[str]:
     """The JONSWAP period table as model.h carries it: the gammas and scipy's PCHIP
     coefficients of t_min and t_max [interval][power] (the C evaluates them)."""
     gamma, t_min, t_max = jonswap_period_table(*(float(w) for w in omega_range))
     rows = [f"static const double WAVE_TP_GAMMA[WAVE_TP_N] = {{{', '.join(map(_c_double, gamma))}}};"]
     for name, t in (("WAVE_TP_MIN", t_min), ("WAVE_TP_MAX", t_max)):
-        c = PchipInterpolator(gamma, t).c  # (4, n - 1)
-        rows.append(f"static const double {name}[WAVE_TP_N - 1][4] = {{"
-                    + ", ".join("{" + ", ".join(_c_double(x) for x in c[:, k]) + "}"
-                                for k in range(len(gamma) - 1)) + "};")
+        rows.append(f"static const double {name}[WAVE_TP_N - 1][4] = "
+                    f"{_c_pchip(gamma, t)};")
     return rows
 
 
@@ -621,9 +627,7 @@ def model_header(config: str, guid: str, hydro=None) -> str:
     # A(omega), B(omega) as HydroTable.interpolate takes them: scipy's PCHIP, its piecewise
     # coefficients [entry][interval][power] computed here (the C evaluates them)
     for name, data in (("HYD_A_PCHIP", table.A), ("HYD_B_PCHIP", table.B)):
-        coef = PchipInterpolator(table.omega, data.reshape(nw, 9), axis=0).c  # (4, nw-1, 9)
-        rows = ["{" + ", ".join("{" + ", ".join(_c_double(x) for x in coef[:, k, e]) + "}"
-                                for k in range(nw - 1)) + "}" for e in range(9)]
+        rows = [_c_pchip(table.omega, y) for y in data.reshape(nw, 9).T]
         lines.append(f"static const double {name}[9][HYD_NW - 1][4] = {{\n    "
                      + ",\n    ".join(rows) + "};")
     lines.append("static const double HYD_K[9] = {" + ", ".join(map(_c_double, table.K.ravel())) + "};")
