@@ -223,6 +223,26 @@ def two_tmd(native_dir):
     b.close()
 
 
+def test_catenary_tensions_follow_the_pose_not_the_hub_load(two_tmd):
+    """The quasi-static lines' tensions are a function of the pose alone: setting the hub
+    load between steps moves the tower-base moment (direct feedthrough) but leaves every
+    fairlead tension bit for bit where it was, and a step from there is the step of an
+    instance that had that load all along."""
+    a, b = two_tmd
+    values = {**oc4_settings("tmd", "pitch"), "mooring_model": 3}
+    sa, sb = _start(a, values, 80), _start(b, values, 80)
+    names = ("fairlead_tension_1", "fairlead_tension_2", "fairlead_tension_3")
+    tension, moment = [a.vr[x] for x in names], [a.vr["tower_base_moment"]]
+    before, m0 = sa.getReal(tension), sa.getReal(moment)[0]
+    assert min(before) > 1e5  # the lines hold the platform
+    for f_hub in (8e5, -3e5, 1e5):  # from 0 N
+        sa.setReal([a.vr["F_hub"]], [f_hub])
+        assert sa.getReal(tension) == before
+        assert sa.getReal(moment)[0] != m0
+    sb.setReal([b.vr["F_hub"]], [1e5])
+    assert _steps(a, 80 * DT, 40, names) == _steps(b, 80 * DT, 40, names)
+
+
 def test_moordyn_state_serialises_and_restores_in_another_instance(two_tmd):
     """An FMU state with MoorDyn's lines, serialised at 2.5 s and restored in a fresh
     instance, continues bit for bit like the original; restoring it in the same instance

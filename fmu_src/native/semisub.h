@@ -86,6 +86,11 @@ typedef struct {
     int moordyn;                   /* mooring_model = 2 */
     int catenary;                  /* mooring_model = 3 */
     double cat_static[3];          /* the catenary's load about the CG at rest */
+    /* the catenary at the last pose it was solved for (catenary_total; cleared by
+     * build_model): a step's start, its outputs and the inputs set before the next step all
+     * ask for the same pose */
+    int cat_have;
+    double cat_q[3], cat_load[3], cat_tension[MD_NLINES];
     double zG;                     /* CG height (m) */
     double p[EOM_N_PARAM];
     double Ah[9], Bh[9], Kh[9];
@@ -162,10 +167,10 @@ void sea_free(Sea *sea);
 void drag_load(const State *s, const double *q, const double *qd, double t, double *F);
 
 /* semisub_mooring.c */
-int catenary_total(const State *s, const double *q, double t, double *out,
+int catenary_total(State *s, const double *q, double t, double *out,
                    double *tension, char *why, size_t len);
-int catenary_load(const State *s, double t, double *mo, char *why, size_t len);
-int catenary_start(const State *s, char *why, size_t len);
+int catenary_load(State *s, double t, double *mo, char *why, size_t len);
+int catenary_start(State *s, char *why, size_t len);
 int md_validate(const uint64_t *words, char *why, size_t len);
 int md_static(Component *c, const State *s, char *why, size_t len);
 int md_start(Component *c, const State *s, double *tension, char *why, size_t len);
@@ -187,7 +192,7 @@ int nonlinear_advance(Component *c, double t, double dt, long n_sub, int *moved,
 
 /* semisub_model.c */
 int build_model(State *s, char *why, size_t len);
-int compute_outputs(const State *s, double time, const double *wave, double *out);
+int compute_outputs(State *s, double time, const double *wave, double *out);
 const char *bad_output(const double *out);
 void commit_outputs(State *s, const double *out);
 int prepare_stepping(State *s, Sea *sea, double time, char *why, size_t len);

@@ -128,6 +128,7 @@ int build_model(State *s, char *why, size_t len)
         radiation_memory(s, s->zG);
     }
     s->drag_dz = DRAG_ZG - s->zG;
+    s->cat_have = 0; /* the fairleads below may have moved */
     for (i = 0; i < MD_NLINES; i++) { /* mooring._body_offsets: fairleads - (0, 0, zG) */
         s->md_off[i][0] = MD_FAIRLEAD[i][0] - 0.0;
         s->md_off[i][1] = MD_FAIRLEAD[i][1] - 0.0;
@@ -170,7 +171,7 @@ int build_model(State *s, char *why, size_t len)
  * or when NULL the sea's at time (PlatformStepper._update_outputs; its linear hot path
  * gives the one held over the last sub-step, which doStep passes); the elevation output is
  * the sea's at the origin at time. */
-int compute_outputs(const State *s, double time, const double *wave, double *out)
+int compute_outputs(State *s, double time, const double *wave, double *out)
 {
     double u[NU], qdd[N], stroke[3], force[3], wl[3];
     const double *q = s->k.y, *qd = s->k.y + N;

@@ -91,13 +91,20 @@ static const FdCatenaryLine CATENARY_LINE = {CAT_L, CAT_W, CAT_EA, CAT_TOL, CAT_
 /* CatenaryMooring._lines: the lines' load about the CG at pose q (not less the static
  * load) into out and, unless NULL, each line's fairlead tension sqrt(H^2 + V^2) (N) into
  * tension; 0, or -1 with why. */
-int catenary_total(const State *s, const double *q, double t, double *out,
-                   double *tension, char *why, size_t len)
+int catenary_total(State *s, const double *q, double t, double *out, double *tension,
+                   char *why, size_t len)
 {
     static const double zero[3] = {0.0, 0.0, 0.0};
     double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2];
     const char *dom;
     int i;
+    if (s->cat_have && memcmp(s->cat_q, q, sizeof s->cat_q) == 0) { /* the same solution */
+        memcpy(out, s->cat_load, sizeof s->cat_load);
+        if (tension != NULL) {
+            memcpy(tension, s->cat_tension, sizeof s->cat_tension);
+        }
+        return 0;
+    }
     fairleads(s, q, zero, x, xd, lev);
     dom = check_mooring_domain(x, xd, 0.0);
     if (dom != NULL) {
@@ -124,16 +131,20 @@ int catenary_total(const State *s, const double *q, double t, double *out,
         f[3 * i] = -H * dx / xf;
         f[3 * i + 1] = -H * dy / xf;
         f[3 * i + 2] = -V;
-        if (tension != NULL) {
-            tension[i] = sqrt(H * H + V * V);
-        }
+        s->cat_tension[i] = sqrt(H * H + V * V);
     }
-    moment_sum(lev, f, out);
+    moment_sum(lev, f, s->cat_load);
+    memcpy(s->cat_q, q, sizeof s->cat_q);
+    s->cat_have = 1;
+    memcpy(out, s->cat_load, sizeof s->cat_load);
+    if (tension != NULL) {
+        memcpy(tension, s->cat_tension, sizeof s->cat_tension);
+    }
     return 0;
 }
 
 /* CatenaryMooring.step: the load at the state's pose less the static load into mo. */
-int catenary_load(const State *s, double t, double *mo, char *why, size_t len)
+int catenary_load(State *s, double t, double *mo, char *why, size_t len)
 {
     int i;
     if (catenary_total(s, s->k.y, t, mo, NULL, why, len) != 0) {
@@ -146,7 +157,7 @@ int catenary_load(const State *s, double t, double *mo, char *why, size_t len)
 }
 
 /* CatenaryMooring.initialize: the initial pose must be one the lines reach. */
-int catenary_start(const State *s, char *why, size_t len)
+int catenary_start(State *s, char *why, size_t len)
 {
     double mo[3];
     char inner[320];
