@@ -5,12 +5,14 @@ with the oc4 model's MoorDyn lines and with its quasi-static catenary lines
 (``--mooring catenary``).
 
     python benchmarks/bench_system.py [--stop-time 3600] [--python] [--mooring moordyn catenary]
-                                      [--all-cores]
+                                      [--all-cores] [--repeat 3]
 
 Targets: <= 60 s for the native system on one core (issue 9); all native (Wind, Rotor5MW,
 platform), the system within 1.3x of the platform alone, at most 15 s with the catenary lines
 and 40 s with MoorDyn (issue 17). Printed: wall times, real-time factors and their ratios, all
-measured in this run.
+measured in this run. The system and the platform alone run in turn ``--repeat`` times; the
+times compared are each one's fastest (on a shared machine the others are the same work
+slowed by other tenants), and every run's time is printed beside it.
 """
 from __future__ import annotations
 
@@ -33,11 +35,8 @@ def _one_core():
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
 
-def system_run(spec, folder: Path, stop: float, one_core: bool) -> dict:
-    from floatdamp.harness.system.ssp import write_system
-
-    files = write_system(spec, folder / f"{spec.name}.ssp")
-    cmd = [sys.executable, "-m", "floatdamp.harness.cli", "cosim", "--system", str(files.ssp),
+def system_run(ssp: Path, stop: float, one_core: bool) -> dict:
+    cmd = [sys.executable, "-m", "floatdamp.harness.cli", "cosim", "--system", str(ssp),
            "--stop-time", repr(stop), "--step", repr(STEP), "--transient", repr(stop / 2),
            "--json"]
     proc = subprocess.run(cmd, capture_output=True, text=True,
@@ -88,8 +87,13 @@ def main(argv=None) -> int:
     p.add_argument("--all-cores", action="store_true",
                    help="let libcosim's threads use every core (default: the system on one "
                         "core, as the target is set)")
+    p.add_argument("--repeat", type=int, default=3,
+                   help="runs of the system and of the platform alone, in turn (default 3; "
+                        "the fastest of each is compared)")
     args = p.parse_args(argv)
-    from floatdamp.harness.system.ssp import MOORINGS
+    if args.repeat < 1:
+        p.error(f"--repeat = {args.repeat} is not allowed: expected an integer >= 1")
+    from floatdamp.harness.system.ssp import MOORINGS, write_system
 
     kinds = [True] + ([False] if args.python else [])
     with tempfile.TemporaryDirectory(prefix="floatdamp_bench_") as tmp:
@@ -100,16 +104,21 @@ def main(argv=None) -> int:
                 spec = SystemSpec("tmd", native=native, model="oc4", mooring=mooring,
                                   mass_ratio=0.05, **SEA)
                 folder = tmp / f"{label}-{mooring}"
-                res = system_run(spec, folder, args.stop_time, not args.all_cores)
+                ssp = write_system(spec, folder / f"{spec.name}.ssp").ssp
                 fmu = next((folder / spec.name).glob("Semisub*.fmu"))
-                allowed = os.sched_getaffinity(0)
-                if not args.all_cores:  # on the system's core: the same machine for both
-                    _one_core()
-                try:
-                    alone = platform_alone(fmu, args.stop_time, MOORINGS.index(mooring))
-                finally:
-                    os.sched_setaffinity(0, allowed)
-                wall = res["wall_time_s"]
+                systems, alones = [], []
+                for _ in range(args.repeat):
+                    res = system_run(ssp, args.stop_time, not args.all_cores)
+                    systems.append(res["wall_time_s"])
+                    allowed = os.sched_getaffinity(0)
+                    if not args.all_cores:  # on the system's core: the same machine for both
+                        _one_core()
+                    try:
+                        alones.append(platform_alone(fmu, args.stop_time,
+                                                     MOORINGS.index(mooring)))
+                    finally:
+                        os.sched_setaffinity(0, allowed)
+                wall, alone = min(systems), min(alones)
                 print(f"{label:6s} platform, {mooring} lines: {args.stop_time:g} s of wind + JONSWAP "
                       f"(Hs {SEA['hs']} m, Tp {SEA['tp']} s, U {SEA['wind']} m/s, TI {SEA['ti']}), "
                       f"oc4 model, {STEP} s steps")
@@ -120,6 +129,8 @@ def main(argv=None) -> int:
                 print(f"  platform alone      {alone:8.2f} s  ({args.stop_time / alone:6.1f} x real time)"
                       f"   system / platform = {wall / alone:.2f} (target 1.3: "
                       f"{'met' if wall <= 1.3 * alone else 'missed'})")
+                print(f"  every run: system {', '.join(f'{w:.2f}' for w in systems)} s; "
+                      f"platform alone {', '.join(f'{w:.2f}' for w in alones)} s")
                 if native:
                     limit = {"catenary": 15.0, "moordyn": 40.0}[mooring]
                     hour = wall * 3600 / args.stop_time
