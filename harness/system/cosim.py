@@ -502,6 +502,40 @@ def _osp_copy(system: System, step: float, folder: Path) -> Path:
     return out
 
 
+class _SampleReader:
+    """Samples of a libcosim time-series observer into arrays: steps start + 1 .. start + k of
+    one real variable into ``values[start:start + k]`` (and their time points, ns, into
+    ``time_ns``), by libcosim's C function. libcosimpy's ``time_series_real_samples`` gives
+    Python lists, a few microseconds a sample; it is the fallback where libcosimpy keeps its
+    observer pointer elsewhere than 0.0.6 does."""
+
+    def __init__(self, observer, n: int):
+        from ctypes import POINTER, c_double, c_int, c_int64, c_size_t, c_uint32, c_void_p
+
+        from libcosimpy._internal import libcosimc, wrap_function
+
+        self.observer = observer
+        self.ptr = getattr(observer, "_CosimObserver__ptr", None)
+        self.steps = np.empty(n, np.int64)
+        self._double, self._int64 = POINTER(c_double), POINTER(c_int64)
+        self._get = wrap_function(
+            lib=libcosimc(), funcname="cosim_observer_slave_get_real_samples",
+            argtypes=[c_void_p, c_int, c_uint32, c_int64, c_size_t, self._double,
+                      self._int64, self._int64], restype=c_int64)
+
+    def read(self, slave: int, ref: int, start: int, k: int, values, time_ns) -> int:
+        if self.ptr is None:
+            t, _steps, v = self.observer.time_series_real_samples(slave, ref, from_step=start + 1,
+                                                                  sample_count=k)
+            values[start:start + len(v)], time_ns[start:start + len(t)] = v, t
+            return len(v)
+        got = self._get(self.ptr, slave, ref, start + 1, k,
+                        values[start:].ctypes.data_as(self._double),
+                        self.steps[start:].ctypes.data_as(self._int64),
+                        time_ns[start:].ctypes.data_as(self._int64))
+        return int(got)
+
+
 def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> Result:
     from libcosimpy.CosimEnums import CosimExecutionState, CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
@@ -525,27 +559,33 @@ def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> R
         index = {c: ex.slave_index_from_instance_name(c) for c in COMPONENTS}
         refs = {c: {v.name.decode(): v.reference for v in ex.slave_variables(index[c])}
                 for c in COMPONENTS}
-        ts = CosimObserver.create_time_series(buffer_size=n + 10)
+        # The observer keeps each variable's samples in a search tree: one as long as the
+        # run makes every insertion walk ~17 levels out of cache (about 1 s an hour for 20
+        # signals); a buffer of one progress chunk, read out after each, keeps it small.
+        chunk = max(k for k, _ in _chunks(n))
+        ts = CosimObserver.create_time_series(buffer_size=chunk + 10)
         ex.add_observer(ts)
         for _name, comp, var, _f, _r in sigs:
             ts.start_time_series(index[comp], refs[comp][var], CosimVariableType.REAL)
+        reader = _SampleReader(ts, n)
+        values = {name: np.empty(n) for name, *_ in sigs}
+        time_ns = np.empty(n, np.int64)
         t0 = _time.perf_counter()
+        start = 0
         for k, done in _chunks(n):  # the same n steps, in pieces so that progress is seen
             ok = ex.step(k)
             if not ok or CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR:
                 raise RuntimeError(f"libcosim step failed: {get_last_error_message()}")
+            for name, comp, var, _f, _r in sigs:
+                got = reader.read(index[comp], refs[comp][var], start, k, values[name], time_ns)
+                if got != k:
+                    raise RuntimeError(f"libcosim returned {got} samples of {name} from step "
+                                       f"{start + 1}, expected {k}")
+            start = done
             if progress is not None:
                 progress(done, _time.perf_counter() - t0)
         wall = _time.perf_counter() - t0
-        series, time_ns = {}, None
-        for name, comp, var, factor, _r in sigs:
-            t, _steps, values = ts.time_series_real_samples(index[comp], refs[comp][var],
-                                                            from_step=1, sample_count=n)
-            if len(values) != n:
-                raise RuntimeError(f"libcosim returned {len(values)} samples of {name}, "
-                                   f"expected {n}")
-            series[name] = np.asarray(values, float) * factor
-            time_ns = np.asarray(t, np.int64) if time_ns is None else time_ns
+        series = {name: values[name] * factor for name, _c, _v, factor, _r in sigs}
         del ts, ex
     return Result(time_ns / 1e9, series, "libcosim", wall)
 
