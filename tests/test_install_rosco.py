@@ -64,10 +64,22 @@ def test_a_tampered_wheel_is_refused_and_leaves_the_old_install(tmp_path, monkey
 
 
 def test_missing_controller_names_the_command(tmp_path, monkeypatch):
+    """Without the unpacked controller and without an installed rosco package the error
+    names the command, also when a bare ``rosco`` folder (a ROSCO source checkout, say) is
+    importable as a namespace package: it has no controller to use."""
+    import importlib
     import importlib.util
-    if importlib.util.find_spec("rosco") is not None:
-        pytest.skip("a rosco package is installed here; it would be used")
+
+    spec = importlib.util.find_spec("rosco")
+    if spec is not None and spec.origin is not None:
+        pytest.skip(f"a rosco package is installed here ({spec.origin}); it would be used")
     monkeypatch.setenv("FLOATDAMP_ROSCO_HOME", str(tmp_path / "absent"))
+    with pytest.raises(FileNotFoundError, match="floatdamp install-rosco"):
+        rotor.installed_rosco_files()
+    (tmp_path / "checkout" / "rosco" / "controller").mkdir(parents=True)
+    monkeypatch.syspath_prepend(str(tmp_path / "checkout"))
+    importlib.invalidate_caches()
+    assert importlib.util.find_spec("rosco").origin is None  # the namespace package
     with pytest.raises(FileNotFoundError, match="floatdamp install-rosco"):
         rotor.installed_rosco_files()
 
