@@ -1,64 +1,33 @@
-"""The native FMUs' numerical kernels (fmu_src/native/kernels.c), compiled alone and each
-checked against its independent reference: numpy, scipy or the Python core function it
-stands for."""
-import ctypes
+"""The native FMUs' numerical kernels (fmu_src/native/kernels.c), as the package binds them
+(floatdamp.engine.kernels), each checked against its independent reference: numpy, scipy or
+the Python of tests/python_reference."""
 import math
-import shutil
-import subprocess
-from ctypes import CFUNCTYPE, POINTER, byref, c_double, c_int, c_long, c_uint64, c_void_p
+from ctypes import byref, c_double
 
 import numpy as np
 import pytest
 import scipy.linalg
 from scipy.interpolate import PchipInterpolator
 
+from floatdamp.engine import kernels
 from floatdamp.hydrodynamics import mooring, waves
+from python_reference import kernels as reference
 from python_reference.integrate import advance
-from floatdamp.harness.fmus.native import CFLAGS, LDLIBS, NATIVE_DIR
 
-DP = POINTER(c_double)
-DERIVATIVE_FN = CFUNCTYPE(c_int, c_void_p, DP, DP)
-
-
-class CatenaryLine(ctypes.Structure):
-    _fields_ = [("L", c_double), ("w", c_double), ("EA", c_double), ("tol", c_double),
-                ("max_iter", c_int)]
+DERIVATIVE_FN = kernels.DERIVATIVE
+CatenaryLine = kernels.CatenaryLine
 
 
 @pytest.fixture(scope="module")
-def k(tmp_path_factory):
-    if shutil.which("gcc") is None:
-        pytest.skip("gcc not available")
-    out = tmp_path_factory.mktemp("kernels") / "kernels.so"
-    # the FMUs' flags; the kernels exported here so that ctypes can call them
-    subprocess.run(["gcc", *CFLAGS, "-fvisibility=default", str(NATIVE_DIR / "kernels.c"),
-                    "-o", str(out), *LDLIBS], check=True)
-    lib = ctypes.CDLL(str(out))
-    sig = {"fd_all_finite": (c_int, [DP, c_int]),
-           "fd_gauss_solve": (c_int, [c_int, DP, c_int, DP]),
-           "fd_expm": (c_int, [c_int, DP, DP]),
-           "fd_symmetrise3": (None, [DP]),
-           "fd_piecewise_cubic": (c_double, [DP, c_int, DP, c_double]),
-           "fd_pairwise_sum": (c_double, [DP, c_int]),
-           "fd_splitmix64_uniform": (None, [c_uint64, c_int, DP]),
-           "fd_jonswap_density": (c_double, [c_double] * 4),
-           "fd_wavenumbers": (None, [DP, c_int, c_double, c_double, DP]),
-           "fd_catenary_residual": (None, [POINTER(CatenaryLine)] + [c_double] * 4 + [DP]),
-           "fd_catenary_guess": (None, [POINTER(CatenaryLine), c_double, c_double, DP, DP]),
-           "fd_catenary_solve": (c_int, [POINTER(CatenaryLine), c_double, c_double, DP, DP]),
-           "fd_dopri5": (c_int, [c_int, DERIVATIVE_FN, c_void_p, DP, c_double, DP, c_long, DP]),
-           "fd_mt19937_uniform": (None, [ctypes.c_uint32, c_long, DP]),
-           "fd_inverse_dft": (c_int, [c_long, DP, DP])}
-    for name, (res, args) in sig.items():
-        fn = getattr(lib, name)
-        fn.restype, fn.argtypes = res, args
-    return lib
+def k():
+    return kernels.library()
 
 
 def arr(x):
-    """A C copy of x (float64, contiguous) and its pointer."""
+    """A private float64 C-contiguous copy of x, twice (the array, and what a kernel takes:
+    the same array)."""
     a = np.ascontiguousarray(x, dtype=float).copy()
-    return a, a.ctypes.data_as(DP)
+    return a, a
 
 
 def test_expm_equals_scipy_across_norms(k):
@@ -128,12 +97,13 @@ def test_pairwise_sum_is_numpys_to_the_bit(k):
         assert k.fd_pairwise_sum(px, n) == np.sum(a)
 
 
-def test_splitmix64_is_the_python_generator(k):
+def test_splitmix64_is_the_reference_generator(k):
     for seed in (0, 1, 20261890, 2**64 - 1):
         out, po = arr(np.zeros(50))
         k.fd_splitmix64_uniform(seed, 50, po)
-        assert np.array_equal(out, waves.splitmix64_uniform(seed, 50))
+        assert np.array_equal(out, reference.splitmix64_uniform(seed, 50))
         assert out.min() >= 0.0 and out.max() < 1.0
+        assert np.array_equal(waves.splitmix64_uniform(seed, 50), out)
 
 
 def test_the_jonswap_period_table_holds_the_exact_range_between_its_gammas(k):
@@ -166,25 +136,63 @@ def test_the_jonswap_period_table_holds_the_exact_range_between_its_gammas(k):
         assert inside(hi * (1 - 1e-4)) >= limit > inside(hi * (1 + 1e-4))
 
 
-def test_jonswap_and_wavenumbers_equal_the_python_sea(k):
+def test_jonswap_and_wavenumbers_equal_the_reference(k):
     w = np.linspace(0.05, 3.0, 60)
     for hs, tp, gamma in ((2.5, 9.0, 3.3), (6.0, 14.0, 1.0), (1.0, 5.0, 7.0)):
-        ref = waves.jonswap(w, hs, tp, gamma)
-        got = [k.fd_jonswap_density(x, hs, tp, gamma) for x in w]
+        ref = reference.jonswap(w, hs, tp, gamma)
+        got = np.zeros(w.size)
+        k.fd_jonswap(w, w.size, hs, tp, gamma, got)
         assert np.allclose(got, ref, rtol=1e-14, atol=0)
-    assert k.fd_jonswap_density(0.0, 2.5, 9.0, 3.3) == 0.0
+        assert np.array_equal(waves.jonswap(w.reshape(6, 10), hs, tp, gamma), got.reshape(6, 10))
+    assert waves.jonswap(np.array([0.0, -1.0]), 2.5, 9.0, 3.3).tolist() == [0.0, 0.0]
     for depth in (200.0, 20.0, math.inf):
         kk, pk = arr(np.zeros(w.size))
-        ws, pw = arr(w)
-        k.fd_wavenumbers(pw, w.size, 9.80665, depth, pk)
-        assert np.allclose(kk, waves.wavenumber(w, depth, 9.80665), rtol=1e-14, atol=0)
+        k.fd_wavenumbers(w, w.size, 9.80665, depth, pk)
+        assert np.allclose(kk, reference.wavenumber(w, depth, 9.80665), rtol=1e-14, atol=0)
         if math.isfinite(depth):  # the dispersion relation holds
             assert np.allclose(9.80665 * kk * np.tanh(kk * depth), w**2, rtol=1e-13)
 
 
-def test_catenary_equals_the_python_lines(k):
-    """Residual, Peyrot-Goulois start and Newton solve of the OC4 line: mooring.py's pure
-    Python functions, at fairleads from slack (seabed contact) to taut."""
+@pytest.mark.parametrize("sea", [(2, 2.5, 9.0, 3.3, 7), (2, 6.0, 12.0, 1.0, 2**64 - 1),
+                                 (2, 0.5, 5.0, 7.0, 0), (1, 2.0, 8.0, 3.3, 1)])
+def test_the_seas_components_are_the_references(sea):
+    """waves.Sea draws its components by the kernels: the reference's to 1e-14 (the
+    frequencies and phases bit for bit), the variance of the realised sea near Hs^2 / 16."""
+    model, hs, tp, gamma, seed = sea
+    lo, hi = 0.05, 3.0
+    got = waves.Sea(model, hs, tp, gamma, seed, omega_range=(lo, hi))
+    if model == 2:
+        w, a, phi, dw = reference.jonswap_components(hs, tp, gamma, seed, lo, hi,
+                                                     waves.N_COMPONENTS)
+        assert np.array_equal(got.omega, w) and np.array_equal(got.phase, phi)
+        assert got.d_omega == dw
+        assert np.allclose(got.amplitude, a, rtol=1e-14, atol=0)
+        assert got.variance == pytest.approx(hs ** 2 / 16, rel=0.05)
+    else:
+        assert got.omega.tolist() == [2 * math.pi / tp] and got.amplitude.tolist() == [hs / 2]
+    assert np.allclose(got.k, reference.wavenumber(got.omega, 200.0, 9.80665), rtol=1e-14)
+
+
+@pytest.mark.parametrize("sea", [
+    (0, 0.0, 10.0, 0.5), (0, 0.0, 10.0, 7.5), (0, 0.0, 10.0, math.nan), (2, 1.0, 10.0, 9.0),
+    (1, 1.0, 1.0, 3.3), (1, 1.0, 200.0, 3.3), (1, 20.0, 5.0, 3.3), (1, 2.0, 5.0, 3.3),
+    (2, 10.0, 6.0, 3.3), (2, 3.75, 6.0, 3.3), (2, 3.76, 6.0, 3.3)])
+def test_sea_refusals_are_the_references(sea):
+    """The kernel's refusals (which the native FMUs and waves.Sea both give): the reference's
+    parameter and allowed values, and None where it accepts."""
+    model, hs, tp, gamma = sea
+    rules = waves.sea_rules(200.0, 9.80665)
+    got = kernels.sea_refusal(rules, model, hs, tp, gamma, 0.05, 3.0)
+    assert got == reference.sea_refusal(model, hs, tp, gamma, 0.05, 3.0, 200.0, 9.80665)
+    if got is not None:
+        with pytest.raises(waves.FloatdampInputError) as err:
+            waves.Sea(model, hs, tp, gamma, omega_range=(0.05, 3.0))
+        assert (err.value.field, err.value.allowed) == got
+
+
+def test_catenary_equals_the_reference_lines(k):
+    """Residual, Peyrot-Goulois start and Newton solve of the OC4 line: the reference's
+    Python, at fairleads from slack (seabed contact) to taut."""
     lines = mooring.OC4_MOORING
     L, EA = lines.unstretched_length, lines.EA
     from floatdamp.platform import OC4
@@ -194,20 +202,23 @@ def test_catenary_equals_the_python_lines(k):
     for xf, zf in ((780.0, 186.0), (790.0, 190.0), (800.0, 186.0), (700.0, 186.0)):
         r, pr = arr(np.zeros(5))
         k.fd_catenary_residual(byref(line), 1e6, 7e5, xf, zf, pr)
-        assert np.allclose(r, mooring.catenary_residual(1e6, 7e5, xf, zf, L, w, EA),
+        assert np.allclose(r, reference.catenary_residual(1e6, 7e5, xf, zf, L, w, EA),
                            rtol=1e-14, atol=1e-9)
         H, V = c_double(), c_double()
         k.fd_catenary_guess(byref(line), xf, zf, byref(H), byref(V))
-        ref_start = mooring.catenary_initial_guess(xf, zf, L, w)
+        ref_start = reference.catenary_initial_guess(xf, zf, L, w)
         assert (H.value, V.value) == pytest.approx(ref_start, rel=1e-14)
         ok = k.fd_catenary_solve(byref(line), xf, zf, byref(H), byref(V))
-        ref = mooring.catenary_solve(xf, zf, L, w, EA, *ref_start)
+        ref = reference.catenary_solve(xf, zf, L, w, EA, *ref_start, mooring.CATENARY_TOL,
+                                       mooring.CATENARY_MAX_ITER)
         assert ok == 0 and ref is not None
         assert (H.value, V.value) == pytest.approx(ref, rel=1e-12)
-        res = mooring.catenary_residual(H.value, V.value, xf, zf, L, w, EA)
+        assert mooring.catenary_solve(xf, zf, L, w, EA, *ref_start) == (H.value, V.value)
+        res = reference.catenary_residual(H.value, V.value, xf, zf, L, w, EA)
         assert abs(res[0]) + abs(res[1]) <= mooring.CATENARY_TOL * L
     H, V = c_double(-1.0), c_double(1.0)
     assert k.fd_catenary_solve(byref(line), 780.0, 186.0, byref(H), byref(V)) == -1
+    assert mooring.catenary_solve(780.0, 186.0, L, w, EA, -1.0, 1.0) is None
 
 
 def test_dopri5_equals_the_python_integrator(k):

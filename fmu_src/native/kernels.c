@@ -3,6 +3,7 @@
  */
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -219,20 +220,22 @@ void fd_splitmix64_uniform(uint64_t seed, int n, double *out)
     }
 }
 
-/* JONSWAP spectral density S(w) in m^2 s/rad (waves.jonswap). */
-double fd_jonswap_density(double w, double hs, double tp, double gamma)
+void fd_jonswap(const double *w, int n, double hs, double tp, double gamma, double *s)
 {
-    const double wp = 2.0 * M_PI / tp;
-    double s_pm, sigma, d, peak;
-    if (!(w > 0.0)) {
-        return 0.0;
+    const double wp = 2.0 * M_PI / tp, scale = 1.0 - 0.287 * log(gamma);
+    int i;
+    for (i = 0; i < n; i++) {
+        double s_pm, sigma, d;
+        if (!(w[i] > 0.0)) {
+            s[i] = 0.0;
+            continue;
+        }
+        s_pm = 5.0 / 16.0 * pow(hs, 2.0) * pow(wp, 4.0) * pow(w[i], -5.0) *
+               exp(-1.25 * pow(w[i] / wp, -4.0));
+        sigma = w[i] <= wp ? 0.07 : 0.09;
+        d = (w[i] - wp) / (sigma * wp);
+        s[i] = scale * s_pm * pow(gamma, exp(-0.5 * (d * d)));
     }
-    s_pm = 5.0 / 16.0 * pow(hs, 2.0) * pow(wp, 4.0) * pow(w, -5.0) *
-           exp(-1.25 * pow(w / wp, -4.0));
-    sigma = w <= wp ? 0.07 : 0.09;
-    d = (w - wp) / (sigma * wp);
-    peak = pow(gamma, exp(-0.5 * (d * d)));
-    return (1.0 - 0.287 * log(gamma)) * s_pm * peak;
 }
 
 /* numpy's pairwise summation of n doubles (DOUBLE_pairwise_sum, PW_BLOCKSIZE 128). */
@@ -301,6 +304,65 @@ void fd_wavenumbers(const double *w, int n, double g, double depth, double *k)
             break;
         }
     }
+}
+
+const char *fd_sea_refusal(const FdSeaRules *rules, int model, double H, double T, double gamma,
+                           double lo, double hi, double *value, char *allowed, size_t len)
+{
+    if (!(gamma >= rules->gamma_lo && gamma <= rules->gamma_hi)) {
+        *value = gamma;
+        snprintf(allowed, len, "[%g, %g]", rules->gamma_lo, rules->gamma_hi);
+        return "wave_gamma";
+    }
+    if (model == 1 && H > 0.0) {
+        const double w0 = 2.0 * M_PI / T;
+        double k0, lam;
+        if (!(lo <= w0 && w0 <= hi)) {
+            *value = T;
+            snprintf(allowed, len, "[%.4g, %.4g] s for regular waves (2 pi / T inside the "
+                     "hydrodynamic data, %g-%g rad/s)", 2 * M_PI / hi, 2 * M_PI / lo, lo, hi);
+            return "wave_period";
+        }
+        fd_wavenumbers(&w0, 1, rules->g, rules->depth, &k0);
+        lam = 2.0 * M_PI / k0;
+        if (H / lam >= rules->max_steepness_regular) {
+            *value = H;
+            snprintf(allowed, len, "below %.3g m for T = %g s (H / wavelength < 1/7: the wave "
+                     "breaks)", rules->max_steepness_regular * lam, T);
+            return "wave_height";
+        }
+    } else if (model == 2 && H > 0.0) {
+        const double steep = 2.0 * M_PI * H / (rules->g * pow(T, 2.0));
+        if (steep > rules->max_steepness_jonswap) {
+            *value = H;
+            snprintf(allowed, len, "at most %.3g m for Tp = %g s (steepness 2 pi Hs / (g Tp^2) "
+                     "<= 1/15, DNV-RP-C205)",
+                     rules->max_steepness_jonswap * rules->g * pow(T, 2.0) / (2 * M_PI), T);
+            return "wave_height";
+        }
+    }
+    return NULL;
+}
+
+double fd_jonswap_components(const FdSeaRules *rules, double hs, double tp, double gamma,
+                             uint64_t seed, double lo, double hi, int n, double *omega,
+                             double *amp, double *phase, double *work)
+{
+    const double wp = 2.0 * M_PI / tp;
+    const double w_lo = rules->band_lo * wp > lo ? rules->band_lo * wp : lo;
+    const double w_hi = rules->band_hi * wp < hi ? rules->band_hi * wp : hi;
+    const double dw = (w_hi - w_lo) / n;
+    int j;
+    fd_splitmix64_uniform(seed, 2 * n, work);
+    for (j = 0; j < n; j++) {
+        omega[j] = w_lo + ((double)j + work[j]) * dw;
+        phase[j] = 2.0 * M_PI * work[n + j];
+    }
+    fd_jonswap(omega, n, hs, tp, gamma, amp);
+    for (j = 0; j < n; j++) {
+        amp[j] = sqrt(2.0 * amp[j] * dw);
+    }
+    return dw;
 }
 
 /* r = (x - xF, z - zF, dx/dH, dx/dV, dz/dV) at (H, V): the generated closed forms of

@@ -8,6 +8,7 @@
 #ifndef FLOATDAMP_KERNELS_H
 #define FLOATDAMP_KERNELS_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 /* ---------------------------------------------------------------- linear algebra */
@@ -45,11 +46,35 @@ void fd_mt19937_uniform(uint32_t seed, long n, double *out);
 int fd_inverse_dft(long n, const double *X, double *y);
 
 /* ---------------------------------------------------------------- waves */
-/* JONSWAP spectral density S(w) in m^2 s/rad (DNV-RP-C205; waves.jonswap). */
-double fd_jonswap_density(double w, double hs, double tp, double gamma);
+/* The rules of a sea state (floatdamp.hydrodynamics.waves, its constants): the JONSWAP
+ * band as multiples of the peak frequency, the steepness limits, gamma's range, and the
+ * gravity (m/s^2) and water depth (m) of the dispersion relation. */
+typedef struct {
+    double band_lo, band_hi;
+    double max_steepness_regular, max_steepness_jonswap;
+    double gamma_lo, gamma_hi;
+    double g, depth;
+} FdSeaRules;
+
+/* JONSWAP spectral density S (m^2 s/rad) at the n frequencies w (rad/s), 0 at w <= 0
+ * (DNV-RP-C205; waves.jonswap). */
+void fd_jonswap(const double *w, int n, double hs, double tp, double gamma, double *s);
 /* Wavenumbers (rad/m) of omega^2 = g k tanh(k depth) (depth infinite: deep water) for the
  * n frequencies w (waves.wavenumber). */
 void fd_wavenumbers(const double *w, int n, double g, double depth, double *k);
+/* Why the sea of model (0 still water, 1 regular H, T; 2 JONSWAP Hs, Tp, gamma) with its
+ * excitation known on [lo, hi] rad/s is refused, the JONSWAP peak period's range apart
+ * (its callers hold it): NULL, or the parameter's name with its value in *value and its
+ * allowed values in allowed (waves.Sea). */
+const char *fd_sea_refusal(const FdSeaRules *rules, int model, double H, double T, double gamma,
+                           double lo, double hi, double *value, char *allowed, size_t len);
+/* The n components of a JONSWAP sea (waves.Sea): n equal bins of the band cut to [lo, hi],
+ * in bin j the frequency omega_lo + (j + u_j) d_omega and the phase 2 pi u_{n+j} (u the 2 n
+ * draws of SplitMix64 seeded with seed, in work), the amplitude sqrt(2 S(omega) d_omega).
+ * Returns d_omega. */
+double fd_jonswap_components(const FdSeaRules *rules, double hs, double tp, double gamma,
+                             uint64_t seed, double lo, double hi, int n, double *omega,
+                             double *amp, double *phase, double *work);
 
 /* ---------------------------------------------------------------- elastic catenary */
 typedef struct {

@@ -10,14 +10,17 @@
 
 #include "semisub.h"
 
-/* The sea of floatdamp/hydrodynamics/waves.py (so that the same parameters give the same
- * components to the last bits or so): SplitMix64 draws, the DNV-RP-C205 JONSWAP density,
- * the refusals with the same allowed ranges (the JONSWAP peak periods the data carry: a
- * table over gamma computed at build from Sea.jonswap_period_range, its PCHIP evaluated
- * here), the dispersion relation by the same Newton iteration, the excitation interpolated
- * as np.interp between the data's frequencies (real and imaginary parts of the conjugate of
- * the stored Capytaine X, WAMIT convention) and moved to the CG, and the Airy kinematics at
- * the drag points' still-water positions (no stretching). */
+/* The sea of floatdamp/hydrodynamics/waves.py: its refusals and its JONSWAP components by the
+ * kernels that the package's Sea calls too (the same sea bit for bit), the JONSWAP peak
+ * periods the data carry (a table over gamma computed at build from Sea.jonswap_period_range,
+ * its PCHIP evaluated here; Python checks them exactly), the excitation interpolated as
+ * np.interp between the data's frequencies (real and imaginary parts of the conjugate of the
+ * stored Capytaine X, WAMIT convention) and moved to the CG, and the Airy kinematics at the
+ * drag points' still-water positions (no stretching). */
+
+static const FdSeaRules SEA_RULES = {WAVE_BAND_LO, WAVE_BAND_HI, WAVE_MAX_STEEPNESS_REGULAR,
+                                     WAVE_MAX_STEEPNESS_JONSWAP, WAVE_GAMMA_LO, WAVE_GAMMA_HI,
+                                     WAVE_G, WAVE_DEPTH};
 
 /* (shortest, longest) Tp (s) of an accepted JONSWAP sea for gamma (model.h's table). */
 static void jonswap_period_range(double gamma, double *t_min, double *t_max)
@@ -172,48 +175,26 @@ int sea_build(Sea *sea, const State *s, char *why, size_t len)
     const int model = (int)v[VR_WAVE_MODEL];
     const double H = v[VR_WAVE_HEIGHT], T = v[VR_WAVE_PERIOD], gamma = v[VR_WAVE_GAMMA];
     const double lo = HYD_OMEGA[0], hi = HYD_OMEGA[HYD_NW - 1];
+    double bad;
+    char allowed[256];
+    const char *field = fd_sea_refusal(&SEA_RULES, model, H, T, gamma, lo, hi, &bad, allowed,
+                                       sizeof allowed);
     int j;
     sea->built = 0;
     sea->n = 0;
     sea->n_kin = 0;
     sea->d_omega = 0.0;
-    if (!(gamma >= WAVE_GAMMA_LO && gamma <= WAVE_GAMMA_HI)) {
-        snprintf(why, len, "wave_gamma = %.17g is not allowed: expected [%g, %g]", gamma,
-                 WAVE_GAMMA_LO, WAVE_GAMMA_HI);
+    if (field != NULL) {
+        snprintf(why, len, "%s = %.17g is not allowed: expected %s", field, bad, allowed);
         return -1;
     }
     if (model == 1 && H > 0.0) {
-        const double w0 = 2.0 * M_PI / T;
-        double k0, lam;
-        if (!(lo <= w0 && w0 <= hi)) {
-            snprintf(why, len, "wave_period = %.17g is not allowed: expected [%.4g, %.4g] s for "
-                     "regular waves (2 pi / T inside the hydrodynamic data, %g-%g rad/s)", T,
-                     2 * M_PI / hi, 2 * M_PI / lo, lo, hi);
-            return -1;
-        }
-        fd_wavenumbers(&w0, 1, WAVE_G, WAVE_DEPTH, &k0);
-        lam = 2.0 * M_PI / k0;
-        if (H / lam >= WAVE_MAX_STEEPNESS_REGULAR) {
-            snprintf(why, len, "wave_height = %.17g is not allowed: expected below %.3g m for "
-                     "T = %g s (H / wavelength < 1/7: the wave breaks)", H,
-                     WAVE_MAX_STEEPNESS_REGULAR * lam, T);
-            return -1;
-        }
         sea->n = 1;
-        sea->omega[0] = w0;
+        sea->omega[0] = 2.0 * M_PI / T;
         sea->amp[0] = 0.5 * H;
         sea->phase[0] = 0.0;
     } else if (model == 2 && H > 0.0) {
-        const double steep = 2.0 * M_PI * H / (WAVE_G * pow(T, 2.0)), wp = 2.0 * M_PI / T;
-        const double w_lo = WAVE_BAND_LO * wp > lo ? WAVE_BAND_LO * wp : lo;
-        const double w_hi = WAVE_BAND_HI * wp < hi ? WAVE_BAND_HI * wp : hi;
-        double t_min, t_max, dw, u[2 * NWC];
-        if (steep > WAVE_MAX_STEEPNESS_JONSWAP) {
-            snprintf(why, len, "wave_height = %.17g is not allowed: expected at most %.3g m for "
-                     "Tp = %g s (steepness 2 pi Hs / (g Tp^2) <= 1/15, DNV-RP-C205)", H,
-                     WAVE_MAX_STEEPNESS_JONSWAP * WAVE_G * pow(T, 2.0) / (2 * M_PI), T);
-            return -1;
-        }
+        double t_min, t_max, u[2 * NWC];
         jonswap_period_range(gamma, &t_min, &t_max);
         if (!(T >= t_min * (1.0 - WAVE_TP_TOL) && T <= t_max * (1.0 + WAVE_TP_TOL))) {
             snprintf(why, len, "wave_period = %.17g is not allowed: expected [%.3g, %.3g] s for a "
@@ -222,15 +203,9 @@ int sea_build(Sea *sea, const State *s, char *why, size_t len)
                      100.0 * WAVE_MAX_VARIANCE_OUTSIDE, lo, hi);
             return -1;
         }
-        dw = (w_hi - w_lo) / NWC;
-        fd_splitmix64_uniform((uint64_t)v[VR_WAVE_SEED], 2 * NWC, u);
         sea->n = NWC;
-        sea->d_omega = dw;
-        for (j = 0; j < NWC; j++) {
-            sea->omega[j] = w_lo + ((double)j + u[j]) * dw;
-            sea->phase[j] = 2.0 * M_PI * u[NWC + j];
-            sea->amp[j] = sqrt(2.0 * fd_jonswap_density(sea->omega[j], H, T, gamma) * dw);
-        }
+        sea->d_omega = fd_jonswap_components(&SEA_RULES, H, T, gamma, (uint64_t)v[VR_WAVE_SEED],
+                                             lo, hi, NWC, sea->omega, sea->amp, sea->phase, u);
     }
     for (j = 0; j < sea->n; j++) {
         sea->cos_phase[j] = cos(sea->phase[j]);

@@ -57,6 +57,7 @@ from floatdamp.mechanics.networks import CONFIGS, fingerprint, network, tag_suff
 from floatdamp.hydrodynamics.hydro import OC4_MOORING_STIFFNESS_SWL, as_table, displaced_volume
 from floatdamp.platform import OC4, TOWER_BASE_HEIGHT, TOWER_TOP
 from floatdamp.engine.variables import model_name, value_range, variables_for
+from floatdamp.engine.kernels import CFLAGS, KERNEL_FILES, LDLIBS  # noqa: F401 (re-export)
 from floatdamp.harness import files
 from floatdamp.harness.fmus import win64
 from floatdamp.harness.fmus.sources import (  # noqa: F401 (re-export)
@@ -94,11 +95,6 @@ def c_files(fmi: int = 2) -> tuple[str, ...]:
 
 
 C_FILES = c_files(2)
-#: only the FMI functions (fmi2* or fmi3*) are exported (the FMI headers mark them visible)
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
-          "-Werror"]
-#: libraries; ``-ldl`` only where dlopen is not in libc (glibc < 2.34)
-LDLIBS = ["-lm", "-Wl,--as-needed", "-ldl"]
 #: the MoorDyn input's name in ``resources/``
 MOORDYN_INPUT = "oc4_moordyn.txt"
 #: native-FMU bounds of the MoorDyn coupling (see check_mooring_domain in semisub_model.c):

@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 
 import floatdamp
+from floatdamp.engine.kernels import NATIVE_DIR
 from floatdamp.hydrodynamics.hydro import as_table
 from floatdamp.mechanics.networks import CONFIGS
 
 CORE_DIR = Path(floatdamp.__file__).resolve().parent
 TEMPLATE = CORE_DIR.parent / "semisub_fmu.py"
-NATIVE_DIR = CORE_DIR.parent / "native"
 #: the guard's sources: the FMI 2.0 frame every floatdamp FMU shares, and the guard's model
 GUARD_SOURCES = tuple(NATIVE_DIR / f
                       for f in ("frame.c", "frame.h", "fmi2_frame.c", "pythonfmu_guard.c"))

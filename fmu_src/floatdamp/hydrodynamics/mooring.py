@@ -80,8 +80,8 @@ from pathlib import Path
 import numpy as np
 
 from ..console import console_lock
+from ..engine import kernels
 from ..errors import FloatdampInputError, check_positive, check_range
-from ..mechanics._generated.catenary import catenary_grounded, catenary_suspended
 from ..platform import OC4, Platform, platform_data
 
 __all__ = ["MooringLines", "OC4_MOORING", "R14_TABLE_LENGTH", "QuasiStaticCatenary",
@@ -264,24 +264,22 @@ def _wet_weight(lines: MooringLines, platform: Platform) -> float:
     return w
 
 
+def _line(L, w, EA) -> kernels.CatenaryLine:
+    return kernels.CatenaryLine(L, w, EA, CATENARY_TOL, CATENARY_MAX_ITER)
+
+
 def catenary_residual(H, V, xf, zf, L, w, EA):
     """Elastic catenary with seabed contact (:mod:`floatdamp.mechanics.catenary`):
     ``(x - xF, z - zF, dx/dH, dx/dV, dz/dV)`` at the fairlead tensions ``H, V`` (N); the
-    Jacobian is symmetric (``dz/dH = dx/dV``: the line has a strain energy)."""
-    form = catenary_suspended if V > w * L else catenary_grounded
-    x, z, dxdH, dxdV, dzdV = form(H, V, L, w, EA)
-    return x - xf, z - zf, dxdH, dxdV, dzdV
+    Jacobian is symmetric (``dz/dH = dx/dV``: the line has a strain energy). The engine's
+    kernel, on the generated closed forms."""
+    return kernels.catenary_residual(_line(L, w, EA), H, V, xf, zf)
 
 
 def catenary_initial_guess(xf, zf, L, w):
-    """Peyrot & Goulois' starting ``(H, V)`` for a line of length L reaching ``(xF, zF)``."""
-    if xf == 0.0:
-        lam = 1e6
-    else:
-        arg = 3.0 * ((L * L - zf * zf) / (xf * xf) - 1.0)
-        # taut (the chord at least L long, also within rounding of it): Peyrot's 0.2
-        lam = math.sqrt(arg) if arg > 0.0 and math.sqrt(xf * xf + zf * zf) < L else 0.2
-    return max(abs(w * xf / (2.0 * lam)), 1.0), 0.5 * w * (zf / math.tanh(lam) + L)
+    """Peyrot & Goulois' starting ``(H, V)`` for a line of length L reaching ``(xF, zF)``
+    (the engine's kernel)."""
+    return kernels.catenary_guess(_line(L, w, 1.0), xf, zf)
 
 
 def catenary_solve(xf, zf, L, w, EA, H, V):
@@ -291,36 +289,9 @@ def catenary_solve(xf, zf, L, w, EA, H, V):
     positive and the residual ``|x - xF| + |z - zF|`` falls; converged at
     ``CATENARY_TOL x L`` (1e-9 m for OC4, where H is then exact to about 1e-4 N). None when
     it does not converge in :data:`CATENARY_MAX_ITER` iterations (no catenary reaches the
-    fairlead from this start). Pure Python: the time-domain model calls it three times a
-    step, and the native FMU repeats it operation by operation (``catenary_solve``)."""
-    tol = CATENARY_TOL * L
-    if not (H > 0.0 and math.isfinite(H) and math.isfinite(V)):
-        return None
-    rx, rz, a, b, d = catenary_residual(H, V, xf, zf, L, w, EA)
-    norm = abs(rx) + abs(rz)
-    for _ in range(CATENARY_MAX_ITER):
-        if not math.isfinite(norm):
-            return None
-        if norm <= tol:
-            return H, V
-        det = a * d - b * b
-        if not (math.isfinite(det) and det != 0.0):
-            return None
-        dH = -(d * rx - b * rz) / det
-        dV = -(a * rz - b * rx) / det
-        lam = 1.0
-        for _ in range(40):
-            Hn, Vn = H + lam * dH, V + lam * dV
-            if Hn > 0.0 and Vn > 0.0:
-                rxn, rzn, an, bn, dn = catenary_residual(Hn, Vn, xf, zf, L, w, EA)
-                normn = abs(rxn) + abs(rzn)
-                if normn < norm:
-                    break
-            lam *= 0.5
-        else:
-            return None
-        H, V, rx, rz, a, b, d, norm = Hn, Vn, rxn, rzn, an, bn, dn, normn
-    return (H, V) if norm <= tol else None
+    fairlead from this start). The engine's kernel, which the native FMUs' lines solve with
+    at every pose."""
+    return kernels.catenary_solve(_line(L, w, EA), xf, zf, H, V)
 
 
 class QuasiStaticCatenary:

@@ -22,8 +22,12 @@ Sea models (the FMU parameter ``wave_model``):
    the hydrodynamic data), one per equal frequency bin at a random place inside it, with a
    random phase and the deterministic amplitude ``a_j = sqrt(2 S(omega_j) d_omega)``.
    Random frequencies inside the bins keep the record from repeating. The random numbers
-   come from SplitMix64 seeded with ``wave_seed`` (:func:`splitmix64_uniform`), so that the
-   native FMU's C code draws the same sea bit for bit.
+   come from SplitMix64 seeded with ``wave_seed`` (:func:`splitmix64_uniform`).
+
+The sea's refusals, its components, the JONSWAP density and the dispersion relation are the
+engine's kernels (:mod:`floatdamp.engine.kernels`), so that this module and the native FMUs
+draw the same sea bit for bit; the JONSWAP peak period's exact range is this module's
+(the FMUs carry a table of it, computed at build).
 
 Kinematics (for Morison drag): linear wave theory in finite depth at the drag points'
 still-water positions (as HydroDyn evaluates them at the undisplaced nodes), no wave
@@ -37,6 +41,7 @@ import math
 
 import numpy as np
 
+from ..engine import kernels
 from ..errors import FloatdampInputError, bound_text
 
 WAVE_MODELS = ("still water", "regular", "JONSWAP")
@@ -57,38 +62,22 @@ GAMMA_RANGE = (1.0, 7.0)
 #: The default peak enhancement (DNV-RP-C205, IEC 61400-3).
 JONSWAP_GAMMA = 3.3
 
-_MASK = (1 << 64) - 1
 
 
 def splitmix64_uniform(seed: int, n: int) -> np.ndarray:
     """``n`` uniform numbers in [0, 1) from SplitMix64 (Steele, Lea & Flood 2014) seeded with
-    ``seed``: ``(z >> 11) * 2^-53`` of each 64-bit output. The native FMU's C code is the
-    same recurrence, so both draw the same numbers."""
-    state = int(seed) & _MASK
-    out = np.empty(n)
-    for i in range(n):
-        state = (state + 0x9E3779B97F4A7C15) & _MASK
-        z = state
-        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
-        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
-        z ^= z >> 31
-        out[i] = (z >> 11) * 2.0 ** -53
-    return out
+    ``seed`` (taken modulo 2^64): ``(z >> 11) * 2^-53`` of each 64-bit output (the engine's
+    kernel)."""
+    return kernels.splitmix64_uniform(seed, n)
 
 
-def jonswap(omega, hs: float, tp: float, gamma: float = 3.3) -> np.ndarray:
-    """JONSWAP spectral density ``S(omega)`` in m^2 s/rad (DNV-RP-C205 Sec. 3.5.5):
+def jonswap(omega, hs: float, tp: float, gamma: float = JONSWAP_GAMMA) -> np.ndarray:
+    """JONSWAP spectral density ``S(omega)`` in m^2 s/rad (DNV-RP-C205 Sec. 3.5.5), the
+    shape of ``omega``, 0 at omega <= 0:
     ``S = (1 - 0.287 ln gamma) S_PM gamma^exp(-(omega - wp)^2 / (2 sigma^2 wp^2))``,
     ``S_PM = 5/16 Hs^2 wp^4 omega^-5 exp(-5/4 (omega / wp)^-4)``, ``sigma`` 0.07 below the
-    peak and 0.09 above it, ``wp = 2 pi / Tp``."""
-    w = np.asarray(omega, float)
-    wp = 2.0 * math.pi / tp
-    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        s_pm = 5.0 / 16.0 * hs ** 2 * wp ** 4 * w ** -5.0 * np.exp(-1.25 * (w / wp) ** -4.0)
-        sigma = np.where(w <= wp, 0.07, 0.09)
-        peak = gamma ** np.exp(-0.5 * ((w - wp) / (sigma * wp)) ** 2)
-        s = (1.0 - 0.287 * math.log(gamma)) * s_pm * peak
-    return np.where(w > 0.0, s, 0.0)
+    peak and 0.09 above it, ``wp = 2 pi / Tp`` (the engine's kernel)."""
+    return kernels.jonswap(omega, hs, tp, gamma)
 
 
 def _simpson(f, a: float, b: float, n: int = 2000) -> float:
@@ -111,20 +100,15 @@ def jonswap_variance_fraction(lo: float, hi: float, tp: float, gamma: float) -> 
 
 
 def wavenumber(omega, depth: float, g: float) -> np.ndarray:
-    """Wavenumbers (rad/m) of the linear dispersion relation ``omega^2 = g k tanh(k h)``."""
-    w = np.atleast_1d(np.asarray(omega, float))
-    k = w ** 2 / g  # deep water start; Newton converges monotonically from above
-    if math.isfinite(depth):
-        k = np.maximum(k, w / math.sqrt(g * depth))
-        for _ in range(50):
-            t = np.tanh(k * depth)
-            f = g * k * t - w ** 2
-            df = g * t + g * k * depth * (1.0 - t ** 2)
-            step = f / df
-            k = k - step
-            if np.all(np.abs(step) <= 1e-14 * k):
-                break
-    return k
+    """Wavenumbers (rad/m) of the linear dispersion relation ``omega^2 = g k tanh(k h)``, by
+    Newton from the deep-water value (the engine's kernel)."""
+    return kernels.wavenumbers(omega, g, depth)
+
+
+def sea_rules(depth: float, g: float) -> kernels.SeaRules:
+    """This module's rules of a sea state, for the engine's kernels."""
+    return kernels.SeaRules(BAND[0], BAND[1], MAX_STEEPNESS_REGULAR, MAX_STEEPNESS_JONSWAP,
+                            GAMMA_RANGE[0], GAMMA_RANGE[1], g, depth)
 
 
 class Sea:
@@ -156,30 +140,30 @@ class Sea:
         self.model = int(model)
         self.height = self._finite("wave_height", height, 0.0, 30.0, "[0, 30] m")
         self.period = self._finite("wave_period", period, 1e-9, 1e4, "> 0 s")
-        self.gamma = self._finite("wave_gamma", gamma, *GAMMA_RANGE,
-                                  f"[{GAMMA_RANGE[0]:g}, {GAMMA_RANGE[1]:g}]")
+        try:  # its range is checked with the sea's other rules, in the kernel
+            self.gamma = float(gamma)
+        except (TypeError, ValueError):
+            raise FloatdampInputError("wave_gamma", gamma, "a real number") from None
         self.seed = int(seed)
         self.depth, self.g = float(depth), float(g)
         lo, hi = (float(v) for v in omega_range)
         self.omega_range = (lo, hi)
         self.d_omega = 0.0
+        rules = sea_rules(self.depth, self.g)
+        refused = kernels.sea_refusal(rules, self.model, self.height, self.period, self.gamma,
+                                      lo, hi)
+        if refused is not None:
+            given = {"wave_height": height, "wave_period": period, "wave_gamma": gamma}
+            raise FloatdampInputError(refused[0], given[refused[0]], refused[1])
         empty = np.zeros(0)
         w = a = phi = empty
         if self.model == 1 and self.height > 0.0:
-            w0 = 2.0 * math.pi / self.period
-            if not lo <= w0 <= hi:
-                raise FloatdampInputError(
-                    "wave_period", period, f"[{2 * math.pi / hi:.4g}, {2 * math.pi / lo:.4g}] s "
-                    f"for regular waves (2 pi / T inside the hydrodynamic data, "
-                    f"{lo:g}-{hi:g} rad/s)")
-            lam = 2.0 * math.pi / wavenumber(w0, self.depth, self.g)[0]
-            if self.height / lam >= MAX_STEEPNESS_REGULAR:
-                raise FloatdampInputError(
-                    "wave_height", height, f"below {MAX_STEEPNESS_REGULAR * lam:.3g} m for "
-                    f"T = {self.period:g} s (H / wavelength < 1/7: the wave breaks)")
-            w, a, phi = np.array([w0]), np.array([0.5 * self.height]), np.zeros(1)
+            w, a = np.array([2.0 * math.pi / self.period]), np.array([0.5 * self.height])
+            phi = np.zeros(1)
         elif self.model == 2 and self.height > 0.0:
-            w, a, phi = self._jonswap(lo, hi)
+            self._check_jonswap_period(lo, hi)
+            w, a, phi, self.d_omega = kernels.jonswap_components(
+                rules, self.height, self.period, self.gamma, self.seed, lo, hi, N_COMPONENTS)
         self.omega, self.amplitude, self.phase = w, a, phi
         self.k = wavenumber(w, self.depth, self.g) if w.size else empty
 
@@ -193,13 +177,8 @@ class Sea:
             raise FloatdampInputError(name, value, allowed)
         return x
 
-    def _jonswap(self, lo, hi):
-        hs, tp, gamma = self.height, self.period, self.gamma
-        steep = 2.0 * math.pi * hs / (self.g * tp ** 2)
-        if steep > MAX_STEEPNESS_JONSWAP:
-            raise FloatdampInputError(
-                "wave_height", hs, f"at most {MAX_STEEPNESS_JONSWAP * self.g * tp ** 2 / (2 * math.pi):.3g} m "
-                f"for Tp = {tp:g} s (steepness 2 pi Hs / (g Tp^2) <= 1/15, DNV-RP-C205)")
+    def _check_jonswap_period(self, lo, hi):
+        tp, gamma = self.period, self.gamma
         wp = 2.0 * math.pi / tp
         w_lo, w_hi = max(BAND[0] * wp, lo), min(BAND[1] * wp, hi)
         inside = jonswap_variance_fraction(w_lo, w_hi, tp, gamma) if w_hi > w_lo else 0.0
@@ -209,14 +188,6 @@ class Sea:
                 "wave_period", tp, f"[{t_min:.3g}, {t_max:.3g}] s for a JONSWAP sea with "
                 f"gamma = {gamma:g} (at most {MAX_VARIANCE_OUTSIDE:.0%} of its variance outside "
                 f"the hydrodynamic data, {lo:g}-{hi:g} rad/s)")
-        n = N_COMPONENTS
-        dw = (w_hi - w_lo) / n
-        u = splitmix64_uniform(self.seed, 2 * n)
-        w = w_lo + (np.arange(n) + u[:n]) * dw
-        phi = 2.0 * math.pi * u[n:]
-        a = np.sqrt(2.0 * jonswap(w, hs, tp, gamma) * dw)
-        self.d_omega = dw
-        return w, a, phi
 
     @staticmethod
     def jonswap_period_range(gamma: float, omega_range) -> tuple[float, float]:

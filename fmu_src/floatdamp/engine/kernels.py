@@ -1,0 +1,211 @@
+"""The engine's numerical kernels (``fmu_src/native/kernels.c``) in this process, each C
+function bound here once.
+
+The package's Python computes with them wherever its numbers must be the native FMUs' (the
+sea's refusals and components, the JONSWAP density, the dispersion relation, the catenary
+lines' Newton), so that both are one code: ``tests/python_reference/`` holds their
+independent references. The library is compiled on first use with gcc (the FMUs' flags,
+the kernels exported) and kept by the content of its sources, in
+``$XDG_CACHE_HOME/floatdamp/kernels`` (else ``~/.cache/floatdamp/kernels``; a temporary
+folder when that cannot be written).
+"""
+from __future__ import annotations
+
+import ctypes as ct
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+#: the C sources of the native FMUs (every FMU build compiles them from here)
+NATIVE_DIR = Path(__file__).resolve().parents[2] / "native"
+#: the numerical kernels every model that steps physics compiles (kernels.c includes the
+#: generated catenary_forms.h)
+KERNEL_FILES = ("kernels.c", "kernels.h", "catenary_forms.h")
+#: gcc's flags for the native FMUs' shared objects: only the FMI functions (fmi2* or fmi3*)
+#: are exported (the FMI headers mark them visible)
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",
+          "-Werror"]
+#: libraries; ``-ldl`` only where dlopen is not in libc (glibc < 2.34)
+LDLIBS = ["-lm", "-Wl,--as-needed", "-ldl"]
+
+_DOUBLES = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+_D = ct.c_double
+
+
+class KernelBuildError(OSError):
+    """The kernels could not be compiled (no gcc, or no sources: not a source checkout)."""
+
+
+class SeaRules(ct.Structure):
+    """kernels.h's FdSeaRules."""
+    _fields_ = [("band_lo", _D), ("band_hi", _D), ("max_steepness_regular", _D),
+                ("max_steepness_jonswap", _D), ("gamma_lo", _D), ("gamma_hi", _D),
+                ("g", _D), ("depth", _D)]
+
+
+class CatenaryLine(ct.Structure):
+    """kernels.h's FdCatenaryLine."""
+    _fields_ = [("L", _D), ("w", _D), ("EA", _D), ("tol", _D), ("max_iter", ct.c_int)]
+
+
+#: fd_dopri5's right-hand side: ``int f(void *ctx, const double *y, double *dy)``
+DERIVATIVE = ct.CFUNCTYPE(ct.c_int, ct.c_void_p, ct.POINTER(_D), ct.POINTER(_D))
+
+_SIGNATURES = {
+    "fd_all_finite": (ct.c_int, [_DOUBLES, ct.c_int]),
+    "fd_gauss_solve": (ct.c_int, [ct.c_int, _DOUBLES, ct.c_int, _DOUBLES]),
+    "fd_expm": (ct.c_int, [ct.c_int, _DOUBLES, _DOUBLES]),
+    "fd_symmetrise3": (None, [_DOUBLES]),
+    "fd_piecewise_cubic": (_D, [_DOUBLES, ct.c_int, _DOUBLES, _D]),
+    "fd_pairwise_sum": (_D, [_DOUBLES, ct.c_int]),
+    "fd_splitmix64_uniform": (None, [ct.c_uint64, ct.c_int, _DOUBLES]),
+    "fd_mt19937_uniform": (None, [ct.c_uint32, ct.c_long, _DOUBLES]),
+    "fd_inverse_dft": (ct.c_int, [ct.c_long, _DOUBLES, _DOUBLES]),
+    "fd_jonswap": (None, [_DOUBLES, ct.c_int, _D, _D, _D, _DOUBLES]),
+    "fd_wavenumbers": (None, [_DOUBLES, ct.c_int, _D, _D, _DOUBLES]),
+    "fd_sea_refusal": (ct.c_char_p, [ct.POINTER(SeaRules), ct.c_int, _D, _D, _D, _D, _D,
+                                     ct.POINTER(_D), ct.c_char_p, ct.c_size_t]),
+    "fd_jonswap_components": (_D, [ct.POINTER(SeaRules), _D, _D, _D, ct.c_uint64, _D, _D,
+                                   ct.c_int, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES]),
+    "fd_catenary_residual": (None, [ct.POINTER(CatenaryLine), _D, _D, _D, _D, _DOUBLES]),
+    "fd_catenary_guess": (None, [ct.POINTER(CatenaryLine), _D, _D, ct.POINTER(_D),
+                                 ct.POINTER(_D)]),
+    "fd_catenary_solve": (ct.c_int, [ct.POINTER(CatenaryLine), _D, _D, ct.POINTER(_D),
+                                     ct.POINTER(_D)]),
+    "fd_dopri5": (ct.c_int, [ct.c_int, DERIVATIVE, ct.c_void_p, _DOUBLES, _D, ct.POINTER(_D),
+                             ct.c_long, _DOUBLES]),
+}
+#: the flags the library is compiled with: the FMUs', its kernels exported
+LIBRARY_FLAGS = [*CFLAGS, "-fvisibility=default"]
+
+
+def _cache_folder() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "floatdamp" / "kernels"
+
+
+def _compile(out: Path) -> None:
+    cmd = ["gcc", *LIBRARY_FLAGS, str(NATIVE_DIR / "kernels.c"), "-o", str(out), *LDLIBS]
+    try:
+        subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=300)
+    except subprocess.CalledProcessError as exc:
+        raise KernelBuildError(f"gcc could not compile {NATIVE_DIR / 'kernels.c'}: "
+                               + " ".join(exc.stderr.split())[:400]) from None
+
+
+@functools.lru_cache(maxsize=1)
+def library() -> ct.CDLL:
+    """The kernels' shared library, compiled when its sources changed, every function's
+    signature declared."""
+    if shutil.which("gcc") is None:
+        raise KernelBuildError("floatdamp's numerical kernels are compiled on first use and "
+                               "need a C compiler: install gcc (Debian: apt-get install gcc)")
+    sources = [NATIVE_DIR / f for f in KERNEL_FILES]
+    if not all(p.is_file() for p in sources):
+        raise KernelBuildError(f"the kernels' C sources are not in {NATIVE_DIR}: install "
+                               "floatdamp from a source checkout (pip install -e .)")
+    h = hashlib.sha256(" ".join(LIBRARY_FLAGS + LDLIBS).encode())
+    h.update(subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.encode())
+    for p in sources:
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    name = f"floatdamp_kernels-{h.hexdigest()[:16]}.so"
+    spare = Path(tempfile.gettempdir()) / f"floatdamp-kernels-{getattr(os, 'getuid', int)()}"
+    for folder in (_cache_folder(), spare):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if (folder / name).is_file() or os.access(folder, os.W_OK):
+            break
+    else:
+        raise KernelBuildError(f"no folder to keep the compiled kernels in: {_cache_folder()} "
+                               f"and {spare} cannot be written")
+    path = folder / name
+    if not path.is_file():
+        part = folder / f".{name}.{os.getpid()}.part"
+        _compile(part)
+        os.replace(part, path)  # concurrent builds of one content both succeed
+    lib = ct.CDLL(str(path))
+    for fn_name, (restype, argtypes) in _SIGNATURES.items():
+        fn = getattr(lib, fn_name)
+        fn.restype, fn.argtypes = restype, argtypes
+    return lib
+
+
+def _doubles(x) -> np.ndarray:
+    """x as a C-contiguous float64 array (at least 1-d)."""
+    return np.ascontiguousarray(x, dtype=np.float64)
+
+
+# ---------------------------------------------------------------- draws and waves
+def splitmix64_uniform(seed: int, n: int) -> np.ndarray:
+    """``n`` uniform numbers in [0, 1) of SplitMix64 seeded with ``seed`` (modulo 2^64)."""
+    out = np.empty(int(n))
+    library().fd_splitmix64_uniform(int(seed) & (2 ** 64 - 1), int(n), out)
+    return out
+
+
+def jonswap(omega, hs: float, tp: float, gamma: float) -> np.ndarray:
+    """JONSWAP density at ``omega`` (any shape; 0 where omega <= 0)."""
+    w = np.asarray(omega, dtype=np.float64)
+    flat = _doubles(w.ravel())
+    out = np.empty_like(flat)
+    library().fd_jonswap(flat, flat.size, float(hs), float(tp), float(gamma), out)
+    return out.reshape(w.shape)
+
+
+def wavenumbers(omega, g: float, depth: float) -> np.ndarray:
+    """Wavenumbers (rad/m) of the (1-d) frequencies ``omega``, iterated together."""
+    w = _doubles(np.asarray(omega, dtype=np.float64).ravel())
+    out = np.empty_like(w)
+    library().fd_wavenumbers(w, w.size, float(g), float(depth), out)
+    return out
+
+
+def sea_refusal(rules: SeaRules, model: int, height: float, period: float, gamma: float,
+                lo: float, hi: float):
+    """None, or ``(parameter, allowed values)`` of a refused sea (the JONSWAP peak
+    period's range apart)."""
+    value, allowed = _D(), ct.create_string_buffer(256)
+    field = library().fd_sea_refusal(ct.byref(rules), int(model), float(height),
+                                     float(period), float(gamma), float(lo), float(hi),
+                                     ct.byref(value), allowed, len(allowed))
+    return None if field is None else (field.decode(), allowed.value.decode())
+
+
+def jonswap_components(rules: SeaRules, hs, tp, gamma, seed: int, lo, hi, n: int):
+    """``(omega, amplitude, phase, d_omega)`` of the ``n`` components of a JONSWAP sea."""
+    omega, amp, phase, work = np.empty(n), np.empty(n), np.empty(n), np.empty(2 * n)
+    dw = library().fd_jonswap_components(ct.byref(rules), float(hs), float(tp), float(gamma),
+                                         int(seed) & (2 ** 64 - 1), float(lo), float(hi),
+                                         int(n), omega, amp, phase, work)
+    return omega, amp, phase, dw
+
+
+# ---------------------------------------------------------------- elastic catenary
+def catenary_residual(line: CatenaryLine, H, V, xf, zf) -> tuple:
+    """``(x - xF, z - zF, dx/dH, dx/dV, dz/dV)`` at the fairlead tensions ``(H, V)``."""
+    r = np.empty(5)
+    library().fd_catenary_residual(ct.byref(line), float(H), float(V), float(xf), float(zf), r)
+    return tuple(float(v) for v in r)
+
+
+def catenary_guess(line: CatenaryLine, xf, zf) -> tuple[float, float]:
+    """Peyrot and Goulois' starting tensions ``(H, V)``."""
+    H, V = _D(), _D()
+    library().fd_catenary_guess(ct.byref(line), float(xf), float(zf), ct.byref(H), ct.byref(V))
+    return H.value, V.value
+
+
+def catenary_solve(line: CatenaryLine, xf, zf, H, V):
+    """The fairlead tensions ``(H, V)`` by Newton from ``(H, V)``, or None."""
+    h, v = _D(float(H)), _D(float(V))
+    ok = library().fd_catenary_solve(ct.byref(line), float(xf), float(zf), ct.byref(h),
+                                     ct.byref(v))
+    return (h.value, v.value) if ok == 0 else None
