@@ -221,6 +221,44 @@ def test_catenary_equals_the_reference_lines(k):
     assert mooring.catenary_solve(780.0, 186.0, L, w, EA, -1.0, 1.0) is None
 
 
+def test_pose_points_moment_sum_and_spread_are_the_references():
+    """The fairleads on a pitched, heaved and surged pose, their load about the CG and the
+    three OC4 lines' forces: the reference's plain Python (rates, levers, the warm start
+    written back and a failed start falling back to Peyrot and Goulois'); a fairlead below
+    its anchor's reach refused with its line's number."""
+    from floatdamp.platform import OC4
+
+    lines = mooring.OC4_MOORING
+    offsets = mooring._body_offsets(lines, OC4)
+    anchors = lines.anchors()
+    w = lines.wet_weight(OC4.rho, OC4.g)
+    line = CatenaryLine(lines.unstretched_length, w, lines.EA, mooring.CATENARY_TOL,
+                        mooring.CATENARY_MAX_ITER)
+    rng = np.random.default_rng(4)
+    for q, qd in (((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), ((8.0, -0.7, 0.09), (0.4, 0.1, -0.03)),
+                  ((-3.0, 1.2, -0.12), tuple(rng.standard_normal(3)))):
+        x, xd, lev = kernels.pose_points(offsets, OC4.zG, q, qd)
+        r, v, lv = reference.pose_points(q, qd, offsets.tolist(), OC4.zG)
+        assert np.allclose(x.ravel(), r, rtol=1e-15, atol=1e-12)
+        assert np.allclose(xd.ravel(), v, rtol=1e-15, atol=1e-15)
+        assert np.allclose(lev, lv, rtol=1e-15, atol=1e-13)
+        for start in (np.array(mooring.rest_tensions(OC4, lines)), np.zeros((3, 2)),
+                      np.full((3, 2), -1.0)):
+            ref = reference.catenary_spread(anchors.tolist(), x.tolist(), start.tolist(),
+                                            line.L, w, line.EA, line.tol, line.max_iter)
+            f, tension, bad = kernels.catenary_spread(line, anchors, x, start)
+            assert bad == 0
+            assert np.allclose(f, ref[0], rtol=1e-12, atol=1e-6)
+            assert np.allclose(tension, ref[1], rtol=1e-12)
+            assert np.allclose(start, ref[2], rtol=1e-12)  # the solutions written back
+            load = kernels.moment_sum(lev, f)
+            assert np.allclose(load, reference.moment_sum(lv, f.ravel().tolist()),
+                               rtol=1e-13, atol=1e-6)
+            assert load[1] < 0  # the lines pull the platform down
+    x, _, _ = kernels.pose_points(offsets, OC4.zG, (0.0, -250.0, 0.0), (0.0, 0.0, 0.0))
+    assert kernels.catenary_spread(line, anchors, x, np.zeros((3, 2)))[2] == 1
+
+
 def test_dopri5_equals_the_python_integrator(k):
     """Adaptive Dormand-Prince 5(4) on a damped oscillator pair: python_reference.integrate.advance
     to 1e-13, both within 1e-8 of the exact exp(A dt) y0; the next trial step agrees; a

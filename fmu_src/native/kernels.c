@@ -452,6 +452,67 @@ int fd_catenary_solve(const FdCatenaryLine *line, double xf, double zf, double *
     return -1;
 }
 
+int fd_catenary_spread(const FdCatenaryLine *line, int n, const double (*anchor)[3],
+                       const double *x, double (*start)[2], double *f, double *tension)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        const double dx = x[3 * i] - anchor[i][0], dy = x[3 * i + 1] - anchor[i][1];
+        const double zf = x[3 * i + 2] - anchor[i][2], xf = sqrt(dx * dx + dy * dy);
+        double H = start[i][0], V = start[i][1];
+        if (!(xf > 0.0 && zf > 0.0)) {
+            return i + 1;
+        }
+        if (fd_catenary_solve(line, xf, zf, &H, &V) != 0) {
+            fd_catenary_guess(line, xf, zf, &H, &V);
+            if (fd_catenary_solve(line, xf, zf, &H, &V) != 0) {
+                return i + 1;
+            }
+        }
+        start[i][0] = H;
+        start[i][1] = V;
+        f[3 * i] = -H * dx / xf;
+        f[3 * i + 1] = -H * dy / xf;
+        f[3 * i + 2] = -V;
+        tension[i] = sqrt(H * H + V * V);
+    }
+    return 0;
+}
+
+void fd_pose_points(int n, const double (*offset)[3], double zG, const double *q,
+                    const double *qd, double *x, double *xd, double *lev)
+{
+    const double c = cos(q[2]), sn = sin(q[2]);
+    int i;
+    for (i = 0; i < n; i++) {
+        const double X = offset[i][0], Y = offset[i][1], Z = offset[i][2];
+        const double lx = X * c + Z * sn, lz = -X * sn + Z * c;
+        x[3 * i] = q[0] + lx;
+        x[3 * i + 1] = Y;
+        x[3 * i + 2] = zG + q[1] + lz;
+        xd[3 * i] = qd[0] + qd[2] * lz;
+        xd[3 * i + 1] = 0.0;
+        xd[3 * i + 2] = qd[1] - qd[2] * lx;
+        lev[2 * i] = lx;
+        lev[2 * i + 1] = lz;
+    }
+}
+
+void fd_moment_sum(int n, const double *lev, const double *f, double *out)
+{
+    double Fx = 0.0, Fz = 0.0, My = 0.0;
+    int i;
+    for (i = 0; i < n; i++) {
+        const double fx = f[3 * i], fz = f[3 * i + 2];
+        Fx += fx;
+        Fz += fz;
+        My += lev[2 * i + 1] * fx - lev[2 * i] * fz;
+    }
+    out[0] = Fx;
+    out[1] = Fz;
+    out[2] = My;
+}
+
 int fd_dopri5(int n, FdDerivative *f, void *ctx, double *y, double dt, double *h_trial,
               long max_steps, double *work)
 {

@@ -94,6 +94,25 @@ void fd_catenary_guess(const FdCatenaryLine *line, double xf, double zf, double 
 /* Newton from (*H, *V), each step halved until H, V > 0 and the residual falls
  * (mooring.catenary_solve); 0 with the tensions in (*H, *V), or -1. */
 int fd_catenary_solve(const FdCatenaryLine *line, double xf, double zf, double *H, double *V);
+/* The n lines with anchors anchor and fairleads at x (3 n, m): each solved from start[i] =
+ * (H, V) (not positive: no start) and, failing that, from Peyrot and Goulois' start, the
+ * solution kept in start[i]; the fairlead forces -H (dx, dy) / xf, -V into f (3 n) and each
+ * tension sqrt(H^2 + V^2) into tension (n). 0, or i + 1 for the first line no catenary
+ * reaches (QuasiStaticCatenary.fairlead_forces). */
+int fd_catenary_spread(const FdCatenaryLine *line, int n, const double (*anchor)[3],
+                       const double *x, double (*start)[2], double *f, double *tension);
+
+/* ---------------------------------------------------------------- rigid-body points */
+/* The n points of body-frame offsets (X, Y, Z) from the CG (m) on the planar pose q = (x1,
+ * z1, theta1) with rates qd, the CG at height zG at rest: positions x and velocities xd (3 n)
+ * and levers lev (2 n: X' = X cos + Z sin, Z' = -X sin + Z cos); v = v_G + omega x lever,
+ * omega = theta1' e_y (mooring.fairlead_kinematics). */
+void fd_pose_points(int n, const double (*offset)[3], double zG, const double *q,
+                    const double *qd, double *x, double *xd, double *lev);
+/* The load about the CG (F_x, F_z, M_y) of the forces f (3 n) at the levers lev (2 n)
+ * (mooring.generalised_load). */
+void fd_moment_sum(int n, const double *lev, const double *f, double *out);
+
 
 /* ---------------------------------------------------------------- ODE */
 #define FD_DOPRI_SINGULAR 1  /* the derivative could not be evaluated */

@@ -12,41 +12,11 @@
 
 /* ------------------------------------------------------------------ fairleads */
 /* Fairlead positions x, velocities xd (MD_NDOF, the MoorDyn coupled points in the order of
- * the input) and levers (X', Z') from the CG, on the exact planar pose:
- * floatdamp.hydrodynamics.mooring._pose_points, operation by operation. */
+ * the input) and levers (X', Z') from the CG, on the exact planar pose (fd_pose_points). */
 static void fairleads(const State *s, const double *q, const double *qd, double *x,
                       double *xd, double (*lev)[2])
 {
-    const double c = cos(q[2]), sn = sin(q[2]);
-    int i;
-    for (i = 0; i < MD_NLINES; i++) {
-        const double X = s->md_off[i][0], Y = s->md_off[i][1], Z = s->md_off[i][2];
-        const double lx = X * c + Z * sn, lz = -X * sn + Z * c;
-        x[3 * i] = q[0] + lx;
-        x[3 * i + 1] = Y;
-        x[3 * i + 2] = s->zG + q[1] + lz;
-        xd[3 * i] = qd[0] + qd[2] * lz; /* v_G + omega x lever, omega = theta' e_y */
-        xd[3 * i + 1] = 0.0;
-        xd[3 * i + 2] = qd[1] - qd[2] * lx;
-        lev[i][0] = lx;
-        lev[i][1] = lz;
-    }
-}
-
-/* Generalised load about the CG of the fairlead forces f: mooring._moment_sum. */
-static void moment_sum(double (*lev)[2], const double *f, double *out)
-{
-    double Fx = 0.0, Fz = 0.0, My = 0.0;
-    int i;
-    for (i = 0; i < MD_NLINES; i++) {
-        double fx = f[3 * i], fz = f[3 * i + 2];
-        Fx += fx;
-        Fz += fz;
-        My += lev[i][1] * fx - lev[i][0] * fz;
-    }
-    out[0] = Fx;
-    out[1] = Fz;
-    out[2] = My;
+    fd_pose_points(MD_NLINES, (const double(*)[3])s->md_off, s->zG, q, qd, x, xd, lev[0]);
 }
 
 /* The mooring domain (native FMU only; the Python core does not check it): MoorDyn is
@@ -95,47 +65,29 @@ int catenary_total(State *s, const double *q, double t, double *out, double *ten
                    char *why, size_t len)
 {
     static const double zero[3] = {0.0, 0.0, 0.0};
-    double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2];
+    double x[MD_NDOF], xd[MD_NDOF], f[MD_NDOF], lev[MD_NLINES][2], start[MD_NLINES][2];
     const char *dom;
-    int i;
-    if (s->cat_have && memcmp(s->cat_q, q, sizeof s->cat_q) == 0) { /* the same solution */
-        memcpy(out, s->cat_load, sizeof s->cat_load);
-        if (tension != NULL) {
-            memcpy(tension, s->cat_tension, sizeof s->cat_tension);
-        }
-        return 0;
-    }
-    fairleads(s, q, zero, x, xd, lev);
-    dom = check_mooring_domain(x, xd, 0.0);
-    if (dom != NULL) {
-        snprintf(why, len, "mooring domain at t = %g s: %s", t, dom);
-        return -1;
-    }
-    for (i = 0; i < MD_NLINES; i++) {
-        const double dx = x[3 * i] - MD_ANCHOR[i][0], dy = x[3 * i + 1] - MD_ANCHOR[i][1];
-        const double zf = x[3 * i + 2] - MD_ANCHOR[i][2], xf = sqrt(dx * dx + dy * dy);
-        double H = CAT_REST[i][0], V = CAT_REST[i][1];
-        int ok = -1;
-        if (xf > 0.0 && zf > 0.0) {
-            ok = fd_catenary_solve(&CATENARY_LINE, xf, zf, &H, &V);
-            if (ok != 0) {
-                fd_catenary_guess(&CATENARY_LINE, xf, zf, &H, &V);
-                ok = fd_catenary_solve(&CATENARY_LINE, xf, zf, &H, &V);
-            }
-        }
-        if (ok != 0) {
-            snprintf(why, len, "mooring at t = %g s: no catenary of line %d reaches its "
-                     "fairlead", t, i + 1);
+    int bad;
+    if (!(s->cat_have && memcmp(s->cat_q, q, sizeof s->cat_q) == 0)) { /* a new pose */
+        fairleads(s, q, zero, x, xd, lev);
+        dom = check_mooring_domain(x, xd, 0.0);
+        if (dom != NULL) {
+            snprintf(why, len, "mooring domain at t = %g s: %s", t, dom);
             return -1;
         }
-        f[3 * i] = -H * dx / xf;
-        f[3 * i + 1] = -H * dy / xf;
-        f[3 * i + 2] = -V;
-        s->cat_tension[i] = sqrt(H * H + V * V);
+        memcpy(start, CAT_REST, sizeof start); /* every pose from the tensions at rest */
+        bad = fd_catenary_spread(&CATENARY_LINE, MD_NLINES, MD_ANCHOR, x, start, f,
+                                 s->cat_tension);
+        if (bad != 0) {
+            s->cat_have = 0;
+            snprintf(why, len, "mooring at t = %g s: no catenary of line %d reaches its "
+                     "fairlead", t, bad);
+            return -1;
+        }
+        fd_moment_sum(MD_NLINES, lev[0], f, s->cat_load);
+        memcpy(s->cat_q, q, sizeof s->cat_q);
+        s->cat_have = 1;
     }
-    moment_sum(lev, f, s->cat_load);
-    memcpy(s->cat_q, q, sizeof s->cat_q);
-    s->cat_have = 1;
     memcpy(out, s->cat_load, sizeof s->cat_load);
     if (tension != NULL) {
         memcpy(tension, s->cat_tension, sizeof s->cat_tension);
@@ -250,7 +202,7 @@ int md_static(Component *c, const State *s, char *why, size_t len)
         }
         return -1;
     }
-    moment_sum(lev, f, c->md.static_load);
+    fd_moment_sum(MD_NLINES, lev[0], f, c->md.static_load);
     point_tensions(f, c->md.static_tension);
     c->md.static_zG = s->zG;
     c->md.have_static = 1;
@@ -329,7 +281,7 @@ int md_step(Component *c, const State *s, double t, double dt, double *mo,
         lev[i][0] = lx + w * lz;
         lev[i][1] = lz - w * lx;
     }
-    moment_sum(lev, f, mo);
+    fd_moment_sum(MD_NLINES, lev[0], f, mo);
     for (i = 0; i < 3; i++) {
         mo[i] = mo[i] - c->md.static_load[i];
     }

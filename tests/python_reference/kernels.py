@@ -134,3 +134,52 @@ def catenary_solve(xf, zf, L, w, EA, H, V, tol, max_iter):
             return None
         H, V, rx, rz, a, b, d, norm = Hn, Vn, rxn, rzn, an, bn, dn, normn
     return (H, V) if norm <= tol else None
+
+
+def pose_points(q, qd, offsets, zG: float):
+    """Flat positions and velocities (3 n) and the levers (X', Z') of the body points of
+    ``offsets`` on the planar pose (plain Python: the reference couplings' hot path)."""
+    x1, z1, th = q
+    xd, zd, thd = qd
+    c, s = math.cos(th), math.sin(th)
+    r, v, lev = [], [], []
+    for X, Y, Z in offsets:
+        lx, lz = X * c + Z * s, -X * s + Z * c
+        r += (x1 + lx, Y, zG + z1 + lz)
+        v += (xd + thd * lz, 0.0, zd - thd * lx)  # v_G + omega x lever, omega = thd e_y
+        lev.append((lx, lz))
+    return r, v, lev
+
+
+def moment_sum(lev, f) -> tuple[float, float, float]:
+    """Load about the CG of the flat forces f (3 n) at the levers (X', Z')."""
+    Fx = Fz = My = 0.0
+    for i, (lx, lz) in enumerate(lev):
+        fx, fz = f[3 * i], f[3 * i + 2]
+        Fx += fx
+        Fz += fz
+        My += lz * fx - lx * fz
+    return Fx, Fz, My
+
+
+def catenary_spread(anchors, x, start, L, w, EA, tol, max_iter):
+    """(forces (n, 3), tensions (n,), solutions) of the lines to the fairleads x (n, 3),
+    each from its start and then Peyrot and Goulois'; i + 1 for the first line no catenary
+    reaches."""
+    f, tension, sols = [], [], []
+    for i, ((ax, ay, az), (fx, fy, fz), st) in enumerate(zip(anchors, x, start)):
+        dx, dy, zf = fx - ax, fy - ay, fz - az
+        xf = math.sqrt(dx * dx + dy * dy)
+        if not (xf > 0.0 and zf > 0.0):
+            return i + 1
+        sol = catenary_solve(xf, zf, L, w, EA, *st, tol, max_iter)
+        if sol is None:
+            sol = catenary_solve(xf, zf, L, w, EA, *catenary_initial_guess(xf, zf, L, w),
+                                 tol, max_iter)
+        if sol is None:
+            return i + 1
+        H, V = sol
+        f.append((-H * dx / xf, -H * dy / xf, -V))
+        tension.append(math.sqrt(H * H + V * V))
+        sols.append(sol)
+    return np.array(f), np.array(tension), sols

@@ -20,10 +20,11 @@ import numpy as np
 from floatdamp.errors import FloatdampInputError, check_range
 from floatdamp.hydrodynamics.mooring import (
     MAX_FAIRLEAD_SPEED, MOORDYN_GRID_TOL, OC4_MOORING, MooringLines, _body_offsets,
-    _check_q, _check_q_list, _moment_sum, _pose_points, _quiet_stdio, _wet_weight,
-    catenary_initial_guess, catenary_solve, default_moordyn_dt, fairlead_kinematics,
+    CATENARY_MAX_ITER, CATENARY_TOL, _check_q, _check_q_list, _quiet_stdio, _wet_weight,
+    default_moordyn_dt, fairlead_kinematics,
     generalised_load, rest_tensions, write_moordyn_input, _check_segments)
 from floatdamp.platform import OC4, Platform
+from python_reference.kernels import catenary_spread, moment_sum, pose_points
 
 
 def check_mooring_domain(r, v, dt: float, anchors, max_reach: float) -> str | None:
@@ -74,7 +75,7 @@ class CatenaryMooring:
     def _total(self, t, q) -> tuple[float, float, float]:
         """Load of the lines about the CG at pose ``q`` (not less the static load)."""
         f, lev, _ = self._lines(t, q)
-        return _moment_sum(lev, f)
+        return moment_sum(lev, f)
 
     def fairlead_tensions(self, q, t: float = 0.0) -> list[float]:
         """Each line's tension at its fairlead, ``sqrt(H^2 + V^2)`` (N), at pose ``q``
@@ -84,28 +85,19 @@ class CatenaryMooring:
 
     def _lines(self, t, q):
         """The lines at pose ``q``: forces on the fairleads (flat, 3 n), levers, tensions."""
-        r, _, lev = _pose_points(q, (0.0, 0.0, 0.0), self._offsets_list, self.platform.zG)
+        r, _, lev = pose_points(q, (0.0, 0.0, 0.0), self._offsets_list, self.platform.zG)
         L = self.lines.unstretched_length
-        f, tensions = [], []
         for i, (ax, ay, az) in enumerate(self._anchors):
             dx, dy, zf = r[3 * i] - ax, r[3 * i + 1] - ay, r[3 * i + 2] - az
             if not math.sqrt(dx * dx + dy * dy + zf * zf) <= 2.0 * L:  # the domain's reach
                 raise RuntimeError(f"mooring domain at t = {t} s: a fairlead would be farther "
                                    "from its anchor than twice the line length")
-            xf = math.sqrt(dx * dx + dy * dy)
-            sol = None
-            if xf > 0.0 and zf > 0.0:
-                sol = catenary_solve(xf, zf, L, self.w, self.lines.EA, *self.rest_tensions[i])
-                if sol is None:
-                    sol = catenary_solve(xf, zf, L, self.w, self.lines.EA,
-                                         *catenary_initial_guess(xf, zf, L, self.w))
-            if sol is None:
-                raise RuntimeError(f"mooring at t = {t} s: no catenary of line {i + 1} "
-                                   f"reaches its fairlead")
-            H, V = sol
-            f += (-H * dx / xf, -H * dy / xf, -V)
-            tensions.append(math.sqrt(H * H + V * V))
-        return f, lev, tensions
+        lines = catenary_spread(self._anchors, np.reshape(r, (-1, 3)), self.rest_tensions, L,
+                                self.w, self.lines.EA, CATENARY_TOL, CATENARY_MAX_ITER)
+        if isinstance(lines, int):
+            raise RuntimeError(f"mooring at t = {t} s: no catenary of line {lines} reaches "
+                               "its fairlead")
+        return lines[0].ravel().tolist(), lev, lines[1].tolist()
 
     def static_load(self) -> np.ndarray:
         """(3,) load of the lines about the CG at the undisplaced pose (N, N, N m), the value
@@ -371,7 +363,7 @@ class MoorDynMooring:
         qd = _check_q_list("qd", qd)
         dt = check_range("dt", dt, 0.0, 10.0, lo_open=True)
         t = check_range("t", t)
-        r, v, lev = _pose_points(q, qd, self._offsets_list, self.platform.zG)
+        r, v, lev = pose_points(q, qd, self._offsets_list, self.platform.zG)
         why = check_mooring_domain(r, v, dt, self._anchors, 2.0 * self.lines.unstretched_length)
         if why is not None:  # MoorDyn could hang or return garbage there
             raise RuntimeError(f"mooring domain at t = {t} s: {why}")
@@ -389,7 +381,7 @@ class MoorDynMooring:
         # by v_G dt, so each lever grew by (omega x lever) dt = (thd lz, -thd lx) dt.
         w = qd[2] * dt
         lev = [(lx + w * lz, lz - w * lx) for lx, lz in lev]
-        Fx, Fz, My = _moment_sum(lev, f)
+        Fx, Fz, My = moment_sum(lev, f)
         s0 = self._static
         return np.array([Fx - s0[0], Fz - s0[1], My - s0[2]])
 

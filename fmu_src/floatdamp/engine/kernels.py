@@ -78,6 +78,11 @@ _SIGNATURES = {
                                  ct.POINTER(_D)]),
     "fd_catenary_solve": (ct.c_int, [ct.POINTER(CatenaryLine), _D, _D, ct.POINTER(_D),
                                      ct.POINTER(_D)]),
+    "fd_catenary_spread": (ct.c_int, [ct.POINTER(CatenaryLine), ct.c_int, _DOUBLES, _DOUBLES,
+                                      _DOUBLES, _DOUBLES, _DOUBLES]),
+    "fd_pose_points": (None, [ct.c_int, _DOUBLES, _D, _DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES,
+                              _DOUBLES]),
+    "fd_moment_sum": (None, [ct.c_int, _DOUBLES, _DOUBLES, _DOUBLES]),
     "fd_dopri5": (ct.c_int, [ct.c_int, DERIVATIVE, ct.c_void_p, _DOUBLES, _D, ct.POINTER(_D),
                              ct.c_long, _DOUBLES]),
 }
@@ -209,3 +214,34 @@ def catenary_solve(line: CatenaryLine, xf, zf, H, V):
     ok = library().fd_catenary_solve(ct.byref(line), float(xf), float(zf), ct.byref(h),
                                      ct.byref(v))
     return (h.value, v.value) if ok == 0 else None
+
+
+def catenary_spread(line: CatenaryLine, anchors, x, start):
+    """The lines from ``anchors`` to the fairleads ``x`` (both (n, 3), m), each solved from
+    its row of ``start`` ((n, 2) float64 ``(H, V)``, not positive: none; the solutions are
+    written back): ``(forces (n, 3) N, tensions (n,) N, 0)``, or ``(None, None, i + 1)`` for
+    the first line no catenary reaches."""
+    a, xs = _doubles(anchors), _doubles(x)
+    n = a.shape[0]
+    f, tension = np.empty((n, 3)), np.empty(n)
+    bad = library().fd_catenary_spread(ct.byref(line), n, a, xs, start, f, tension)
+    return (f, tension, 0) if bad == 0 else (None, None, bad)
+
+
+# ---------------------------------------------------------------- rigid-body points
+def pose_points(offsets, zG: float, q, qd):
+    """Positions and velocities ((n, 3) each) and levers ((n, 2): X', Z') of the body
+    points of ``offsets`` ((n, 3) from the CG, m) on the planar pose ``q`` with rates ``qd``."""
+    off = _doubles(offsets)
+    n = off.shape[0]
+    x, xd, lev = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 2))
+    library().fd_pose_points(n, off, float(zG), _doubles(q), _doubles(qd), x, xd, lev)
+    return x, xd, lev
+
+
+def moment_sum(lev, forces) -> np.ndarray:
+    """(3,) load about the CG of the forces ((n, 3), N) at the levers ((n, 2): X', Z')."""
+    lv, f = _doubles(lev), _doubles(forces)
+    out = np.empty(3)
+    library().fd_moment_sum(lv.shape[0], lv, f, out)
+    return out

@@ -175,33 +175,6 @@ def _body_offsets(lines: MooringLines, platform: Platform) -> np.ndarray:
 MAX_FAIRLEAD_SPEED = 100.0
 
 
-def _pose_points(q, qd, offsets, zG: float):
-    """Pure-Python core of :func:`fairlead_kinematics` (three points: faster than numpy).
-
-    Returns flat position and velocity lists (3 n) and the levers as (X', Z') pairs."""
-    x1, z1, th = q
-    xd, zd, thd = qd
-    c, s = math.cos(th), math.sin(th)
-    r, v, lev = [], [], []
-    for X, Y, Z in offsets:
-        lx, lz = X * c + Z * s, -X * s + Z * c
-        r += (x1 + lx, Y, zG + z1 + lz)
-        v += (xd + thd * lz, 0.0, zd - thd * lx)  # v_G + omega x lever, omega = thd e_y
-        lev.append((lx, lz))
-    return r, v, lev
-
-
-def _moment_sum(lev, f) -> tuple[float, float, float]:
-    """Pure-Python core of :func:`generalised_load`; ``f`` flat (3 n), ``lev`` (X', Z')."""
-    Fx = Fz = My = 0.0
-    for i, (lx, lz) in enumerate(lev):
-        fx, fz = f[3 * i], f[3 * i + 2]
-        Fx += fx
-        Fz += fz
-        My += lz * fx - lx * fz
-    return Fx, Fz, My
-
-
 def fairlead_kinematics(q, qd, offsets, zG: float):
     """Fairlead positions, velocities and levers for the planar pose.
 
@@ -215,21 +188,16 @@ def fairlead_kinematics(q, qd, offsets, zG: float):
         ``(r, v, lever)``, each (n, 3): inertial position (m), velocity (m/s) and the lever
         ``r - r_G`` (m). Exact rigid-body pose; ``v = v_G + omega x lever``, omega along +y.
     """
-    off = np.asarray(offsets, float)
-    r, v, lev = _pose_points([float(a) for a in q], [float(a) for a in qd],
-                             off.tolist(), float(zG))
-    lv = np.array(lev, float).reshape(-1, 2)
-    lever = np.column_stack([lv[:, 0], off[:, 1], lv[:, 1]])
-    return np.array(r).reshape(-1, 3), np.array(v).reshape(-1, 3), lever
+    off = np.asarray(offsets, float).reshape(-1, 3)
+    r, v, lv = kernels.pose_points(off, zG, np.asarray(q, float), np.asarray(qd, float))
+    return r, v, np.column_stack([lv[:, 0], off[:, 1], lv[:, 1]])
 
 
 def generalised_load(lever, forces) -> np.ndarray:
     """(3,) load about the CG from point forces: ``(sum f_x, sum f_z, sum l_z f_x - l_x f_z)``.
 
     ``lever`` and ``forces`` are (n, 3) (m, N); the result is (N, N, N m)."""
-    lv = np.asarray(lever, float)
-    return np.array(_moment_sum(lv[:, [0, 2]].tolist(),
-                                np.asarray(forces, float).ravel().tolist()))
+    return kernels.moment_sum(np.asarray(lever, float)[:, [0, 2]], forces)
 
 
 def _check_q_list(name: str, q) -> list[float]:
@@ -317,7 +285,8 @@ class QuasiStaticCatenary:
         self.w = _wet_weight(lines, platform)
         self._offsets = _body_offsets(lines, platform)
         self._anchors = lines.anchors()
-        self._guess = [None] * lines.n_lines
+        self._line = _line(lines.unstretched_length, self.w, lines.EA)
+        self._guess = np.zeros((lines.n_lines, 2))  # each line's last (H, V); 0: none yet
         self._static = None
 
     # -- one line
@@ -349,18 +318,17 @@ class QuasiStaticCatenary:
 
     # -- the spread
     def fairlead_forces(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Line forces on the platform ``(forces (n, 3) N, levers (n, 3) m)`` at pose ``q``."""
+        """Line forces on the platform ``(forces (n, 3) N, levers (n, 3) m)`` at pose ``q``,
+        each line warm-started from its last solution (the engine's kernel)."""
         q = _check_q("q", q)
         r, _, lever = fairlead_kinematics(q, np.zeros(3), self._offsets, self.platform.zG)
-        d = r[:, :2] - self._anchors[:, :2]
-        xf = np.hypot(d[:, 0], d[:, 1])
-        zf = r[:, 2] - self._anchors[:, 2]
-        f = np.empty_like(r)
-        for i in range(self.lines.n_lines):
-            H, V = self.line_tension(xf[i], zf[i], self._guess[i])
-            self._guess[i] = (H, V)
-            f[i, :2] = -H * d[i] / xf[i]
-            f[i, 2] = -V
+        f, _, bad = kernels.catenary_spread(self._line, self._anchors, r, self._guess)
+        if bad:
+            d = r[bad - 1] - self._anchors[bad - 1]
+            raise FloatdampInputError("fairlead position", (float(np.hypot(d[0], d[1])),
+                                                            float(d[2])),
+                                      "a geometry the catenary can reach (line not "
+                                      "over-stretched)")
         return f, lever
 
     def total_load(self, q) -> np.ndarray:
