@@ -330,3 +330,36 @@ def test_inverse_dft_equals_numpy(k, n):
     assert k.fd_inverse_dft(n, px, py) == 0
     ref = np.fft.ifft(X) * n
     assert np.max(np.abs(y[0::2] + 1j * y[1::2] - ref)) <= 1e-14 * np.max(np.abs(ref))
+
+
+def test_the_kernels_are_compiled_once_into_the_cache_and_refused_in_one_line_without_gcc(
+        tmp_path):
+    """The library is kept by the content of its sources in $XDG_CACHE_HOME (a second
+    process compiles nothing); with no gcc and no library, a command that needs the
+    kernels stops with one line naming gcc, and one that does not still runs."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"))
+    probe = ("from floatdamp.engine import kernels; from floatdamp.hydrodynamics import waves; "
+             "print(kernels.library()._name, waves.wavenumber(1.0, 200.0, 9.80665)[0])")
+    runs = [subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True,
+                           text=True, check=True).stdout.split() for _ in range(2)]
+    assert runs[0] == runs[1]
+    folder = tmp_path / "cache" / "floatdamp" / "kernels"
+    assert [p.name for p in folder.iterdir()] == [os.path.basename(runs[0][0])]
+    assert float(runs[0][1]) == pytest.approx(1.0 / 9.80665, rel=1e-12)  # deep water at 200 m
+
+    bare = dict(env, XDG_CACHE_HOME=str(tmp_path / "empty"),
+                PATH=str(tmp_path / "no-gcc"), TMPDIR=str(tmp_path / "tmp"))
+    os.makedirs(bare["TMPDIR"])
+    os.makedirs(bare["PATH"])  # nothing to run: no gcc
+    cli = [sys.executable, "-m", "floatdamp.harness.cli"]
+    ok = subprocess.run([*cli, "--version"], env=bare, capture_output=True, text=True)
+    assert ok.returncode == 0 and ok.stdout.startswith("floatdamp")
+    bad = subprocess.run([*cli, "design", "--config", "tmd", "--mass-ratio", "0.02",
+                          "--pareto", "--hs", "2", "--tp", "10", "--points", "3"], env=bare,
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "Traceback" not in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and "gcc" in bad.stderr

@@ -10,6 +10,7 @@ from floatdamp.mechanics.networks import NETWORKS
 
 from .cases import (add_case_flags, add_damper_flags, case_options, check_pool_flags,
                     damper_flags, del_cell, run_reported)
+from .options import add_tp_option
 
 
 def add_parser(sub) -> None:
@@ -18,9 +19,6 @@ def add_parser(sub) -> None:
     from floatdamp.harness.system.cosim import MAX_STEP
     from floatdamp.harness.system.loadcase import DEFAULT_STEP
     from floatdamp.harness.results import TESTS
-    from floatdamp.harness.system.ssp import tp_range
-
-    tp_lo, tp_hi = tp_range()
     wv = {v.name: v for v in WIND_VARIABLES}
     help_ = ("baseline, TMD and TID in the same wind and sea over several seeds (resumable): "
              "statistics, std reductions, damper strokes, PSD figures")
@@ -30,8 +28,7 @@ def add_parser(sub) -> None:
                          f"[{wv['mean_wind_speed'].min:g}, {wv['mean_wind_speed'].max:g}]")
     lc.add_argument("--ti", type=float, default=0.0, help="turbulence intensity, in [0, 0.5] (default: 0)")
     lc.add_argument("--hs", type=float, default=0.0, help="JONSWAP Hs (m; default: 0, still water)")
-    lc.add_argument("--tp", type=float, help=f"JONSWAP peak period (s), in [{tp_lo:.3g}, "
-                    f"{tp_hi:.3g}]; required with --hs > 0, refused without")
+    add_tp_option(lc)
     lc.add_argument("--duration", type=float, required=True, metavar="T",
                     help="simulated time per case (s), transient included")
     lc.add_argument("--transient", type=float, default=None, metavar="S",

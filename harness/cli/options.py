@@ -82,6 +82,24 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         return text
 
 
+class _TpRange:
+    """The ``--tp`` range of a help text, computed when the help is shown (the engine's
+    kernels, compiled on first use), not at every start of the command line."""
+
+    def __str__(self) -> str:
+        from floatdamp.harness.system.ssp import tp_range
+
+        lo, hi = tp_range()
+        return f"[{lo:.3g}, {hi:.3g}]"
+
+
+def add_tp_option(parser) -> None:
+    """``--tp``, the JONSWAP peak period of the floating-turbine commands."""
+    action = parser.add_argument("--tp", type=float, help="JONSWAP peak period (s), in "
+                                 "%(tp_range)s; required with --hs > 0, refused without")
+    action.tp_range = _TpRange()  # argparse expands %(name)s from the action's attributes
+
+
 def add_command(sub, name: str, help: str, parents=(), **kw) -> argparse.ArgumentParser:
     """A sub-command's parser with the shared option groups ``parents`` (names of
     :func:`option_groups`)."""

@@ -7,15 +7,13 @@ from pathlib import Path
 from floatdamp.errors import FloatdampInputError
 
 from .cases import add_operation_flags
-from .options import add_command, fail, input_error
+from .options import add_command, add_tp_option, fail, input_error
 
 
 def add_parser(sub) -> None:
     from floatdamp.aero.wind import WIND_VARIABLES
     from floatdamp.dynamics.model import MODELS
-    from floatdamp.harness.system.ssp import DEFAULT_STOP_TIME, MOORINGS, STARTS, tp_range
-
-    tp_lo, tp_hi = tp_range()  # the range the check enforces (JONSWAP on the shipped data)
+    from floatdamp.harness.system.ssp import DEFAULT_STOP_TIME, MOORINGS, STARTS
     wv = {v.name: v for v in WIND_VARIABLES}
     help_ = "write the floating turbine (Wind, Rotor5MW, platform) as an SSP 1.0 archive " \
             "and an OspSystemStructure.xml"
@@ -45,8 +43,7 @@ def add_parser(sub) -> None:
                    help="turbulence seed (default: 1)")
     s.add_argument("--hs", type=float, default=0.0,
                    help="JONSWAP significant wave height (m), 0: still water (default: 0)")
-    s.add_argument("--tp", type=float, help=f"JONSWAP peak period (s), in [{tp_lo:.3g}, "
-                   f"{tp_hi:.3g}]; required with --hs > 0, refused without")
+    add_tp_option(s)
     s.add_argument("--wave-seed", type=int, default=1, dest="wave_seed", metavar="N",
                    help="wave seed (default: 1)")
     s.add_argument("--start", choices=STARTS, default="rest",
