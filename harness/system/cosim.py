@@ -56,7 +56,9 @@ CSV columns carry their units: ``time_s``, ``surge_m``, ``pitch_deg``,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import contextlib
 import csv
+import gc
 import math
 import os
 from pathlib import Path
@@ -502,6 +504,18 @@ def _osp_copy(system: System, step: float, folder: Path) -> Path:
     return out
 
 
+@contextlib.contextmanager
+def _heap_frozen():
+    """The objects alive before the stepping left out of the garbage collector's passes
+    while it runs: the modules loaded by then (numpy, scipy, fmpy, lxml) are most of the
+    heap, and a full pass over them took about 50 ms of the stepping, a few times an hour."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 class _SampleReader:
     """Samples of a libcosim time-series observer into arrays: steps start + 1 .. start + k of
     one real variable into ``values[start:start + k]`` (and their time points, ns, into
@@ -572,18 +586,20 @@ def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> R
         time_ns = np.empty(n, np.int64)
         t0 = _time.perf_counter()
         start = 0
-        for k, done in _chunks(n):  # the same n steps, in pieces so that progress is seen
-            ok = ex.step(k)
-            if not ok or CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR:
-                raise RuntimeError(f"libcosim step failed: {get_last_error_message()}")
-            for name, comp, var, _f, _r in sigs:
-                got = reader.read(index[comp], refs[comp][var], start, k, values[name], time_ns)
-                if got != k:
-                    raise RuntimeError(f"libcosim returned {got} samples of {name} from step "
-                                       f"{start + 1}, expected {k}")
-            start = done
-            if progress is not None:
-                progress(done, _time.perf_counter() - t0)
+        with _heap_frozen():
+            for k, done in _chunks(n):  # the same n steps, in pieces so that progress is seen
+                ok = ex.step(k)
+                if not ok or CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR:
+                    raise RuntimeError(f"libcosim step failed: {get_last_error_message()}")
+                for name, comp, var, _f, _r in sigs:
+                    got = reader.read(index[comp], refs[comp][var], start, k, values[name],
+                                      time_ns)
+                    if got != k:
+                        raise RuntimeError(f"libcosim returned {got} samples of {name} from "
+                                           f"step {start + 1}, expected {k}")
+                start = done
+                if progress is not None:
+                    progress(done, _time.perf_counter() - t0)
         wall = _time.perf_counter() - t0
         series = {name: values[name] * factor for name, _c, _v, factor, _r in sigs}
         del ts, ex
@@ -702,19 +718,20 @@ def _run_fmpy(system: System, sigs, n: int, step: float, progress=None) -> Resul
             data = np.empty((n, len(observed)))
             t0 = _time.perf_counter()
             report = {done for _k, done in _chunks(n)}
-            for k in range(n):
-                if progress is not None and k in report:
-                    progress(k, _time.perf_counter() - t0)
-                t = (k * h_ns) / 1e9
-                h = ((k + 1) * h_ns) / 1e9 - t  # libcosim: end point minus start point
-                for s in slaves.values():
-                    s.apply_inputs()
-                    s.call(f"doStep at t = {t:g} s", s.fmu.doStep,
-                           currentCommunicationPoint=t, communicationStepSize=h)
-                    s.read()
-                transfer()
-                for j, (_name, s, vr, factor) in enumerate(observed):
-                    data[k, j] = s.outputs[vr] * factor
+            with _heap_frozen():
+                for k in range(n):
+                    if progress is not None and k in report:
+                        progress(k, _time.perf_counter() - t0)
+                    t = (k * h_ns) / 1e9
+                    h = ((k + 1) * h_ns) / 1e9 - t  # libcosim: end point minus start point
+                    for s in slaves.values():
+                        s.apply_inputs()
+                        s.call(f"doStep at t = {t:g} s", s.fmu.doStep,
+                               currentCommunicationPoint=t, communicationStepSize=h)
+                        s.read()
+                    transfer()
+                    for j, (_name, s, vr, factor) in enumerate(observed):
+                        data[k, j] = s.outputs[vr] * factor
             wall = _time.perf_counter() - t0
             if progress is not None:
                 progress(n, wall)
