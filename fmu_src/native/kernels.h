@@ -1,9 +1,10 @@
 /*
  * Numerical kernels of the native FMUs (floatdamp): pure functions of their arguments, with
- * no model data and no state, so that each can be compiled alone and checked against its
- * reference (tests/test_kernels.py: numpy, scipy and the Python core). Matrices are dense
- * and row-major. Each kernel follows the Python operation it stands for, in the same order
- * of operations, so that both give the same numbers to the last bits or so.
+ * no model data and no state, so that each can be compiled alone. The package computes with
+ * the same library where its numbers must be the FMUs' (floatdamp/engine/kernels.py binds
+ * each function once), and each is checked against its independent reference
+ * (tests/test_kernels.py: numpy, scipy and tests/python_reference). Matrices are dense and
+ * row-major.
  */
 #ifndef FLOATDAMP_KERNELS_H
 #define FLOATDAMP_KERNELS_H

@@ -18,6 +18,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -104,10 +105,18 @@ def _compile(out: Path) -> None:
                                + " ".join(exc.stderr.split())[:400]) from None
 
 
-@functools.lru_cache(maxsize=1)
+_LOCK = threading.Lock()
+
+
 def library() -> ct.CDLL:
     """The kernels' shared library, compiled when its sources changed, every function's
-    signature declared."""
+    signature declared (loaded once per process)."""
+    with _LOCK:
+        return _library()
+
+
+@functools.lru_cache(maxsize=1)
+def _library() -> ct.CDLL:
     if shutil.which("gcc") is None:
         raise KernelBuildError("floatdamp's numerical kernels are compiled on first use and "
                                "need a C compiler: install gcc (Debian: apt-get install gcc)")
@@ -133,9 +142,14 @@ def library() -> ct.CDLL:
                                f"and {spare} cannot be written")
     path = folder / name
     if not path.is_file():
-        part = folder / f".{name}.{os.getpid()}.part"
-        _compile(part)
-        os.replace(part, path)  # concurrent builds of one content both succeed
+        fd, part = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
+        os.close(fd)
+        try:
+            _compile(Path(part))
+            os.replace(part, path)  # concurrent builds of one content both succeed
+        finally:
+            if os.path.exists(part):
+                os.remove(part)
     lib = ct.CDLL(str(path))
     for fn_name, (restype, argtypes) in _SIGNATURES.items():
         fn = getattr(lib, fn_name)
