@@ -450,7 +450,9 @@ def test_catenary_mooring_is_the_quasi_static_load(cat):
     `QuasiStaticCatenary` at every pose, its stiffness at rest is the catenary stiffness,
     and it holds no state."""
     m = CatenaryMooring()
-    np.testing.assert_allclose(m.static_load(), cat.static_load(), rtol=1e-12, atol=1e-6)
+    # both are Newton solutions to 1e-12 L of the fairlead position, from different starts
+    # (cat is warm-started by the module's earlier tests): about 1e-3 N at ~1e6 N per m
+    np.testing.assert_allclose(m.static_load(), cat.static_load(), rtol=1e-12, atol=1e-3)
     for q in [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 0.05), (15.0, -2.0, 0.1),
               (-10.0, 3.0, -0.08)]:
         np.testing.assert_allclose(m.step(q, (0.3, -0.2, 0.01), 1.0, DT), cat.load(q),
