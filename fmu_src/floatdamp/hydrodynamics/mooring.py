@@ -1,6 +1,8 @@
 """OC4 DeepCwind mooring: three catenary lines, dynamic (MoorDyn) and quasi-static (catenary):
 the line data, the static catenary and its stiffness, the MoorDyn input. The compiled engine
-steps both in time; ``tests/python_reference/mooring.py`` is its independent reference.
+steps both in time; ``tests/python_reference/mooring.py`` is its independent reference. The
+static catenary solves its lines with the engine's kernels (:mod:`floatdamp.engine.kernels`:
+the fairleads' pose, Newton on each line, the load about the CG), the native FMUs' code.
 
 Line data: the ``[mooring]`` table of the platform file
 (:data:`floatdamp.platform.PLATFORM_FILE`), every number with its source:
