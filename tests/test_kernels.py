@@ -363,3 +363,26 @@ def test_the_kernels_are_compiled_once_into_the_cache_and_refused_in_one_line_wi
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "Traceback" not in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and "gcc" in bad.stderr
+
+
+def test_the_bindings_refuse_arrays_the_kernels_would_read_beyond():
+    """A pose of two numbers, forces for fewer points than levers, or a start the solutions
+    cannot be written back into is refused before C reads past its end."""
+    from floatdamp.platform import OC4
+
+    lines = mooring.OC4_MOORING
+    offsets = mooring._body_offsets(lines, OC4)
+    with pytest.raises(ValueError, match="q has the shape"):
+        kernels.pose_points(offsets, OC4.zG, (0.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="offsets has the shape"):
+        kernels.pose_points(offsets[:, :2], OC4.zG, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="forces has the shape"):
+        kernels.moment_sum(np.zeros((3, 2)), np.zeros((2, 3)))
+    x, _, _ = kernels.pose_points(offsets, OC4.zG, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    line = CatenaryLine(lines.unstretched_length, lines.wet_weight(OC4.rho, OC4.g), lines.EA,
+                        mooring.CATENARY_TOL, mooring.CATENARY_MAX_ITER)
+    for start in (np.zeros((2, 2)), np.zeros((3, 2), np.float32), [[0.0, 0.0]] * 3):
+        with pytest.raises(ValueError, match="start must be"):
+            kernels.catenary_spread(line, lines.anchors(), x, start)
+    with pytest.raises(ValueError, match="fairleads has the shape"):
+        kernels.catenary_spread(line, lines.anchors(), x[:2], np.zeros((3, 2)))

@@ -157,9 +157,15 @@ def _library() -> ct.CDLL:
     return lib
 
 
-def _doubles(x) -> np.ndarray:
-    """x as a C-contiguous float64 array (at least 1-d)."""
-    return np.ascontiguousarray(x, dtype=np.float64)
+def _doubles(x, shape=None, name="array") -> np.ndarray:
+    """x as a C-contiguous float64 array (at least 1-d), of ``shape`` where given (-1: any
+    length there): the kernels read exactly that much."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if shape is not None and (a.ndim != len(shape) or any(
+            want not in (-1, got) for want, got in zip(shape, a.shape))):
+        raise ValueError(f"{name} has the shape {a.shape}: expected "
+                         f"{tuple('n' if d == -1 else d for d in shape)}")
+    return a
 
 
 # ---------------------------------------------------------------- draws and waves
@@ -235,8 +241,13 @@ def catenary_spread(line: CatenaryLine, anchors, x, start):
     its row of ``start`` ((n, 2) float64 ``(H, V)``, not positive: none; the solutions are
     written back): ``(forces (n, 3) N, tensions (n,) N, 0)``, or ``(None, None, i + 1)`` for
     the first line no catenary reaches."""
-    a, xs = _doubles(anchors), _doubles(x)
+    a = _doubles(anchors, (-1, 3), "anchors")
     n = a.shape[0]
+    xs = _doubles(x, (n, 3), "fairleads")
+    if not (isinstance(start, np.ndarray) and start.dtype == np.float64 and start.shape == (n, 2)
+            and start.flags.c_contiguous):
+        raise ValueError("start must be a C-contiguous float64 array of shape (n, 2): the "
+                         "solutions are written back into it")
     f, tension = np.empty((n, 3)), np.empty(n)
     bad = library().fd_catenary_spread(ct.byref(line), n, a, xs, start, f, tension)
     return (f, tension, 0) if bad == 0 else (None, None, bad)
@@ -246,16 +257,18 @@ def catenary_spread(line: CatenaryLine, anchors, x, start):
 def pose_points(offsets, zG: float, q, qd):
     """Positions and velocities ((n, 3) each) and levers ((n, 2): X', Z') of the body
     points of ``offsets`` ((n, 3) from the CG, m) on the planar pose ``q`` with rates ``qd``."""
-    off = _doubles(offsets)
+    off = _doubles(offsets, (-1, 3), "offsets")
     n = off.shape[0]
     x, xd, lev = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 2))
-    library().fd_pose_points(n, off, float(zG), _doubles(q), _doubles(qd), x, xd, lev)
+    library().fd_pose_points(n, off, float(zG), _doubles(q, (3,), "q"), _doubles(qd, (3,), "qd"),
+                             x, xd, lev)
     return x, xd, lev
 
 
 def moment_sum(lev, forces) -> np.ndarray:
     """(3,) load about the CG of the forces ((n, 3), N) at the levers ((n, 2): X', Z')."""
-    lv, f = _doubles(lev), _doubles(forces)
+    lv = _doubles(lev, (-1, 2), "levers")
+    f = _doubles(forces, (lv.shape[0], 3), "forces")
     out = np.empty(3)
     library().fd_moment_sum(lv.shape[0], lv, f, out)
     return out
