@@ -431,3 +431,28 @@ def test_rosco_output_goes_to_the_log_not_to_stdout(capfd):
     assert "Running ROSCO-" in text
     # the banner and the shipped file's empty-array notes are information, not warnings
     assert [t for warn, t in messages if warn] == []
+
+
+def test_inputs_removed_before_the_first_call_are_refused_not_a_stopped_process():
+    """ROSCO stops the whole process (a Fortran runtime error) when it cannot open its
+    DISCON.IN or performance file. Removed from under a controller before its first call
+    (as by another process), they are refused with a RuntimeError; the process goes on and
+    a new controller runs."""
+    import shutil
+
+    from floatdamp.aero.rotor import DisconController, DisconFile
+
+    def first_call(ctl):
+        return ctl.call(0, 0.0, gen_speed=1000.0, rotor_speed=1.0, pitch=0.0,
+                        gen_torque=3e4, elec_power=3e6, shaft_power=3e6, wind=11.0,
+                        fa_acc=0.0, azimuth=0.0)
+
+    ctl = DisconController(FILES, DisconFile.read(FILES.discon), 0.025)
+    shutil.rmtree(ctl._tmp)
+    with pytest.raises(RuntimeError, match="gone before its first call"):
+        first_call(ctl)
+    ctl.close()
+    ctl = DisconController(FILES, DisconFile.read(FILES.discon), 0.025)
+    pitch, torque = first_call(ctl)
+    ctl.close()
+    assert math.isfinite(pitch) and torque > 0

@@ -413,6 +413,21 @@ static int load_runtime(const char *folder, char *why, size_t len)
 }
 #endif
 
+int discon_inputs_present(const Discon *c)
+{
+    char path[PATH_LEN];
+    FILE *in;
+    int present = c->dir[0] != '\0' && (in = fopen(c->infile, "rb")) != NULL;
+    if (present) {
+        fclose(in);
+        present = join(path, c->dir, PERF_NAME) == 0 && (in = fopen(path, "rb")) != NULL;
+        if (present) {
+            fclose(in);
+        }
+    }
+    return present;
+}
+
 /* Remove ROSCO's inputs once read and, at the end (`last`), the folder with what must stay
  * on disk while the library is loaded (Windows: the library's copy and the capture file). */
 void remove_inputs(Discon *c, int last)

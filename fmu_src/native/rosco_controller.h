@@ -44,6 +44,9 @@ void discon_call(Discon *c);
 /* The host's standard output back, and what ROSCO wrote logged (nothing may be logged while
  * captured). */
 void capture_end(Frame *f, Discon *c);
+/* 1 if ROSCO's inputs (DISCON.IN and the performance file) are on disk for its first call:
+ * ROSCO stops the whole process (a Fortran runtime error) when it cannot open them. */
+int discon_inputs_present(const Discon *c);
 /* ROSCO's inputs removed once read; at the end (last) the folder with what must stay on disk
  * while the library is loaded. */
 void remove_inputs(Discon *c, int last);

@@ -207,6 +207,11 @@ static int control(Frame *f, Rotor *r, int status, char *why, size_t len)
     s[59] = (float)r->azimuth;              /* record 60 */
     s[60] = 3.0f;                           /* record 61: number of blades */
     s[82] = 0.0f;                           /* record 83: nacelle rotational acceleration */
+    if (status == 0 && !discon_inputs_present(c)) {
+        snprintf(why, len, "%s", "ROSCO's input files are gone before its first call (removed "
+                 "by another process?); calling it would stop the process");
+        return -1;
+    }
     c->fail = 0;
     discon_call(c);
     c->calls++;

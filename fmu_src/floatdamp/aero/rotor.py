@@ -457,6 +457,11 @@ class DisconController:
         """
         if self.finished:
             raise RuntimeError("the ROSCO instance was already finished")
+        if status == 0 and not ((self._tmp / PERF_NAME).is_file()
+                                and Path(self.infile.value.decode()).is_file()):
+            # ROSCO stops the whole process (a Fortran runtime error) on a missing input
+            raise RuntimeError("ROSCO's input files are gone before its first call (removed "
+                               "by another process?); calling it would stop the process")
         s = self.swap
         s[0] = status
         s[1] = time
