@@ -128,9 +128,7 @@ def test_the_jonswap_period_table_holds_the_exact_range_between_its_gammas(k):
             value = k.fd_piecewise_cubic(px, len(gamma), pc, g)
             assert abs(value / e - 1) < 0.3 * JONSWAP_TABLE_TOL, (g, value, e)
         lo, hi = exact
-        inside = lambda tp: waves.jonswap_variance_fraction(  # noqa: E731
-            max(waves.BAND[0] * 2 * math.pi / tp, rng[0]),
-            min(waves.BAND[1] * 2 * math.pi / tp, rng[1]), tp, g)
+        inside = lambda tp: waves.band_variance_fraction(tp, g, rng)  # noqa: E731
         limit = 1.0 - waves.MAX_VARIANCE_OUTSIDE
         assert inside(lo * (1 + 1e-4)) >= limit > inside(lo * (1 - 1e-4))
         assert inside(hi * (1 - 1e-4)) >= limit > inside(hi * (1 + 1e-4))

@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import FloatdampInputError
 from ..hydrodynamics.hydro import as_table
 from ..mechanics.linear import LinearSystem
-from ..hydrodynamics.waves import BAND, JONSWAP_GAMMA, Sea, jonswap, wavenumber
+from ..hydrodynamics.waves import JONSWAP_GAMMA, Sea, jonswap, jonswap_band, wavenumber
 from ..platform import OC4, Platform
 from .exact import check_kd
 from .model import SemisubModel
@@ -311,10 +311,8 @@ def trapezoid_weights(w) -> np.ndarray:
 
 
 def sea_band(tp: float, table) -> tuple[float, float]:
-    """The JONSWAP band of :data:`BAND` around the peak frequency, cut to the data (rad/s)."""
-    lo, hi = table.frequency_range
-    wp = 2.0 * math.pi / tp
-    return max(BAND[0] * wp, lo), min(BAND[1] * wp, hi)
+    """The components' band of a JONSWAP sea on the data (rad/s)."""
+    return jonswap_band(tp, table.frequency_range)
 
 
 class GridNotConverged(FloatdampInputError):

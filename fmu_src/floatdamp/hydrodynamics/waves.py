@@ -99,6 +99,18 @@ def jonswap_variance_fraction(lo: float, hi: float, tp: float, gamma: float) -> 
     return _simpson(f, a, b) / _simpson(f, 0.2 * wp, 20.0 * wp)
 
 
+def jonswap_band(tp: float, omega_range) -> tuple[float, float]:
+    """The components' band (rad/s): :data:`BAND` times the peak frequency, cut to
+    ``omega_range`` (the hydrodynamic data)."""
+    wp = 2.0 * math.pi / tp
+    return max(BAND[0] * wp, omega_range[0]), min(BAND[1] * wp, omega_range[1])
+
+
+def band_variance_fraction(tp: float, gamma: float, omega_range) -> float:
+    """Fraction of the JONSWAP variance that the components carry (:func:`jonswap_band`)."""
+    return jonswap_variance_fraction(*jonswap_band(tp, omega_range), tp, gamma)
+
+
 def wavenumber(omega, depth: float, g: float) -> np.ndarray:
     """Wavenumbers (rad/m) of the linear dispersion relation ``omega^2 = g k tanh(k h)``, by
     Newton from the deep-water value (the engine's kernel)."""
@@ -179,10 +191,7 @@ class Sea:
 
     def _check_jonswap_period(self, lo, hi):
         tp, gamma = self.period, self.gamma
-        wp = 2.0 * math.pi / tp
-        w_lo, w_hi = max(BAND[0] * wp, lo), min(BAND[1] * wp, hi)
-        inside = jonswap_variance_fraction(w_lo, w_hi, tp, gamma) if w_hi > w_lo else 0.0
-        if inside < 1.0 - MAX_VARIANCE_OUTSIDE:
+        if band_variance_fraction(tp, gamma, (lo, hi)) < 1.0 - MAX_VARIANCE_OUTSIDE:
             t_min, t_max = self.jonswap_period_range(gamma, (lo, hi))
             raise FloatdampInputError(
                 "wave_period", tp, f"[{t_min:.3g}, {t_max:.3g}] s for a JONSWAP sea with "
@@ -198,10 +207,7 @@ class Sea:
         lo, hi = omega_range
 
         def excess(tp):
-            wp = 2.0 * math.pi / tp
-            a, b = max(BAND[0] * wp, lo), min(BAND[1] * wp, hi)
-            inside = jonswap_variance_fraction(a, b, tp, gamma) if b > a else 0.0
-            return inside - (1.0 - MAX_VARIANCE_OUTSIDE)
+            return band_variance_fraction(tp, gamma, (lo, hi)) - (1.0 - MAX_VARIANCE_OUTSIDE)
 
         t_mid = 2.0 * math.pi / math.sqrt(lo * hi)
         t_min = brentq(excess, 2.0 * math.pi / hi * 0.2, t_mid) if excess(t_mid) > 0 else t_mid
