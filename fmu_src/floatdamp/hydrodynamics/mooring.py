@@ -249,7 +249,7 @@ def catenary_residual(H, V, xf, zf, L, w, EA):
 def catenary_initial_guess(xf, zf, L, w):
     """Peyrot & Goulois' starting ``(H, V)`` for a line of length L reaching ``(xF, zF)``
     (the engine's kernel)."""
-    return kernels.catenary_guess(_line(L, w, 1.0), xf, zf)
+    return kernels.catenary_guess(_line(L, w, math.nan), xf, zf)  # EA: not used by the guess
 
 
 def catenary_solve(xf, zf, L, w, EA, H, V):
