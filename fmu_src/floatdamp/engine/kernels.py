@@ -96,13 +96,52 @@ def _cache_folder() -> Path:
     return Path(base) / "floatdamp" / "kernels"
 
 
-def _compile(out: Path) -> None:
-    cmd = ["gcc", *LIBRARY_FLAGS, str(NATIVE_DIR / "kernels.c"), "-o", str(out), *LDLIBS]
-    try:
-        subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=300)
-    except subprocess.CalledProcessError as exc:
-        raise KernelBuildError(f"gcc could not compile {NATIVE_DIR / 'kernels.c'}: "
-                               + " ".join(exc.stderr.split())[:400]) from None
+def compiled_library(stem: str, source: Path, depends=(), flags=LIBRARY_FLAGS,
+                     libs=LDLIBS, what: str = "floatdamp's numerical kernels") -> Path:
+    """The shared library gcc makes of ``source`` (C) with ``flags`` and ``libs``, compiled
+    when its content changed (``source``, the files it includes ``depends``, the flags and
+    gcc's version) and kept by that content in the cache folder (module docstring).
+    KernelBuildError, naming ``what``, without gcc, without the sources or without a folder
+    to write."""
+    if shutil.which("gcc") is None:
+        raise KernelBuildError(f"{what} are compiled on first use and need a C compiler: "
+                               "install gcc (Debian: apt-get install gcc)")
+    sources = [Path(source), *map(Path, depends)]
+    if not all(p.is_file() for p in sources):
+        raise KernelBuildError(f"the C sources of {what} are not in {Path(source).parent}: "
+                               "install floatdamp from a source checkout (pip install -e .)")
+    h = hashlib.sha256(" ".join([*flags, *libs]).encode())
+    h.update(subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.encode())
+    for p in sources:
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    name = f"{stem}-{h.hexdigest()[:16]}.so"
+    spare = Path(tempfile.gettempdir()) / f"floatdamp-kernels-{getattr(os, 'getuid', int)()}"
+    for folder in (_cache_folder(), spare):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if (folder / name).is_file() or os.access(folder, os.W_OK):
+            break
+    else:
+        raise KernelBuildError(f"no folder to keep the compiled {what} in: {_cache_folder()} "
+                               f"and {spare} cannot be written")
+    path = folder / name
+    if not path.is_file():
+        fd, part = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
+        os.close(fd)
+        try:
+            cmd = ["gcc", *flags, str(source), "-o", part, *libs]
+            try:
+                subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=300)
+            except subprocess.CalledProcessError as exc:
+                raise KernelBuildError(f"gcc could not compile {source}: "
+                                       + " ".join(exc.stderr.split())[:400]) from None
+            os.replace(part, path)  # concurrent builds of one content both succeed
+        finally:
+            if os.path.exists(part):
+                os.remove(part)
+    return path
 
 
 _LOCK = threading.Lock()
@@ -117,40 +156,8 @@ def library() -> ct.CDLL:
 
 @functools.lru_cache(maxsize=1)
 def _library() -> ct.CDLL:
-    if shutil.which("gcc") is None:
-        raise KernelBuildError("floatdamp's numerical kernels are compiled on first use and "
-                               "need a C compiler: install gcc (Debian: apt-get install gcc)")
-    sources = [NATIVE_DIR / f for f in KERNEL_FILES]
-    if not all(p.is_file() for p in sources):
-        raise KernelBuildError(f"the kernels' C sources are not in {NATIVE_DIR}: install "
-                               "floatdamp from a source checkout (pip install -e .)")
-    h = hashlib.sha256(" ".join(LIBRARY_FLAGS + LDLIBS).encode())
-    h.update(subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.encode())
-    for p in sources:
-        h.update(p.name.encode() + b"\0" + p.read_bytes())
-    name = f"floatdamp_kernels-{h.hexdigest()[:16]}.so"
-    spare = Path(tempfile.gettempdir()) / f"floatdamp-kernels-{getattr(os, 'getuid', int)()}"
-    for folder in (_cache_folder(), spare):
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError:
-            continue
-        if (folder / name).is_file() or os.access(folder, os.W_OK):
-            break
-    else:
-        raise KernelBuildError(f"no folder to keep the compiled kernels in: {_cache_folder()} "
-                               f"and {spare} cannot be written")
-    path = folder / name
-    if not path.is_file():
-        fd, part = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
-        os.close(fd)
-        try:
-            _compile(Path(part))
-            os.replace(part, path)  # concurrent builds of one content both succeed
-        finally:
-            if os.path.exists(part):
-                os.remove(part)
-    lib = ct.CDLL(str(path))
+    main, *rest = (NATIVE_DIR / f for f in KERNEL_FILES)
+    lib = ct.CDLL(str(compiled_library("floatdamp_kernels", main, rest)))
     for fn_name, (restype, argtypes) in _SIGNATURES.items():
         fn = getattr(lib, fn_name)
         fn.restype, fn.argtypes = restype, argtypes
