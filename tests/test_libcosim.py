@@ -81,3 +81,56 @@ def test_refused_start_value_stops_libcosim_with_the_message(fmu_dir, native_dir
     assert proc.returncode != 0
     assert "stepped" not in proc.stdout
     assert "mass_ratio = 0.9" in proc.stderr and ", 0.5]" in proc.stderr
+
+
+def test_the_stepping_loop_reads_each_group_after_every_step_and_names_a_failure():
+    """``data/cosim_recorder.c``, driven by stand-ins of libcosimc's two functions: after
+    each step one row of the signals, each slave's references read in one call, in order;
+    a failing step stops it with the number of steps done, a failing read with -(1 + step
+    index), and nothing after it is written."""
+    import ctypes as ct
+
+    from floatdamp.harness.system.cosim import _recorder
+
+    record = _recorder()
+    state = {"steps": 0, "fail_step": None, "fail_read": None, "calls": []}
+
+    @ct.CFUNCTYPE(ct.c_int, ct.c_void_p, ct.c_size_t)
+    def step(_ex, n):
+        if state["steps"] + 1 == state["fail_step"]:
+            return -1
+        state["steps"] += n
+        return 0
+
+    @ct.CFUNCTYPE(ct.c_int, ct.c_void_p, ct.c_int, ct.POINTER(ct.c_uint32), ct.c_size_t,
+                  ct.POINTER(ct.c_double))
+    def get_real(_obs, slave, refs, n, values):
+        state["calls"].append((slave, n))
+        if state["steps"] == state["fail_read"]:
+            return -1
+        for j in range(n):  # value = step + slave / 10 + reference / 1000
+            values[j] = state["steps"] + slave / 10 + refs[j] / 1000
+        return 0
+
+    slaves = np.array([2, 0], np.int32)
+    counts = np.array([3, 1], np.int32)
+    refs = np.array([7, 8, 9, 5], np.uint32)
+
+    def run(k, **fail):
+        state.update({"steps": 0, "fail_step": None, "fail_read": None, "calls": [],
+                      **fail})
+        out = np.full((k, 4), np.nan)
+        got = record(None, None, ct.cast(step, ct.c_void_p), ct.cast(get_real, ct.c_void_p),
+                     2, slaves, counts, refs, 4, k, out.ctypes.data)
+        return got, out
+
+    got, out = run(5)
+    assert got == 5
+    expected = np.array([[i + 0.2 + 0.007, i + 0.2 + 0.008, i + 0.2 + 0.009, i + 0.005]
+                         for i in range(1, 6)])
+    assert np.array_equal(out, expected)
+    assert state["calls"] == [(2, 3), (0, 1)] * 5
+    got, out = run(5, fail_step=4)  # steps 1-3 done
+    assert got == 3 and np.array_equal(out[:3], expected[:3]) and np.isnan(out[3:]).all()
+    got, out = run(5, fail_read=2)  # the read after step 2 (index 1)
+    assert got == -2 and np.array_equal(out[:1], expected[:1]) and np.isnan(out[1:]).all()

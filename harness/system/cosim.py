@@ -516,50 +516,41 @@ def _heap_frozen():
         gc.unfreeze()
 
 
-class _SampleReader:
-    """Samples of a libcosim time-series observer into arrays: steps start + 1 .. start + k of
-    one real variable into ``values[start:start + k]`` (and their time points, ns, into
-    ``time_ns``), by libcosim's C function. libcosimpy's ``time_series_real_samples`` gives
-    Python lists, a few microseconds a sample; it is the fallback where libcosimpy keeps its
-    observer pointer elsewhere than 0.0.6 does."""
+_RECORDER = DATA / "cosim_recorder.c"
 
-    def __init__(self, observer, n: int):
-        from ctypes import POINTER, c_double, c_int, c_int64, c_size_t, c_uint32, c_void_p
 
-        from libcosimpy._internal import libcosimc, wrap_function
+def _recorder():
+    """``fd_cosim_record`` of ``data/cosim_recorder.c`` (compiled once into the kernels'
+    cache), its signature declared."""
+    import ctypes as ct
 
-        self.observer = observer
-        self.ptr = getattr(observer, "_CosimObserver__ptr", None)
-        self.steps = np.empty(n, np.int64)
-        self._double, self._int64 = POINTER(c_double), POINTER(c_int64)
-        self._get = wrap_function(
-            lib=libcosimc(), funcname="cosim_observer_slave_get_real_samples",
-            argtypes=[c_void_p, c_int, c_uint32, c_int64, c_size_t, self._double,
-                      self._int64, self._int64], restype=c_int64)
+    from floatdamp.engine.kernels import compiled_library
 
-    def read(self, slave: int, ref: int, start: int, k: int, values, time_ns) -> int:
-        if self.ptr is None:
-            t, _steps, v = self.observer.time_series_real_samples(slave, ref, from_step=start + 1,
-                                                                  sample_count=k)
-            values[start:start + len(v)], time_ns[start:start + len(t)] = v, t
-            return len(v)
-        got = self._get(self.ptr, slave, ref, start + 1, k,
-                        values[start:].ctypes.data_as(self._double),
-                        self.steps[start:].ctypes.data_as(self._int64),
-                        time_ns[start:].ctypes.data_as(self._int64))
-        return int(got)
+    flags = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+    lib = ct.CDLL(str(compiled_library("floatdamp_cosim_recorder", _RECORDER, flags=flags,
+                                       libs=[], what="the libcosim engine's stepping loop")))
+    fn = lib.fd_cosim_record
+    ints = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
+    fn.restype = ct.c_long
+    fn.argtypes = [ct.c_void_p, ct.c_void_p, ct.c_void_p, ct.c_void_p, ct.c_int, ints, ints,
+                   np.ctypeslib.ndpointer(dtype=np.uint32, flags="C_CONTIGUOUS"), ct.c_int,
+                   ct.c_long, ct.c_void_p]
+    return fn
 
 
 def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> Result:
-    from libcosimpy.CosimEnums import CosimExecutionState, CosimVariableType
+    import ctypes as ct
+
+    from libcosimpy.CosimEnums import CosimExecutionState
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy._internal import get_last_error_message
+    from libcosimpy._internal import get_last_error_message, libcosimc
 
     # libcosim warns for every name of the shared parameter set that a component does not
     # have (floatdamp.harness.system.ssp explains the binding); errors are still reported.
     log_output_level(CosimLogLevel.ERROR)
+    record = _recorder()
     h_ns = int(round(step * 1e9))
     with tempfile.TemporaryDirectory(prefix="floatdamp_osp_") as tmp:
         try:
@@ -573,37 +564,43 @@ def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> R
         index = {c: ex.slave_index_from_instance_name(c) for c in COMPONENTS}
         refs = {c: {v.name.decode(): v.reference for v in ex.slave_variables(index[c])}
                 for c in COMPONENTS}
-        # The observer keeps each variable's samples in a search tree: one as long as the
-        # run makes every insertion walk ~17 levels out of cache (about 1 s an hour for 20
-        # signals); a buffer of one progress chunk, read out after each, keeps it small.
-        chunk = max(k for k, _ in _chunks(n))
-        ts = CosimObserver.create_time_series(buffer_size=chunk + 10)
-        ex.add_observer(ts)
-        for _name, comp, var, _f, _r in sigs:
-            ts.start_time_series(index[comp], refs[comp][var], CosimVariableType.REAL)
-        reader = _SampleReader(ts, n)
-        values = {name: np.empty(n) for name, *_ in sigs}
-        time_ns = np.empty(n, np.int64)
+        # one last-value observer, read after every step by data/cosim_recorder.c, each
+        # component's signals in one call
+        observer = CosimObserver.create_last_value()
+        ex.add_observer(observer)
+        columns = [s for c in COMPONENTS for s in sigs if s[1] == c]
+        groups = [c for c in COMPONENTS if any(s[1] == c for s in sigs)]
+        slaves = np.array([index[c] for c in groups], np.int32)
+        counts = np.array([sum(s[1] == c for s in sigs) for c in groups], np.int32)
+        var_refs = np.array([refs[comp][var] for _n, comp, var, _f, _r in columns], np.uint32)
+        data = np.empty((n, len(columns)))
+        lib = libcosimc()
+        step_fn = ct.cast(lib.cosim_execution_step, ct.c_void_p)
+        get_fn = ct.cast(lib.cosim_observer_slave_get_real, ct.c_void_p)
+        ex_ptr = ct.cast(ex._CosimExecution__ptr, ct.c_void_p)  # libcosimpy 0.0.6 keeps it so
+        obs_ptr = ct.cast(observer.ptr(), ct.c_void_p)
         t0 = _time.perf_counter()
-        start = 0
         with _heap_frozen():
             for k, done in _chunks(n):  # the same n steps, in pieces so that progress is seen
-                ok = ex.step(k)
-                if not ok or CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR:
-                    raise RuntimeError(f"libcosim step failed: {get_last_error_message()}")
-                for name, comp, var, _f, _r in sigs:
-                    got = reader.read(index[comp], refs[comp][var], start, k, values[name],
-                                      time_ns)
-                    if got != k:
-                        raise RuntimeError(f"libcosim returned {got} samples of {name} from "
-                                           f"step {start + 1}, expected {k}")
-                start = done
+                start = done - k
+                got = record(ex_ptr, obs_ptr, step_fn, get_fn, len(groups), slaves, counts,
+                             var_refs, len(columns), k, data[start:].ctypes.data)
+                failed = CosimExecutionState(ex.status().state) == CosimExecutionState.ERROR
+                if got != k or failed:
+                    what = (f"step {start + got + 1} failed" if 0 <= got < k else
+                            f"reports an error after step {done}" if got == k else
+                            f"signals could not be read after step {start - got}")
+                    raise RuntimeError(f"libcosim {what}: {get_last_error_message()}")
                 if progress is not None:
                     progress(done, _time.perf_counter() - t0)
         wall = _time.perf_counter() - t0
-        series = {name: values[name] * factor for name, _c, _v, factor, _r in sigs}
-        del ts, ex
-    return Result(time_ns / 1e9, series, "libcosim", wall)
+        end_ns = ex.status().current_time
+        del observer, ex
+    if end_ns != n * h_ns:
+        raise RuntimeError(f"libcosim ended at {end_ns} ns after {n} steps of {h_ns} ns")
+    series = {name: data[:, j] * factor for j, (name, _c, _v, factor, _r) in enumerate(columns)}
+    time_ns = np.arange(1, n + 1, dtype=np.int64) * h_ns  # libcosim's time: steps x step
+    return Result(time_ns / 1e9, {name: series[name] for name, *_ in sigs}, "libcosim", wall)
 
 
 # --------------------------------------------------------------------------- fmpy
