@@ -220,6 +220,29 @@ def test_regular_wave_elevation_is_a_cosine_with_its_crest_at_zero(runners):
                                rtol=0, atol=1e-12)
 
 
+def test_a_new_sea_at_the_same_time_is_computed_anew(runners):
+    """The wave load and the elevation are kept for the last time asked (a step's outputs
+    and the hub load a host sets before the next step ask for the same time): reset and
+    initialised again at t = 0 with the wave height doubled (same seed), the elevation at
+    t = 0 doubles exactly, and so does the elevation read after ten steps and a hub load
+    set at the same time."""
+    r = runners["tmd"]
+
+    def elevations(height, steps):
+        s = initialised(r, {**JONSWAP, **DAMPER, "wave_height": height})
+        for i in range(steps):
+            s.doStep(i * 0.1, 0.1)
+        before = s.getReal([r.vr["wave_elevation"], r.vr["tower_base_moment"]])
+        s.setReal([r.vr["F_hub"]], [5.0e5])
+        after = s.getReal([r.vr["wave_elevation"], r.vr["tower_base_moment"]])
+        assert after[0] == before[0] and (steps == 0 or after[1] != before[1])
+        return after[0]
+
+    for steps in (0, 10):
+        one = elevations(3.0, steps)
+        assert abs(one) > 1e-3 and elevations(6.0, steps) == 2.0 * one
+
+
 def test_substeps_follow_python(runners):
     """Communication steps of 0.05 s (one sub-step) and 0.05 s + 1e-12 (two), and a
     varying step: the sub-step count of PlatformStepper._substeps (ceil(h/0.05 - 1e-9))."""

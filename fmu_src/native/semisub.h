@@ -61,6 +61,11 @@ typedef struct {
      * saved in an FMU state; sea_build empties it. */
     int have_rotation;
     double rotation_t, rotation_c[NWC], rotation_s[NWC];
+    /* the wave load and the elevation at the last time each was asked for: a step's outputs
+     * and the inputs a host sets before the next step ask for the same time (a cache like
+     * the rotation's) */
+    int have_load, have_elevation;
+    double load_t, load[3], elevation_t, elevation;
     int n_kin;                     /* distinct still-water drag points (x, min(z, 0)) */
     int kin_of[DRAG_NP];           /* drag point -> its row in kin */
     double *kin;                   /* n_kin rows of 4 n: Re U, Im U, Re W, Im W */

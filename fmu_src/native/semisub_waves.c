@@ -211,7 +211,7 @@ int sea_build(Sea *sea, const State *s, char *why, size_t len)
         sea->cos_phase[j] = cos(sea->phase[j]);
         sea->sin_phase[j] = sin(sea->phase[j]);
     }
-    sea->have_rotation = 0;
+    sea->have_rotation = sea->have_load = sea->have_elevation = 0;
     if (sea->n > 0) {
         if (!HYD_HAS_EXCITATION) {
             snprintf(why, len, "wave_model = %d with wave_height = %g m needs hydrodynamic data "
@@ -269,12 +269,19 @@ void wave_load(Sea *sea, double t, double *F)
     if (sea == NULL || sea->n == 0) {
         return;
     }
-    sea_rotation(sea, t, &c, &sn);
-    for (j = 0; j < sea->n; j++) {
-        F[0] += c[j] * sea->Fr[j][0] - sn[j] * sea->Fi[j][0];
-        F[1] += c[j] * sea->Fr[j][1] - sn[j] * sea->Fi[j][1];
-        F[2] += c[j] * sea->Fr[j][2] - sn[j] * sea->Fi[j][2];
+    if (!(sea->have_load && sea->load_t == t)) {
+        double *L = sea->load;
+        sea_rotation(sea, t, &c, &sn);
+        L[0] = L[1] = L[2] = 0.0;
+        for (j = 0; j < sea->n; j++) {
+            L[0] += c[j] * sea->Fr[j][0] - sn[j] * sea->Fi[j][0];
+            L[1] += c[j] * sea->Fr[j][1] - sn[j] * sea->Fi[j][1];
+            L[2] += c[j] * sea->Fr[j][2] - sn[j] * sea->Fi[j][2];
+        }
+        sea->load_t = t;
+        sea->have_load = 1;
     }
+    memcpy(F, sea->load, sizeof sea->load);
 }
 
 /* Elevation at the origin at time t (m): Sea.elevation, a_j cos(omega_j t + phi_j) summed by
@@ -287,11 +294,16 @@ double wave_elevation(Sea *sea, double t)
     if (sea == NULL || sea->n == 0) {
         return 0.0;
     }
-    sea_rotation(sea, t, &c, &sn);
-    for (j = 0; j < sea->n; j++) {
-        eta += (c[j] * sea->cos_phase[j] - sn[j] * sea->sin_phase[j]) * sea->amp[j];
+    if (!(sea->have_elevation && sea->elevation_t == t)) {
+        sea_rotation(sea, t, &c, &sn);
+        for (j = 0; j < sea->n; j++) {
+            eta += (c[j] * sea->cos_phase[j] - sn[j] * sea->sin_phase[j]) * sea->amp[j];
+        }
+        sea->elevation = eta;
+        sea->elevation_t = t;
+        sea->have_elevation = 1;
     }
-    return eta;
+    return sea->elevation;
 }
 
 /* The number of equal sub-steps of a communication step dt with waves (PlatformStepper.
