@@ -231,7 +231,7 @@ from pathlib import Path
 os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 from floatdamp.harness.system.cosim import _pinned_pool_env
 with tempfile.TemporaryDirectory() as tmp:
-    env = _pinned_pool_env(dict(os.environ), Path(tmp))
+    env = _pinned_pool_env(dict(os.environ))
     out = subprocess.run([sys.executable, "-c",
                           "import ctypes; print(ctypes.CDLL(None).get_nprocs())"],
                          env=env, capture_output=True, text=True).stdout
@@ -251,7 +251,7 @@ def test_a_pinned_run_gives_libcosim_the_cpus_it_has_and_the_same_numbers(tmp_pa
                           text=True, timeout=120)
     assert proc.stdout.split() == ["1", "True"], proc.stderr[-2000:]
     if len(os.sched_getaffinity(0)) == os.cpu_count():
-        assert _pinned_pool_env({"A": "1"}, tmp_path) == {"A": "1"}
+        assert _pinned_pool_env({"A": "1"}) == {"A": "1"}
     files = ssp.write_system(ssp.SystemSpec("tmd", native=True, wind=13.0, ti=0.1),
                              tmp_path / "FT.ssp")
     args = [sys.executable, "-m", "floatdamp.harness.cli", "cosim", "--system", str(files.ssp),

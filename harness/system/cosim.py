@@ -340,7 +340,7 @@ def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
         out = Path(tmp) / "result.npz"
         env = dict(os.environ, TMPDIR=tmp)
         if engine == "libcosim":
-            env = _pinned_pool_env(env, Path(tmp))
+            env = _pinned_pool_env(env)
         kw = child_kwargs(env)
         with open(Path(tmp) / "stderr.txt", "w+") as err:
             proc = subprocess.Popen(
@@ -373,20 +373,22 @@ def _run_child(path: Path, stop_time: float, step: float, n: int, engine: str,
 _AFFINITY_SHIM = DATA / "affinity_nprocs.c"
 
 
-def _pinned_pool_env(env: dict, folder: Path) -> dict:
+def _pinned_pool_env(env: dict) -> dict:
     """``env`` for the libcosim child: when this process may run on fewer CPUs than are
     online (pinned, e.g. ``taskset -c 0``), with ``get_nprocs()`` made to count the allowed
-    ones (``data/affinity_nprocs.c``, compiled into ``folder`` and preloaded), so that libcosim
-    sizes its thread pool to the CPUs it has. Unchanged otherwise, or without gcc."""
-    import shutil
+    ones (``data/affinity_nprocs.c``, compiled once into the kernels' cache and preloaded),
+    so that libcosim sizes its thread pool to the CPUs it has. Unchanged otherwise, or
+    without gcc."""
+    from floatdamp.engine.kernels import KernelBuildError, compiled_library
 
     allowed = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
-    if allowed is None or allowed >= (os.cpu_count() or 1) or shutil.which("gcc") is None:
+    if allowed is None or allowed >= (os.cpu_count() or 1):
         return env
-    lib = folder / "affinity_nprocs.so"
-    proc = subprocess.run(["gcc", "-O2", "-shared", "-fPIC", str(_AFFINITY_SHIM), "-o",
-                           str(lib)], capture_output=True, text=True)
-    if proc.returncode != 0:
+    try:
+        lib = compiled_library("floatdamp_affinity_nprocs", _AFFINITY_SHIM,
+                               flags=["-O2", "-shared", "-fPIC"], libs=[],
+                               what="the CPU count shim")
+    except KernelBuildError:
         return env
     preload = " ".join(x for x in (str(lib), env.get("LD_PRELOAD", "")) if x)
     return dict(env, LD_PRELOAD=preload)
