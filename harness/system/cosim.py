@@ -8,6 +8,9 @@ Engines:
   ``BaseStepSize`` is replaced by the step given in a temporary copy whose FMU sources are
   made absolute). libcosim's fixed-step algorithm couples the FMUs Jacobi-style: in every
   step each FMU advances with the inputs transferred at the previous communication point.
+  The steps are taken, and the signals read after each from a last-value observer, by one C
+  loop (``data/cosim_recorder.c``, compiled once into the kernels' cache) over libcosimc's
+  own functions.
 * ``fmpy``: the same FMUs, the same parameter values (read from the same file by the same
   rules: a component takes the names of its bound parameter set that its FMU has) and the
   same sequence as libcosim 0.10's ``fixed_step_algorithm``: set start values, setup and
