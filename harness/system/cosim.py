@@ -582,7 +582,11 @@ def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> R
         lib = libcosimc()
         step_fn = ct.cast(lib.cosim_execution_step, ct.c_void_p)
         get_fn = ct.cast(lib.cosim_observer_slave_get_real, ct.c_void_p)
-        ex_ptr = ct.cast(ex._CosimExecution__ptr, ct.c_void_p)  # libcosimpy 0.0.6 keeps it so
+        ex_ptr = getattr(ex, "_CosimExecution__ptr", None)  # where libcosimpy 0.0.6 keeps it
+        if ex_ptr is None:
+            raise RuntimeError("this libcosimpy keeps its execution elsewhere than 0.0.6 does: "
+                               "install libcosimpy 0.0.6")
+        ex_ptr = ct.cast(ex_ptr, ct.c_void_p)
         obs_ptr = ct.cast(observer.ptr(), ct.c_void_p)
         t0 = _time.perf_counter()
         with _heap_frozen():
