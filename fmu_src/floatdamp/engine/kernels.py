@@ -104,7 +104,7 @@ def compiled_library(stem: str, source: Path, depends=(), flags=LIBRARY_FLAGS,
     KernelBuildError, naming ``what``, without gcc, without the sources or without a folder
     to write."""
     if shutil.which("gcc") is None:
-        raise KernelBuildError(f"{what} are compiled on first use and need a C compiler: "
+        raise KernelBuildError(f"{what}: compiled on first use, which needs a C compiler: "
                                "install gcc (Debian: apt-get install gcc)")
     sources = [Path(source), *map(Path, depends)]
     if not all(p.is_file() for p in sources):
@@ -124,7 +124,7 @@ def compiled_library(stem: str, source: Path, depends=(), flags=LIBRARY_FLAGS,
         if (folder / name).is_file() or os.access(folder, os.W_OK):
             break
     else:
-        raise KernelBuildError(f"no folder to keep the compiled {what} in: {_cache_folder()} "
+        raise KernelBuildError(f"no folder to keep {what} in once compiled: {_cache_folder()} "
                                f"and {spare} cannot be written")
     path = folder / name
     if not path.is_file():
