@@ -389,7 +389,6 @@ def _pinned_pool_env(env: dict) -> dict:
         return env
     try:
         lib = compiled_library("floatdamp_affinity_nprocs", _AFFINITY_SHIM,
-                               flags=["-O2", "-shared", "-fPIC"], libs=[],
                                what="the CPU count shim")
     except KernelBuildError:
         return env
@@ -531,9 +530,8 @@ def _recorder():
 
     from floatdamp.engine.kernels import compiled_library
 
-    flags = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
-    lib = ct.CDLL(str(compiled_library("floatdamp_cosim_recorder", _RECORDER, flags=flags,
-                                       libs=[], what="the libcosim engine's stepping loop")))
+    lib = ct.CDLL(str(compiled_library("floatdamp_cosim_recorder", _RECORDER,
+                                       what="the libcosim engine's stepping loop")))
     fn = lib.fd_cosim_record
     ints = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
     fn.restype = ct.c_long
@@ -573,10 +571,10 @@ def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> R
         # component's signals in one call
         observer = CosimObserver.create_last_value()
         ex.add_observer(observer)
-        columns = [s for c in COMPONENTS for s in sigs if s[1] == c]
-        groups = [c for c in COMPONENTS if any(s[1] == c for s in sigs)]
+        columns = sorted(sigs, key=lambda s: COMPONENTS.index(s[1]))  # grouped by component
+        groups = list(dict.fromkeys(s[1] for s in columns))
         slaves = np.array([index[c] for c in groups], np.int32)
-        counts = np.array([sum(s[1] == c for s in sigs) for c in groups], np.int32)
+        counts = np.array([[s[1] for s in columns].count(c) for c in groups], np.int32)
         var_refs = np.array([refs[comp][var] for _n, comp, var, _f, _r in columns], np.uint32)
         data = np.empty((n, len(columns)))
         lib = libcosimc()
@@ -607,9 +605,10 @@ def _run_libcosim(system: System, sigs, n: int, step: float, progress=None) -> R
         del observer, ex
     if end_ns != n * h_ns:
         raise RuntimeError(f"libcosim ended at {end_ns} ns after {n} steps of {h_ns} ns")
-    series = {name: data[:, j] * factor for j, (name, _c, _v, factor, _r) in enumerate(columns)}
+    column = {s[0]: j for j, s in enumerate(columns)}
+    series = {name: data[:, column[name]] * factor for name, _c, _v, factor, _r in sigs}
     time_ns = np.arange(1, n + 1, dtype=np.int64) * h_ns  # libcosim's time: steps x step
-    return Result(time_ns / 1e9, {name: series[name] for name, *_ in sigs}, "libcosim", wall)
+    return Result(time_ns / 1e9, series, "libcosim", wall)
 
 
 # --------------------------------------------------------------------------- fmpy
