@@ -5,14 +5,16 @@ with the oc4 model's MoorDyn lines and with its quasi-static catenary lines
 (``--mooring catenary``).
 
     python benchmarks/bench_system.py [--stop-time 3600] [--python] [--mooring moordyn catenary]
-                                      [--all-cores] [--repeat 3]
+                                      [--all-cores] [--repeat 5]
 
 Targets: <= 60 s for the native system on one core (issue 9); all native (Wind, Rotor5MW,
 platform), the system within 1.3x of the platform alone, at most 15 s with the catenary lines
 and 40 s with MoorDyn (issue 17). Printed: wall times, real-time factors and their ratios, all
 measured in this run. The system and the platform alone run in turn ``--repeat`` times; the
 times compared are each one's fastest (on a shared machine the others are the same work
-slowed by other tenants), and every run's time is printed beside it.
+slowed by other tenants: here one run in three or more is slowed by a tenth to a half, so
+five rounds, not three, for each to have an undisturbed one), and every run's time is
+printed beside it.
 """
 from __future__ import annotations
 
@@ -87,8 +89,8 @@ def main(argv=None) -> int:
     p.add_argument("--all-cores", action="store_true",
                    help="let libcosim's threads use every core (default: the system on one "
                         "core, as the target is set)")
-    p.add_argument("--repeat", type=int, default=3,
-                   help="runs of the system and of the platform alone, in turn (default 3; "
+    p.add_argument("--repeat", type=int, default=5,
+                   help="runs of the system and of the platform alone, in turn (default 5; "
                         "the fastest of each is compared)")
     args = p.parse_args(argv)
     if args.repeat < 1:
