@@ -281,6 +281,57 @@ def test_rosco_output_goes_to_the_logger_not_stdout(rotors, tmp_path):
     assert list(tmp.iterdir()) == []
 
 
+_HOST_THREAD_SCRIPT = """
+import json, os, sys, threading
+sys.path.insert(0, {tests!r})
+if {scipy_first!r}:
+    import scipy.linalg  # its wheel's libgfortran: the soname of ROSCO's runtime, loaded first
+from test_native_rotor import Native
+msgs = []
+class Log:
+    def log_message(self, status, text):
+        msgs.append((status, text))
+r = Native({fmu!r}, "host", Log())
+r.set("wind_speed", 12.0)
+r.start()
+stop, written = threading.Event(), []
+def host_prints():  # the host's own output on another thread, while ROSCO runs
+    while not stop.is_set():
+        line = "host %d\\n" % len(written)
+        os.write(1, line.encode())
+        written.append(line)
+writer = threading.Thread(target=host_prints)
+writer.start()
+for i in range(2000):
+    r.step(i * 0.025, 0.025, 12.0, 0.0)
+stop.set()
+writer.join()
+r.close()
+os.write(1, ("JSON" + json.dumps([len(written), msgs]) + "\\n").encode())
+"""
+
+
+@pytest.mark.parametrize("scipy_first", [False, True], ids=["own-runtime", "scipy-runtime"])
+def test_the_hosts_output_from_other_threads_stays_the_hosts(rotors, scipy_first):
+    """ROSCO's standard output is taken from its Fortran runtime's writes on the thread of the
+    DISCON call, not by sending descriptor 1 elsewhere: a host thread printing all the while
+    ROSCO steps (2,000 steps) has every line on its standard output, none in the FMU's
+    messages, and ROSCO's banner still reaches the logger, with the runtime the FMU ships or
+    with scipy's of the same soname loaded first (as in `floatdamp cosim`'s child)."""
+    script = _HOST_THREAD_SCRIPT.format(tests=os.path.dirname(__file__),
+                                        fmu=str(rotors["native"]), scipy_first=scipy_first)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = proc.stdout.splitlines()
+    assert lines and lines[-1].startswith("JSON"), proc.stdout[-2000:]
+    n, msgs = json.loads(lines[-1][4:])
+    assert n > 100  # the writer ran while ROSCO stepped
+    assert lines[:-1] == [f"host {i}" for i in range(n)]
+    assert not any("host " in text for _status, text in msgs)
+    assert any(status == 0 and "Running ROSCO-2.10.6" in text for status, text in msgs)
+
+
 def test_refusals(rotors):
     """Out-of-range values refused by name (initialisation then fails); a parameter cannot
     change after initialisation; a step beyond 10 s and FMU states are refused; a parked

@@ -2,10 +2,15 @@
  * ROSCO's controller for the native Rotor5MW FMU: one private copy of its library per
  * instance (ROSCO keeps its state in Fortran SAVE variables), its DISCON.IN written for the
  * instance's parameters, and its standard output captured and logged through the FMI logger
- * (rotor_model.c says why and how). The operating system's part (loading, temporary files,
- * the process-wide lock of the redirection) is written for Linux and Windows.
+ * (rotor_model.c says why, the section "ROSCO's standard output" how). The operating system's
+ * part (loading, temporary files, the process-wide lock of the redirection) is written for
+ * Linux and Windows.
  */
+#ifdef __linux__
+#define _GNU_SOURCE /* dlinfo, dl_iterate_phdr; with POSIX 2008's mkdtemp, dup, setenv */
+#else
 #define _POSIX_C_SOURCE 200809L /* mkdtemp, dup, fileno, setenv, ftruncate */
+#endif
 
 #include <errno.h>
 #include <math.h>
@@ -24,6 +29,14 @@
 #include <pthread.h>
 #include <sys/file.h>
 #include <unistd.h>
+#endif
+#if defined(__linux__) && defined(__x86_64__)
+#include <elf.h>
+#include <link.h>
+#include <sys/mman.h>
+#define HOOK_WRITE 1
+#else
+#define HOOK_WRITE 0
 #endif
 
 #include "frame.h"
@@ -159,6 +172,207 @@ static void output_unlock(int lock_fd)
         flock(lock_fd, LOCK_UN);
     }
     pthread_mutex_unlock(&output_mutex);
+}
+#endif
+
+/* ------------------------------------------------------------------ ROSCO's standard output */
+#define TEXT_LIMIT (1 << 20) /* bytes kept per FMI call; the rest is dropped and said */
+#if HOOK_WRITE
+/* ROSCO prints through its Fortran runtime, which writes unit 6 with write(2) on descriptor
+ * 1. Redirecting descriptor 1 around every DISCON call costs seven system calls a step and a
+ * process-wide lock; instead the runtime's import of write (its GOT slot) is pointed at
+ * runtime_write: descriptor 1's bytes written on a thread inside a DISCON call go to that
+ * call's instance, every other write (other descriptors, other threads, other code using the
+ * runtime) to libc. The runtime is the libgfortran ROSCO's copy is bound to: this binary's
+ * from resources/rosco/runtime, or one loaded before it under the same soname (scipy's wheel
+ * ships the same build); it is pinned in the process first, so that it outlives the hook. The
+ * slot is set only where it holds libc's write (nobody else's hook) and put back when this
+ * binary is unloaded. Where it cannot be set (another binary's hook there, an unexpected
+ * layout), each call has descriptor 1 redirected, as on Windows. */
+typedef ssize_t WriteFunction(int fd, const void *buf, size_t n);
+
+static __thread Discon *writing_for = NULL; /* the instance in a DISCON call on this thread */
+static void **write_slots[4];               /* the runtime's slots pointed at runtime_write */
+static int n_write_slots = 0;
+static struct link_map *hooked_runtime = NULL; /* whose they are */
+
+static ssize_t runtime_write(int fd, const void *buf, size_t n)
+{
+    Discon *c = writing_for;
+    if (fd != 1 || c == NULL) {
+        return write(fd, buf, n);
+    }
+    if (n >= TEXT_LIMIT - c->text_len) {
+        c->text_dropped = 1;
+        return (ssize_t)n;
+    }
+    if (c->text_len + n + 1 > c->text_cap) {
+        size_t cap = c->text_cap ? c->text_cap : 4096;
+        char *grown;
+        while (cap < c->text_len + n + 1) {
+            cap *= 2;
+        }
+        if ((grown = (char *)realloc(c->text, cap)) == NULL) {
+            c->text_dropped = 1;
+            return (ssize_t)n;
+        }
+        c->text = grown;
+        c->text_cap = cap;
+    }
+    memcpy(c->text + c->text_len, buf, n);
+    c->text_len += n;
+    c->text[c->text_len] = '\0';
+    return (ssize_t)n; /* all written, as descriptor 1 would have taken it */
+}
+
+/* The bounds of the segment made read-only after relocation (PT_GNU_RELRO) of the object
+ * loaded at `base`. */
+typedef struct {
+    ElfW(Addr) base, start, end;
+} Relro;
+
+static Relro write_relro; /* the runtime's, where its slots are */
+
+static int find_relro(struct dl_phdr_info *info, size_t size, void *data)
+{
+    Relro *r = (Relro *)data;
+    int i;
+    (void)size;
+    if (info->dlpi_addr != r->base) {
+        return 0;
+    }
+    for (i = 0; i < info->dlpi_phnum; i++) {
+        if (info->dlpi_phdr[i].p_type == PT_GNU_RELRO) {
+            r->start = info->dlpi_addr + info->dlpi_phdr[i].p_vaddr;
+            r->end = r->start + info->dlpi_phdr[i].p_memsz;
+        }
+    }
+    return 1;
+}
+
+/* Store `value` in the slot, through mprotect where the slot is in RELRO; 0, or -1. */
+static int set_slot(void **slot, void *value, const Relro *relro)
+{
+    long page = sysconf(_SC_PAGESIZE);
+    ElfW(Addr) at = (ElfW(Addr))slot;
+    void *first = (void *)(at & ~(ElfW(Addr))(page - 1));
+    int ro = at >= relro->start && at < relro->end;
+    if (ro && mprotect(first, (size_t)page, PROT_READ | PROT_WRITE) != 0) {
+        return -1;
+    }
+    *slot = value;
+    if (ro) {
+        mprotect(first, (size_t)page, PROT_READ);
+    }
+    return 0;
+}
+
+/* The GOT slots of the library's imports of `name` (its jump slots and data references),
+ * at most max into slots; their number. */
+static int import_slots(const struct link_map *map, const char *name, void ***slots, int max)
+{
+    const ElfW(Dyn) *d;
+    const ElfW(Sym) *symtab = NULL;
+    const char *strtab = NULL;
+    const ElfW(Rela) *tables[2] = {NULL, NULL};
+    size_t sizes[2] = {0, 0}, i;
+    int n = 0, t;
+    for (d = map->l_ld; d->d_tag != DT_NULL; d++) { /* glibc relocates these to addresses */
+        switch (d->d_tag) {
+        case DT_SYMTAB: symtab = (const ElfW(Sym) *)d->d_un.d_ptr; break;
+        case DT_STRTAB: strtab = (const char *)d->d_un.d_ptr; break;
+        case DT_JMPREL: tables[0] = (const ElfW(Rela) *)d->d_un.d_ptr; break;
+        case DT_PLTRELSZ: sizes[0] = d->d_un.d_val; break;
+        case DT_RELA: tables[1] = (const ElfW(Rela) *)d->d_un.d_ptr; break;
+        case DT_RELASZ: sizes[1] = d->d_un.d_val; break;
+        default: break;
+        }
+    }
+    if (symtab == NULL || strtab == NULL) {
+        return 0;
+    }
+    for (t = 0; t < 2; t++) {
+        for (i = 0; tables[t] != NULL && i < sizes[t] / sizeof(ElfW(Rela)); i++) {
+            const ElfW(Rela) *r = tables[t] + i;
+            unsigned type = (unsigned)ELF64_R_TYPE(r->r_info);
+            size_t k = ELF64_R_SYM(r->r_info);
+            if ((type == R_X86_64_JUMP_SLOT || type == R_X86_64_GLOB_DAT) && k != 0 &&
+                strcmp(strtab + symtab[k].st_name, name) == 0 && n < max) {
+                slots[n++] = (void **)(map->l_addr + r->r_offset);
+            }
+        }
+    }
+    return n;
+}
+
+/* Point the library's imports of write at runtime_write; the number of slots set (0 when it
+ * imports no write, or any slot holds something other than libc's write). */
+static int hook_write(struct link_map *map)
+{
+    void **found[4];
+    int n = import_slots(map, "write", found, 4), i;
+    Relro relro;
+    void *hook, *libc_write = (void *)write; /* in this binary's GOT: libc's own address */
+    WriteFunction *f = runtime_write;
+    memcpy(&hook, &f, sizeof hook); /* function to object pointer */
+    for (i = 0; i < n; i++) {
+        if (*found[i] != libc_write) {
+            return 0; /* someone else's hook: leave it */
+        }
+    }
+    relro.base = map->l_addr;
+    relro.start = relro.end = 0;
+    dl_iterate_phdr(find_relro, &relro);
+    for (i = 0; i < n; i++) {
+        if (set_slot(found[i], hook, &relro) != 0) {
+            while (--i >= 0) {
+                set_slot(found[i], libc_write, &relro);
+            }
+            return 0;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        write_slots[i] = found[i];
+    }
+    write_relro = relro;
+    hooked_runtime = map;
+    n_write_slots = n;
+    return n;
+}
+
+/* This binary unloaded, the runtime (kept loaded) writes through libc again. */
+__attribute__((destructor)) static void unhook_write(void)
+{
+    int i;
+    for (i = 0; i < n_write_slots; i++) {
+        set_slot(write_slots[i], (void *)write, &write_relro);
+    }
+    n_write_slots = 0;
+}
+
+/* 1 if the loaded copy of ROSCO writes through runtime_write: the runtime its calls are
+ * bound to (read from its own GOT: this binary's from resources/rosco/runtime, or one of the
+ * same soname already in the process's global scope) hooked if none is yet, after pinning it
+ * in the process (RTLD_NODELETE) so that it outlives the hook. */
+static int hook_runtime_of(Library copy)
+{
+    struct link_map *own = NULL, *map = NULL;
+    void **slot[1];
+    Dl_info info;
+    int hooked;
+    if (dlinfo(copy, RTLD_DI_LINKMAP, &own) != 0 || own == NULL ||
+        import_slots(own, "_gfortran_st_write", slot, 1) != 1 ||
+        dladdr1(*slot[0], &info, (void **)&map, RTLD_DL_LINKMAP) == 0 || map == NULL) {
+        return 0;
+    }
+    pthread_mutex_lock(&output_mutex);
+    if (n_write_slots == 0 && map->l_name != NULL && map->l_name[0] != '\0' &&
+        dlopen(map->l_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE) != NULL) {
+        hook_write(map);
+    }
+    hooked = n_write_slots > 0 && map == hooked_runtime;
+    pthread_mutex_unlock(&output_mutex);
+    return hooked;
 }
 #endif
 
@@ -511,31 +725,53 @@ static void log_line(Frame *f, char *line, char *info, size_t size, size_t *used
     }
 }
 
+/* ROSCO's text (NUL-ended, taken apart in place) as messages. */
+static void log_text(Frame *f, char *text)
+{
+    char *line, info[4096];
+    size_t used = 0;
+    info[0] = '\0';
+    for (line = text; line != NULL && *line != '\0';) {
+        char *next = strchr(line, '\n');
+        if (next != NULL) {
+            *next++ = '\0';
+        }
+        log_line(f, line, info, sizeof info, &used);
+        line = next;
+    }
+    if (used) {
+        frame_log(f, fmi2OK, "ROSCO: %s", info);
+    }
+}
+
 /* What ROSCO wrote into the capture since the last call, logged; the capture emptied. */
 static void log_output(Frame *f, Discon *c)
 {
     int fd = fd_fileno(c->out);
-    long size = (long)fd_seek(fd, 0, SEEK_END);
-    char *text, *line, info[4096];
-    size_t used = 0;
-    if (size <= 0) {
+    long size;
+    char *text;
+    if (c->text_len > 0 || c->text_dropped) { /* from runtime_write */
+        if (c->text_len > 0) {
+            log_text(f, c->text);
+        }
+        if (c->text_dropped) {
+            frame_log(f, fmi2Warning, "ROSCO wrote more than %d bytes in one call: the rest "
+                      "was dropped", TEXT_LIMIT);
+        }
+        c->text_len = 0;
+        c->text_dropped = 0;
+        return;
+    }
+    if (!c->redirected) {
+        return;
+    }
+    if ((size = (long)fd_seek(fd, 0, SEEK_END)) <= 0) {
         return;
     }
     text = (char *)calloc((size_t)size + 1, 1);
     if (text != NULL && fd_seek(fd, 0, SEEK_SET) == 0 &&
         (long)fd_read(fd, text, (unsigned)size) == size) {
-        info[0] = '\0';
-        for (line = text; line != NULL && *line != '\0';) {
-            char *next = strchr(line, '\n');
-            if (next != NULL) {
-                *next++ = '\0';
-            }
-            log_line(f, line, info, sizeof info, &used);
-            line = next;
-        }
-        if (used) {
-            frame_log(f, fmi2OK, "ROSCO: %s", info);
-        }
+        log_text(f, text);
     }
     free(text);
     fd_seek(fd, 0, SEEK_SET);
@@ -553,6 +789,16 @@ static void capture_begin(Discon *c)
     if (c->captured) {
         return;
     }
+    c->captured = 1;
+#if HOOK_WRITE
+    if (c->hooked) { /* one DISCON call at a time in this binary all the same: ROSCO
+                              * picks its free Fortran unit numbers from the shared runtime */
+        pthread_mutex_lock(&output_mutex);
+        writing_for = c;
+        return;
+    }
+#endif
+    c->redirected = 1;
     output_lock(c->lock_fd);
     fflush(stdout);
     c->saved_stdout = fd_dup(1);
@@ -560,7 +806,6 @@ static void capture_begin(Discon *c)
         fd_close(c->saved_stdout);
         c->saved_stdout = -1;
     }
-    c->captured = 1;
 }
 
 void capture_end(Frame *f, Discon *c)
@@ -568,14 +813,23 @@ void capture_end(Frame *f, Discon *c)
     if (c == NULL || !c->captured) {
         return;
     }
+    c->captured = 0;
+#if HOOK_WRITE
+    if (!c->redirected) {
+        writing_for = NULL;
+        pthread_mutex_unlock(&output_mutex);
+        log_output(f, c);
+        return;
+    }
+#endif
     if (c->saved_stdout >= 0) {
         fflush(stdout);
         fd_dup2(c->saved_stdout, 1);
         fd_close(c->saved_stdout);
     }
-    c->captured = 0;
     output_unlock(c->lock_fd);
     log_output(f, c);
+    c->redirected = 0;
 }
 
 /* One DISCON call, inside a capture. */
@@ -603,6 +857,7 @@ void discon_close(Frame *f, Discon *c)
     if (c->out != NULL) {
         fclose(c->out);
     }
+    free(c->text);
     if (c->lock_fd >= 0) {
         fd_close(c->lock_fd);
     }
@@ -671,6 +926,9 @@ Discon *discon_open(const Frame *f, const double *val, char *why, size_t len)
     if (c->handle != NULL) {
         void *symbol = library_symbol(c->handle, "DISCON");
         memcpy(&c->discon, &symbol, sizeof symbol); /* object to function pointer */
+#if HOOK_WRITE
+        c->hooked = hook_runtime_of(c->handle);
+#endif
     }
     if (c->handle == NULL || c->discon == NULL) {
         snprintf(why, len, "ROSCO's library does not load: %s", library_error());

@@ -28,8 +28,13 @@ typedef struct {
     char outname[PATH_LEN];
     char copy[PATH_LEN]; /* the library's private copy while it must stay on disk, or "" */
     char capture[PATH_LEN]; /* the file of `out` (Windows), or "" */
-    FILE *out;          /* ROSCO's standard output lands here */
-    int captured;       /* 1 while standard output goes to `out` */
+    FILE *out;          /* ROSCO's standard output lands here when descriptor 1 is redirected */
+    char *text;         /* or here, from the runtime's write (rosco_controller.c), NUL-ended */
+    size_t text_len, text_cap;
+    int text_dropped;   /* 1 if `text` could not take all of one FMI call's output */
+    int captured;       /* 1 during the DISCON calls of one FMI call */
+    int redirected;     /* 1 while descriptor 1 is sent to `out` for them */
+    int hooked;         /* 1 if ROSCO's runtime writes descriptor 1 into `text` (Linux) */
     int saved_stdout;   /* the host's standard output meanwhile, or -1 */
     int lock_fd;        /* the process-wide lock of the redirection (Linux), or -1 */
     long calls;

@@ -21,9 +21,11 @@
  * temporary file). On Linux the copy is unlinked once mapped and the runtime libraries the
  * wheel's build links against are loaded once per process, by path and globally, so the copy
  * finds them by soname; the Windows DLL links its Fortran runtime statically, and its copy is
- * deleted when it is unloaded. ROSCO prints its banner and warnings to standard output: every
- * call runs with file descriptor 1 sent to a private file, and the text is logged through the
- * FMI logger.
+ * deleted when it is unloaded. ROSCO prints its banner and warnings to standard output: on
+ * Linux its Fortran runtime's writes to descriptor 1 on the thread of a DISCON call are taken
+ * into the instance (elsewhere, and where that cannot be set up, every call runs with
+ * descriptor 1 sent to a private file; rosco_controller.c), and the text is logged through
+ * the FMI logger.
  */
 #include <math.h>
 #include <stdio.h>
