@@ -5,16 +5,17 @@ with the oc4 model's MoorDyn lines and with its quasi-static catenary lines
 (``--mooring catenary``).
 
     python benchmarks/bench_system.py [--stop-time 3600] [--python] [--mooring moordyn catenary]
-                                      [--all-cores] [--repeat 5]
+                                      [--all-cores] [--repeat 5] [--max-repeat 12]
 
 Targets: <= 60 s for the native system on one core (issue 9); all native (Wind, Rotor5MW,
 platform), the system within 1.3x of the platform alone, at most 15 s with the catenary lines
 and 40 s with MoorDyn (issue 17). Printed: wall times, real-time factors and their ratios, all
 measured in this run. The system and the platform alone run in turn ``--repeat`` times; the
 times compared are each one's fastest (on a shared machine the others are the same work
-slowed by other tenants: here one run in three or more is slowed by a tenth to a half, so
-five rounds, not three, for each to have an undisturbed one), and every run's time is
-printed beside it.
+slowed by other tenants: here one run in three or more is slowed by a tenth to a half, at
+times for minutes). More rounds follow, up to ``--max-repeat``, until each one's two fastest
+runs agree to 3 % (its undisturbed speed seen twice); every run's time is printed, and
+whether they settled.
 """
 from __future__ import annotations
 
@@ -35,6 +36,12 @@ def _one_core():
     """Pin the process to one of the cores it may use (libcosim steps the FMUs on a thread
     pool: without this its threads would share two cores)."""
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+def _settled(times: list, within: float = 0.03) -> bool:
+    """Two runs at least, the two fastest within `within` of each other."""
+    fastest = sorted(times)[:2]
+    return len(fastest) == 2 and fastest[1] <= (1.0 + within) * fastest[0]
 
 
 def system_run(ssp: Path, stop: float, one_core: bool) -> dict:
@@ -92,9 +99,15 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=5,
                    help="runs of the system and of the platform alone, in turn (default 5; "
                         "the fastest of each is compared)")
+    p.add_argument("--max-repeat", type=int, default=12,
+                   help="rounds at most, while the two fastest runs of the system or of the "
+                        "platform alone differ by more than 3 %% (default 12)")
     args = p.parse_args(argv)
     if args.repeat < 1:
         p.error(f"--repeat = {args.repeat} is not allowed: expected an integer >= 1")
+    if args.max_repeat < args.repeat:
+        p.error(f"--max-repeat = {args.max_repeat} is not allowed: expected an integer >= "
+                f"--repeat ({args.repeat})")
     from floatdamp.harness.system.ssp import MOORINGS, write_system
 
     kinds = [True] + ([False] if args.python else [])
@@ -109,7 +122,9 @@ def main(argv=None) -> int:
                 ssp = write_system(spec, folder / f"{spec.name}.ssp").ssp
                 fmu = next((folder / spec.name).glob("Semisub*.fmu"))
                 systems, alones = [], []
-                for _ in range(args.repeat):
+                while len(systems) < args.repeat or (
+                        len(systems) < args.max_repeat
+                        and not (_settled(systems) and _settled(alones))):
                     res = system_run(ssp, args.stop_time, not args.all_cores)
                     systems.append(res["wall_time_s"])
                     allowed = os.sched_getaffinity(0)
@@ -131,8 +146,11 @@ def main(argv=None) -> int:
                 print(f"  platform alone      {alone:8.2f} s  ({args.stop_time / alone:6.1f} x real time)"
                       f"   system / platform = {wall / alone:.2f} (target 1.3: "
                       f"{'met' if wall <= 1.3 * alone else 'missed'})")
+                settled = _settled(systems) and _settled(alones)
                 print(f"  every run: system {', '.join(f'{w:.2f}' for w in systems)} s; "
-                      f"platform alone {', '.join(f'{w:.2f}' for w in alones)} s")
+                      f"platform alone {', '.join(f'{w:.2f}' for w in alones)} s "
+                      f"({len(systems)} rounds; the two fastest of each "
+                      f"{'within' if settled else 'NOT within'} 3 %)")
                 if native:
                     limit = {"catenary": 15.0, "moordyn": 40.0}[mooring]
                     hour = wall * 3600 / args.stop_time

@@ -209,18 +209,22 @@ def test_two_instances_in_one_process_equal_each_alone(rotors):
     assert alone[16][-1, OUTPUTS.index("blade_pitch")] > 8.0
 
 
-_QUIET_SCRIPT = """
-import sys
-sys.path.insert(0, {tests!r})
+#: a native rotor at 12 m/s whose messages go to `msgs`, initialised (the scripts' start)
+_LOGGED_ROTOR = """
 from test_native_rotor import Native
-import numpy as np
 msgs = []
 class Log:
     def log_message(self, status, text):
         msgs.append((status, text))
-r = Native({fmu!r}, "quiet", Log())
+r = Native({fmu!r}, {name!r}, Log())
 r.set("wind_speed", 12.0)
 r.start()
+"""
+
+_QUIET_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+""" + _LOGGED_ROTOR + """
 for i in range(40):
     r.step(i * 0.025, 0.025, 12.0, 0.0)
 r.close()
@@ -268,7 +272,8 @@ def test_rosco_output_goes_to_the_logger_not_stdout(rotors, tmp_path):
     holds only what the host printed; no file is left in the temporary folder."""
     tmp = tmp_path / "tmp"
     tmp.mkdir()
-    script = _QUIET_SCRIPT.format(tests=os.path.dirname(__file__), fmu=str(rotors["native"]))
+    script = _QUIET_SCRIPT.format(tests=os.path.dirname(__file__), fmu=str(rotors["native"]),
+                                  name="quiet")
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           env={**os.environ, "TMPDIR": str(tmp)}, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -286,14 +291,7 @@ import json, os, sys, threading
 sys.path.insert(0, {tests!r})
 if {scipy_first!r}:
     import scipy.linalg  # its wheel's libgfortran: the soname of ROSCO's runtime, loaded first
-from test_native_rotor import Native
-msgs = []
-class Log:
-    def log_message(self, status, text):
-        msgs.append((status, text))
-r = Native({fmu!r}, "host", Log())
-r.set("wind_speed", 12.0)
-r.start()
+""" + _LOGGED_ROTOR + """
 stop, written = threading.Event(), []
 def host_prints():  # the host's own output on another thread, while ROSCO runs
     while not stop.is_set():
@@ -318,7 +316,7 @@ def test_the_hosts_output_from_other_threads_stays_the_hosts(rotors, scipy_first
     ROSCO steps (2,000 steps) has every line on its standard output, none in the FMU's
     messages, and ROSCO's banner still reaches the logger, with the runtime the FMU ships or
     with scipy's of the same soname loaded first (as in `floatdamp cosim`'s child)."""
-    script = _HOST_THREAD_SCRIPT.format(tests=os.path.dirname(__file__),
+    script = _HOST_THREAD_SCRIPT.format(tests=os.path.dirname(__file__), name="host",
                                         fmu=str(rotors["native"]), scipy_first=scipy_first)
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=300)
