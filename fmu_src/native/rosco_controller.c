@@ -780,10 +780,12 @@ static void log_output(Frame *f, Discon *c)
     }
 }
 
-/* Standard output sent to the capture, for the DISCON calls of one FMI call (a doStep makes
- * one per controller sample): nothing may be logged before capture_end, which puts the
- * host's output back and logs what ROSCO wrote. Without a capture (no descriptor left),
- * ROSCO writes where the host does. */
+/* ROSCO's standard output captured for the DISCON calls of one FMI call (a doStep makes one
+ * per controller sample): from the hooked runtime's writes, or with descriptor 1 sent to the
+ * capture file, when nothing may be logged before capture_end, which puts the host's output
+ * back. Either way one DISCON call at a time in this binary: ROSCO picks its free Fortran
+ * unit numbers from the shared runtime. Without a capture file (no descriptor left), ROSCO
+ * writes where the host does. */
 static void capture_begin(Discon *c)
 {
     if (c->captured) {
@@ -791,8 +793,7 @@ static void capture_begin(Discon *c)
     }
     c->captured = 1;
 #if HOOK_WRITE
-    if (c->hooked) { /* one DISCON call at a time in this binary all the same: ROSCO
-                              * picks its free Fortran unit numbers from the shared runtime */
+    if (c->hooked) {
         pthread_mutex_lock(&output_mutex);
         writing_for = c;
         return;
