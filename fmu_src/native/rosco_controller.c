@@ -192,9 +192,6 @@ static void output_unlock(int lock_fd)
 typedef ssize_t WriteFunction(int fd, const void *buf, size_t n);
 
 static __thread Discon *writing_for = NULL; /* the instance in a DISCON call on this thread */
-static void **write_slots[4];               /* the runtime's slots pointed at runtime_write */
-static int n_write_slots = 0;
-static struct link_map *hooked_runtime = NULL; /* whose they are */
 
 static ssize_t runtime_write(int fd, const void *buf, size_t n)
 {
@@ -231,7 +228,13 @@ typedef struct {
     ElfW(Addr) base, start, end;
 } Relro;
 
-static Relro write_relro; /* the runtime's, where its slots are */
+/* The hooked runtime: its slots pointed at runtime_write (n = 0: none hooked). */
+static struct {
+    void **slot[4];
+    int n;
+    Relro relro;
+    struct link_map *runtime;
+} hook;
 
 static int find_relro(struct dl_phdr_info *info, size_t size, void *data)
 {
@@ -312,9 +315,9 @@ static int hook_write(struct link_map *map)
     void **found[4];
     int n = import_slots(map, "write", found, 4), i;
     Relro relro;
-    void *hook, *libc_write = (void *)write; /* in this binary's GOT: libc's own address */
+    void *ours, *libc_write = (void *)write; /* in this binary's GOT: libc's own address */
     WriteFunction *f = runtime_write;
-    memcpy(&hook, &f, sizeof hook); /* function to object pointer */
+    memcpy(&ours, &f, sizeof ours); /* function to object pointer */
     for (i = 0; i < n; i++) {
         if (*found[i] != libc_write) {
             return 0; /* someone else's hook: leave it */
@@ -324,19 +327,17 @@ static int hook_write(struct link_map *map)
     relro.start = relro.end = 0;
     dl_iterate_phdr(find_relro, &relro);
     for (i = 0; i < n; i++) {
-        if (set_slot(found[i], hook, &relro) != 0) {
+        if (set_slot(found[i], ours, &relro) != 0) {
             while (--i >= 0) {
                 set_slot(found[i], libc_write, &relro);
             }
             return 0;
         }
     }
-    for (i = 0; i < n; i++) {
-        write_slots[i] = found[i];
-    }
-    write_relro = relro;
-    hooked_runtime = map;
-    n_write_slots = n;
+    memcpy(hook.slot, found, sizeof found);
+    hook.relro = relro;
+    hook.runtime = map;
+    hook.n = n;
     return n;
 }
 
@@ -344,10 +345,10 @@ static int hook_write(struct link_map *map)
 __attribute__((destructor)) static void unhook_write(void)
 {
     int i;
-    for (i = 0; i < n_write_slots; i++) {
-        set_slot(write_slots[i], (void *)write, &write_relro);
+    for (i = 0; i < hook.n; i++) {
+        set_slot(hook.slot[i], (void *)write, &hook.relro);
     }
-    n_write_slots = 0;
+    hook.n = 0;
 }
 
 /* 1 if the loaded copy of ROSCO writes through runtime_write: the runtime its calls are
@@ -366,11 +367,11 @@ static int hook_runtime_of(Library copy)
         return 0;
     }
     pthread_mutex_lock(&output_mutex);
-    if (n_write_slots == 0 && map->l_name != NULL && map->l_name[0] != '\0' &&
+    if (hook.n == 0 && map->l_name != NULL && map->l_name[0] != '\0' &&
         dlopen(map->l_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE) != NULL) {
         hook_write(map);
     }
-    hooked = n_write_slots > 0 && map == hooked_runtime;
+    hooked = hook.n > 0 && map == hook.runtime;
     pthread_mutex_unlock(&output_mutex);
     return hooked;
 }
@@ -815,20 +816,20 @@ void capture_end(Frame *f, Discon *c)
         return;
     }
     c->captured = 0;
+    if (c->redirected) {
+        if (c->saved_stdout >= 0) {
+            fflush(stdout);
+            fd_dup2(c->saved_stdout, 1);
+            fd_close(c->saved_stdout);
+        }
+        output_unlock(c->lock_fd);
+    }
 #if HOOK_WRITE
-    if (!c->redirected) {
+    else {
         writing_for = NULL;
         pthread_mutex_unlock(&output_mutex);
-        log_output(f, c);
-        return;
     }
 #endif
-    if (c->saved_stdout >= 0) {
-        fflush(stdout);
-        fd_dup2(c->saved_stdout, 1);
-        fd_close(c->saved_stdout);
-    }
-    output_unlock(c->lock_fd);
     log_output(f, c);
     c->redirected = 0;
 }
